@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.22)
+project(cager VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CAGER_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(zstd REQUIRED)
+find_package(meshoptimizer REQUIRED)
+find_package(TinyGLTF REQUIRED)
+
+# Flags are set per target through this interface library, never globally.
+add_library(cager_warnings INTERFACE)
+target_compile_options(cager_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+add_subdirectory(src)
+add_subdirectory(app)
+
+if(CAGER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CAGER_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

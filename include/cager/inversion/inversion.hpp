@@ -1,0 +1,70 @@
+#pragma once
+/// \file
+/// Inversion of `P_t ~= F C_t` (SPEC section 4): the thin SVD of the fitting
+/// matrix A (F_H for MaxVol, F for full least squares), optional sub-spectral
+/// (Thiery et al. 2012, section 5) or global regularization, all folded into
+/// one precomputed affine map `C_t = W b_t + offset` that encodes every frame
+/// in a single matrix product.
+
+#include <cager/inversion/terms.hpp>
+#include <cager/types.hpp>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <string_view>
+
+namespace cager {
+
+enum class Regularization {
+  none,      ///< plain pseudo-inverse
+  spectral,  ///< sub-spectral: regularize only the last singular directions
+  global,    ///< mu ||D C - d||^2 over the whole spectrum (the traditional baseline)
+};
+
+std::string to_string(Regularization reg);
+Regularization parse_regularization(std::string_view name);
+
+struct InversionOptions {
+  Regularization regularization = Regularization::none;
+  /// Sub-spectral: how many of the last singular directions are regularized
+  /// (clamped to m).
+  Index spectrum = 20;
+  /// Sub-spectral, adaptive: when > 0, regularize every direction with
+  /// s_k < tau * s_1 instead of a fixed count.
+  double spectrum_tau = 0.0;
+  /// Sub-spectral weight in [0, 1]: 1 = only the term, 0 = only the data.
+  double lambda = 1.0;
+  /// Global regularization weight (mu >= 0).
+  double mu = 1e-2;
+  /// Ridge added to a singular normal matrix, relative to its largest diagonal entry.
+  double ridge = 1e-12;
+};
+
+/// The precomputed map. `C_t = W b_t + offset (+ P C_{t-1} for temporal terms)`.
+struct LinearInverse {
+  Eigen::MatrixXd W;               ///< m by k
+  Eigen::MatrixXd offset;          ///< m by 3 (zero when d = 0)
+  Eigen::MatrixXd previous;        ///< m by m for a temporal term, else empty
+  Eigen::VectorXd singular_values; ///< of A, descending (m)
+  Index regularized_directions = 0;///< |K| of the sub-spectral split
+  bool ridge_added = false;        ///< the normal matrix needed the ridge
+};
+
+/// Thin singular values of A (k by m, k >= m), descending.
+Eigen::VectorXd singular_values(MatrixCRef A);
+
+/// Precomputes the map for the fitting matrix A (k by m, k >= m). `term` is
+/// used by the spectral and global regularizations (ignored for none).
+/// Throws InvalidInputError on bad shapes or options, SolverError when A is
+/// rank deficient and unregularized.
+LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
+                                 const InversionOptions& options = {});
+
+/// Applies the map to targets B (k by 3T, frame t in columns [3t, 3t+3)).
+/// \param initial for temporal maps, C_{-1} (m by 3), usually the reference unknowns.
+/// \returns the unknowns of every frame, m by 3T.
+Eigen::MatrixXd apply_inverse(const LinearInverse& inverse, MatrixCRef B,
+                              MatrixCRef initial = Eigen::MatrixXd());
+
+}  // namespace cager

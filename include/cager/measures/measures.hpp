@@ -1,0 +1,47 @@
+#pragma once
+/// \file
+/// The measures of SPEC section 5. All distances are fractions of the
+/// bounding-box diagonal of the reference points.
+
+#include <cager/types.hpp>
+
+#include <Eigen/Core>
+
+namespace cager {
+
+struct SequenceMeasures {
+  double diagonal = 0;           ///< bounding-box diagonal of P_R (the unit)
+  Eigen::VectorXd l2;            ///< per frame: sqrt(mean_i e_ti^2) / diag
+  Eigen::VectorXd linf;          ///< per frame: max_i e_ti / diag
+  double l2_mean = 0, l2_max = 0, linf_mean = 0, linf_max = 0;
+  double jitter = 0;             ///< mean ||C_{t+1} - 2C_t + C_{t-1}|| / diag over cage vertices, interior frames
+  double motion_jitter = 0;      ///< the same measure of the input points
+  double jitter_ratio = 0;       ///< jitter / motion_jitter (0 if the motion has none)
+  double edge_stretch_max = 0;   ///< max over frames and cage edges of |log(len_t / len_R)|
+  double edge_stretch_p95 = 0;   ///< 95th percentile of the same
+  double laplacian_ratio_max = 0;///< max over frames of ||L C_t||_F / ||L C_R||_F (uniform L)
+};
+
+/// Measures a cage animation.
+/// \param F        #P by m fitting matrix
+/// \param cages    m by 3T unknowns of every frame (the first #V rows of each frame are vertices)
+/// \param X        #P by 3T input frames
+/// \param C_R      #V by 3 reference cage
+/// \param CF       cage faces
+/// \param P_R      #P by 3 reference points (for the diagonal)
+/// Frames are reconstructed in chunks, never all at once.
+SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
+                                  IndexMatrixCRef CF, MatrixCRef P_R);
+
+struct Conditioning {
+  double cond_F = 0;      ///< s_1 / s_m of F
+  double cond_FtF = 0;    ///< cond(F)^2: the matrix the normal equations invert
+  double cond_FH = 0;     ///< s_1 / s_m of F_H (0 when no selection)
+  Eigen::VectorXd sv_F;   ///< singular values of F, descending
+  Eigen::VectorXd sv_FH;  ///< singular values of F_H, descending (empty when no selection)
+};
+
+/// Condition numbers and spectra of F and of its row selection F[rows, :].
+Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows);
+
+}  // namespace cager

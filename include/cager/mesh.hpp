@@ -1,0 +1,73 @@
+#pragma once
+/// \file
+/// Triangle meshes, animated point sequences and the checks a cage must pass.
+
+#include <cager/types.hpp>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace cager {
+
+/// A triangle mesh (or a point cloud when `F` is empty).
+/// Vertex order is sacred: no function of cager welds, splits or reorders
+/// vertices, so row `i` of `V` is point `i` of every frame of a sequence.
+struct Mesh {
+  Eigen::MatrixXd V;  ///< #V by 3 positions.
+  Eigen::MatrixXi F;  ///< #F by 3 0-based triangle indices (may be 0 by 3).
+};
+
+/// `T` frames of the same `n` points.
+struct Sequence {
+  /// n by 3T; frame t occupies columns [3t, 3t+3).
+  Eigen::MatrixXd X;
+  double fps = 24.0;          ///< frames per second (sample rate), where known
+  double start_frame = 0.0;   ///< first frame number, where known
+
+  Index points() const { return X.rows(); }
+  Index frames() const { return X.cols() / 3; }
+  /// n by 3 view of frame t.
+  auto frame(Index t) { return X.middleCols(3 * t, 3); }
+  auto frame(Index t) const { return X.middleCols(3 * t, 3); }
+};
+
+/// Builds a sequence from a list of `n by 3` frames (all the same size).
+Sequence make_sequence(const std::vector<Eigen::MatrixXd>& frames, double fps = 24.0);
+
+/// Length of the bounding-box diagonal of the points `P` (#P by 3).
+double bounding_box_diagonal(MatrixCRef P);
+
+/// Unique undirected edges of a triangle mesh, #E by 2, sorted (i < j, lexicographic).
+Eigen::MatrixXi edges(IndexMatrixCRef F);
+
+/// Signed volume enclosed by a closed triangle mesh (positive when outward oriented).
+double signed_volume(MatrixCRef V, IndexMatrixCRef F);
+
+/// What `check_cage` found.
+struct CageCheckResult {
+  bool closed = false;            ///< every edge has exactly two incident faces
+  bool consistently_oriented = false;  ///< each edge is used once in each direction
+  bool outward = false;           ///< signed volume > 0
+  bool degenerate_faces = false;  ///< some face has (near) zero area or repeated indices
+  Index boundary_edges = 0;
+  Index nonmanifold_edges = 0;
+  double volume = 0.0;
+  bool ok() const { return closed && consistently_oriented && outward && !degenerate_faces; }
+  /// A one-line explanation of the first failure, empty when ok().
+  std::string problem;
+};
+
+/// Checks that (C, CF) is a valid cage: a closed, consistently and outward
+/// oriented triangle mesh without degenerate faces. Never throws on a bad cage.
+CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF);
+
+/// Throws InvalidInputError (prefixed by `what`, e.g. the file name) when
+/// `check_cage` fails.
+void require_valid_cage(MatrixCRef C, IndexMatrixCRef CF, const std::string& what);
+
+/// Throws InvalidInputError if any entry is NaN or infinite.
+void require_finite(MatrixCRef X, const std::string& what);
+
+}  // namespace cager

@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// Maximum-volume square submatrix (Goreinov, Oseledets, Savostyanov,
+/// Tyrtyshnikov, Zamarashkin 2010, "How to find a good submatrix"): the rows
+/// of F whose points become the deformation handles of the inversion.
+
+#include <cager/types.hpp>
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace cager {
+
+struct MaxVolOptions {
+  /// Stop when every |B_ij| <= 1 + delta, B = F F_H^{-1}.
+  double delta = 1e-2;
+  /// Safety bound on swaps (0: 100 m). Reaching it is reported, not thrown.
+  Index max_iterations = 0;
+  ProgressCallback progress = {};
+};
+
+struct MaxVolResult {
+  Eigen::VectorXi rows;           ///< m selected row indices into F (order matches F's columns)
+  Index iterations = 0;           ///< number of row swaps performed
+  bool converged = false;         ///< stopping rule reached (not the iteration bound)
+  double max_abs_coefficient = 0; ///< max |B_ij| at exit (<= 1 + delta when converged)
+  double log_volume_initial = 0;  ///< log |det F[rows0, :]| of the pivoted-LU start
+  double log_volume_final = 0;    ///< log |det F[rows, :]|
+  /// log|det| after each swap (starts with the initial value); non-decreasing.
+  std::vector<double> log_volume_history;
+};
+
+/// Rows of F (#P by m, #P >= m, full column rank) chosen by partial pivoting
+/// in a blocked LU factorisation: a well-conditioned start for maxvol.
+/// Throws SolverError if F is (numerically) rank deficient.
+Eigen::VectorXi lu_pivot_rows(MatrixCRef F);
+
+/// MaxVol from the pivoted-LU start, stopped by the rule above.
+/// Cost O(#P m^2) to start and O(#P m) per swap.
+MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options = {});
+
+}  // namespace cager

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Installs the Debian packages cager builds against. Idempotent: does nothing
+# when everything is already there. Needs root (or sudo).
+set -euo pipefail
+PKGS=(cmake ninja-build g++ pkg-config
+      libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+      libgtest-dev libbenchmark-dev
+      libtinyobjloader-dev libtinygltf-dev libmeshoptimizer-dev libzstd-dev
+      libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev libtbb-dev libopenvdb-dev)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "installing: ${missing[*]}"
+  SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi

@@ -1,0 +1,27 @@
+#pragma once
+// Parallel loop indirection (never installed). The thread count is the
+// caller's (OpenMP's current setting); the library never sets it.
+
+#include <cstddef>
+
+namespace cager::internal {
+
+/// Calls body(i) for i in [0, n), in parallel with static scheduling so that
+/// each i is computed exactly as in a serial loop (deterministic output).
+template <typename Body>
+void parallel_for(std::ptrdiff_t n, Body&& body) {
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t i = 0; i < n; ++i) body(i);
+}
+
+/// Same with dynamic chunks, for uneven work per item.
+template <typename Body>
+void parallel_for_dynamic(std::ptrdiff_t n, std::ptrdiff_t chunk, Body&& body) {
+#pragma omp parallel for schedule(dynamic, 1)
+  for (std::ptrdiff_t c = 0; c < (n + chunk - 1) / chunk; ++c) {
+    const std::ptrdiff_t end = (c + 1) * chunk < n ? (c + 1) * chunk : n;
+    for (std::ptrdiff_t i = c * chunk; i < end; ++i) body(i);
+  }
+}
+
+}  // namespace cager::internal
