@@ -1,1 +1,139 @@
-// placeholder: being written
+#include <cager/errors.hpp>
+#include <cager/mesh.hpp>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <utility>
+#include <vector>
+
+namespace cager {
+
+Sequence make_sequence(const std::vector<Eigen::MatrixXd>& frames, double fps) {
+  Sequence s;
+  s.fps = fps;
+  if (frames.empty()) return s;
+  const Index n = frames.front().rows();
+  s.X.resize(n, 3 * static_cast<Index>(frames.size()));
+  for (std::size_t t = 0; t < frames.size(); ++t) {
+    if (frames[t].rows() != n || frames[t].cols() != 3)
+      throw InvalidInputError("make_sequence: frame " + std::to_string(t) + " is " +
+                              std::to_string(frames[t].rows()) + " by " +
+                              std::to_string(frames[t].cols()) + ", expected " +
+                              std::to_string(n) + " by 3");
+    s.X.middleCols(3 * static_cast<Index>(t), 3) = frames[t];
+  }
+  return s;
+}
+
+double bounding_box_diagonal(MatrixCRef P) {
+  if (P.rows() == 0) return 0.0;
+  return (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
+}
+
+Eigen::MatrixXi edges(IndexMatrixCRef F) {
+  std::vector<std::pair<int, int>> e;
+  e.reserve(static_cast<std::size_t>(F.rows()) * 3);
+  for (Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = F(f, c), b = F(f, (c + 1) % 3);
+      e.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  std::sort(e.begin(), e.end());
+  e.erase(std::unique(e.begin(), e.end()), e.end());
+  Eigen::MatrixXi E(static_cast<Index>(e.size()), 2);
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    E(static_cast<Index>(i), 0) = e[i].first;
+    E(static_cast<Index>(i), 1) = e[i].second;
+  }
+  return E;
+}
+
+double signed_volume(MatrixCRef V, IndexMatrixCRef F) {
+  double vol = 0.0;
+  for (Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    vol += a.dot(b.cross(c));
+  }
+  return vol / 6.0;
+}
+
+CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF) {
+  CageCheckResult r;
+  if (C.cols() != 3 || CF.cols() != 3 || C.rows() < 4 || CF.rows() < 4) {
+    r.problem = "a cage needs at least 4 vertices and 4 triangles (got " +
+                std::to_string(C.rows()) + " vertices, " + std::to_string(CF.rows()) +
+                " faces)";
+    return r;
+  }
+  if (!C.allFinite()) {
+    r.problem = "cage vertices contain NaN or infinite values";
+    return r;
+  }
+  const double diag = bounding_box_diagonal(C);
+  // Directed half-edge counts: a closed, consistently oriented surface uses each
+  // undirected edge exactly once in each direction.
+  std::map<std::pair<int, int>, int> directed;
+  for (Index f = 0; f < CF.rows(); ++f) {
+    for (int c = 0; c < 3; ++c) {
+      const int v = CF(f, c);
+      if (v < 0 || v >= C.rows()) {
+        r.problem = "face " + std::to_string(f) + " references vertex " + std::to_string(v) +
+                    " (cage has " + std::to_string(C.rows()) + ")";
+        return r;
+      }
+    }
+    const int a = CF(f, 0), b = CF(f, 1), c = CF(f, 2);
+    const Eigen::Vector3d pa = C.row(a), pb = C.row(b), pc = C.row(c);
+    if (a == b || b == c || a == c || (pb - pa).cross(pc - pa).norm() <= 1e-14 * diag * diag) {
+      r.degenerate_faces = true;
+      if (r.problem.empty())
+        r.problem = "face " + std::to_string(f) + " is degenerate (zero area or repeated vertex)";
+    }
+    for (int k = 0; k < 3; ++k) ++directed[{CF(f, k), CF(f, (k + 1) % 3)}];
+  }
+  bool oriented = true;
+  for (const auto& [e, count] : directed) {
+    const auto rev = directed.find({e.second, e.first});
+    const int back = rev == directed.end() ? 0 : rev->second;
+    if (count > 1) oriented = false;
+    if (e.first < e.second || rev == directed.end()) {
+      const int total = count + back;
+      if (total == 1) ++r.boundary_edges;
+      else if (total > 2) ++r.nonmanifold_edges;
+      else if (count != 1 || back != 1) oriented = false;
+    }
+  }
+  r.closed = r.boundary_edges == 0 && r.nonmanifold_edges == 0;
+  r.consistently_oriented = oriented;
+  r.volume = signed_volume(C, CF);
+  r.outward = r.volume > 0;
+  if (r.problem.empty()) {
+    if (!r.closed)
+      r.problem = "cage is not closed (" + std::to_string(r.boundary_edges) + " boundary edges, " +
+                  std::to_string(r.nonmanifold_edges) + " non-manifold edges)";
+    else if (!r.consistently_oriented)
+      r.problem = "cage faces are not consistently oriented";
+    else if (!r.outward)
+      r.problem = "cage is oriented inward (negative volume); flip its faces";
+  }
+  return r;
+}
+
+void require_valid_cage(MatrixCRef C, IndexMatrixCRef CF, const std::string& what) {
+  const CageCheckResult r = check_cage(C, CF);
+  if (!r.ok()) throw InvalidInputError(what + ": " + r.problem);
+}
+
+void require_finite(MatrixCRef X, const std::string& what) {
+  if (X.allFinite()) return;
+  for (Index i = 0; i < X.rows(); ++i)
+    for (Index j = 0; j < X.cols(); ++j)
+      if (!std::isfinite(X(i, j)))
+        throw InvalidInputError(what + ": non-finite value at row " + std::to_string(i) +
+                                ", column " + std::to_string(j));
+}
+
+}  // namespace cager

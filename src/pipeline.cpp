@@ -1,1 +1,159 @@
-// placeholder: being written
+#include <cager/errors.hpp>
+#include <cager/pipeline.hpp>
+#include <cager/selection/rect_maxvol.hpp>
+
+#include <chrono>
+#include <string>
+
+namespace cager {
+
+std::string to_string(Solver solver) {
+  switch (solver) {
+    case Solver::maxvol: return "maxvol";
+    case Solver::rect_maxvol: return "rectmaxvol";
+    case Solver::lsq: return "lsq";
+  }
+  return "?";
+}
+
+Solver parse_solver(std::string_view name) {
+  if (name == "maxvol") return Solver::maxvol;
+  if (name == "rectmaxvol" || name == "rect_maxvol") return Solver::rect_maxvol;
+  if (name == "lsq") return Solver::lsq;
+  throw InvalidInputError("unknown solver '" + std::string(name) +
+                          "' (expected maxvol, rectmaxvol or lsq)");
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+void report(const ProgressCallback& progress, std::string_view stage, double f) {
+  if (progress && !progress(stage, f)) throw Cancelled(std::string(stage) + ": cancelled");
+}
+
+Eigen::MatrixXd gather_rows(MatrixCRef X, const Eigen::VectorXi& rows) {
+  Eigen::MatrixXd B(rows.size(), X.cols());
+  for (Index i = 0; i < rows.size(); ++i) B.row(i) = X.row(rows(i));
+  return B;
+}
+
+Eigen::MatrixXd fitting_matrix(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
+                               const CoordinatesOptions& coordinates,
+                               const std::optional<Eigen::MatrixXd>& weights) {
+  if (!weights) return compute_coordinates(C, CF, P_R, coordinates);
+  const Index m = unknown_count(coordinates.system, C.rows(), CF.rows());
+  if (weights->rows() != P_R.rows() || weights->cols() != m)
+    throw InvalidInputError("user weights are " + std::to_string(weights->rows()) + " by " +
+                            std::to_string(weights->cols()) + ", expected " +
+                            std::to_string(P_R.rows()) + " (points) by " + std::to_string(m) +
+                            " (cage unknowns)");
+  require_finite(*weights, "user weights");
+  return *weights;
+}
+
+}  // namespace
+
+EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
+                    const EncodeOptions& options) {
+  const auto start = Clock::now();
+  const Index n = sequence.points(), T = sequence.frames();
+  if (T == 0 || n == 0) throw InvalidInputError("encode: the sequence has no frames or no points");
+  if (sequence.X.cols() != 3 * T)
+    throw InvalidInputError("encode: sequence matrix must be n by 3T");
+  if (options.reference_frame < 0 || options.reference_frame >= T)
+    throw InvalidInputError("encode: reference frame " + std::to_string(options.reference_frame) +
+                            " out of range [0, " + std::to_string(T) + ")");
+  require_finite(sequence.X, "encode: sequence");
+  require_valid_cage(C, CF, "encode: reference cage");
+
+  EncodeResult r;
+  const Eigen::MatrixXd P_R = sequence.frame(options.reference_frame);
+  const double diag = bounding_box_diagonal(P_R);
+
+  // 1. Coordinates.
+  auto t0 = Clock::now();
+  CoordinatesOptions coords = options.coordinates;
+  if (!coords.progress) coords.progress = options.progress;
+  r.F = fitting_matrix(P_R, C, CF, coords, options.weights);
+  r.reference_unknowns = cage_unknowns(coords.system, C, CF);
+  const Index m = r.F.cols();
+  if (n < m)
+    throw InvalidInputError("encode: " + std::to_string(n) + " points cannot determine " +
+                            std::to_string(m) + " cage unknowns");
+  r.reference_residual =
+      (r.F * r.reference_unknowns - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+  r.timings.coordinates = ms_since(t0);
+
+  // 2. Selection.
+  t0 = Clock::now();
+  switch (options.solver) {
+    case Solver::maxvol: {
+      MaxVolOptions mo = options.maxvol;
+      if (!mo.progress) mo.progress = options.progress;
+      r.selection = maxvol(r.F, mo);
+      r.rows = r.selection.rows;
+      break;
+    }
+    case Solver::rect_maxvol: {
+      RectMaxVolOptions ro{.rows = options.rect_rows, .maxvol = options.maxvol, .progress = options.progress};
+      if (!ro.maxvol.progress) ro.maxvol.progress = options.progress;
+      RectMaxVolResult rect = rect_maxvol(r.F, ro);
+      r.selection = std::move(rect.square);  // statistics of the square start
+      r.rows = std::move(rect.rows);
+      break;
+    }
+    case Solver::lsq:
+      r.rows = Eigen::VectorXi::LinSpaced(static_cast<int>(n), 0, static_cast<int>(n) - 1);
+      break;
+  }
+  r.timings.selection = ms_since(t0);
+
+  // 3. Factorisation: the whole map b_t -> C_t, once.
+  t0 = Clock::now();
+  report(options.progress, "factorisation", 0.0);
+  const RegularizationTerm term =
+      options.user_term ? *options.user_term : make_term(options.term, C, CF, m);
+  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.F : gather_rows(r.F, r.rows);
+  r.inverse = precompute_inverse(A, term, options.inversion);
+  report(options.progress, "factorisation", 1.0);
+  r.timings.factorisation = ms_since(t0);
+
+  // 4. Inversion of every frame in one product.
+  t0 = Clock::now();
+  if (options.solver == Solver::lsq) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
+  else r.cages = apply_inverse(r.inverse, gather_rows(sequence.X, r.rows), r.reference_unknowns);
+  r.timings.inversion = ms_since(t0);
+
+  // 5. Measures.
+  if (options.compute_measures) {
+    t0 = Clock::now();
+    report(options.progress, "measures", 0.0);
+    r.measures = measure_sequence(r.F, r.cages, sequence.X, C, CF, P_R);
+    r.timings.measures = ms_since(t0);
+    t0 = Clock::now();
+    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows);
+    r.timings.conditioning = ms_since(t0);
+    report(options.progress, "measures", 1.0);
+  }
+  r.timings.total = ms_since(start);
+  return r;
+}
+
+Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef cages,
+                       const CoordinatesOptions& coordinates,
+                       const std::optional<Eigen::MatrixXd>& weights) {
+  require_valid_cage(C, CF, "decode: reference cage");
+  const Eigen::MatrixXd F = fitting_matrix(P_R, C, CF, coordinates, weights);
+  if (cages.rows() != F.cols() || cages.cols() % 3 != 0)
+    throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
+                            std::to_string(cages.cols()) + ", expected " +
+                            std::to_string(F.cols()) + " (unknowns) by 3T");
+  return F * cages;
+}
+
+}  // namespace cager

@@ -23,4 +23,12 @@ struct DemoScene {
 
 DemoScene make_demo_scene(const DemoOptions& options = {});
 
+/// Closed, outward-oriented triangulated box [-h.x, h.x] x [-h.y, h.y] x
+/// [-h.z, h.z] with `segments` subdivisions along each axis (each >= 1).
+Mesh box_mesh(const Eigen::Vector3d& half_extents, const Eigen::Vector3i& segments);
+
+/// The demo's space deformation at phase `a` in [0, 1]: a bend, a twist and a
+/// stretch along z, growing and relaxing with a (P #P by 3, `length` the bar's half length).
+Eigen::MatrixXd demo_deformation(MatrixCRef P, double a, double length);
+
 }  // namespace cager

@@ -32,9 +32,7 @@ class IoError : public Error {
 class FormatError : public Error {
  public:
   FormatError(const std::string& file, std::size_t line, const std::string& what)
-      : Error(file + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + what),
-        file_(file),
-        line_(line) {}
+      : Error(compose(file, line, what)), file_(file), line_(line) {}
   FormatError(const std::string& file, const std::string& what) : FormatError(file, 0, what) {}
 
   const std::string& file() const noexcept { return file_; }
@@ -42,6 +40,12 @@ class FormatError : public Error {
   std::size_t line() const noexcept { return line_; }
 
  private:
+  static std::string compose(const std::string& file, std::size_t line, const std::string& what) {
+    std::string m = file;
+    if (line > 0) m.append(":").append(std::to_string(line));
+    m.append(": ").append(what);
+    return m;
+  }
   std::string file_;
   std::size_t line_;
 };

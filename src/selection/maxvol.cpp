@@ -1,1 +1,214 @@
-// placeholder: being written
+// MaxVol (Goreinov et al. 2010), SPEC section 3.
+//
+// The textbook iteration updates B = F F_H^{-1} (n by m) by a rank-one
+// correction per swap: O(n m) memory traffic each, which dominates when n is
+// tens of thousands of points. Most rows can never win a swap, so the swaps
+// run on a candidate subset of rows (a few per column, the largest |B_ij|),
+// small enough to stay in cache; then one level-3 solve recomputes B over all
+// rows to certify the stopping rule |B_ij| <= 1 + delta for every row of F. Rows
+// that violate it join the candidates and the swaps resume. The result obeys
+// exactly the same rule as the plain iteration, and every swap still grows
+// the volume by |B_ij| > 1 + delta.
+
+#include <cager/errors.hpp>
+#include <cager/selection/maxvol.hpp>
+
+#include "internal/blocked_lu.hpp"
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace cager {
+
+namespace {
+
+void check_input(MatrixCRef F) {
+  if (F.cols() == 0 || F.rows() < F.cols())
+    throw InvalidInputError("maxvol: F must have at least as many rows as columns (got " +
+                            std::to_string(F.rows()) + " by " + std::to_string(F.cols()) + ")");
+  if (!F.allFinite()) throw InvalidInputError("maxvol: F contains NaN or infinite values");
+}
+
+internal::PivotedLU checked_lu(MatrixCRef F) {
+  internal::PivotedLU lu = internal::pivoted_lu(F);
+  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot))
+    throw SolverError("maxvol: F is rank deficient (smallest LU pivot " +
+                      std::to_string(lu.min_abs_pivot) + ", largest " +
+                      std::to_string(lu.max_abs_pivot) +
+                      "); the cage has unknowns that no point constrains");
+  return lu;
+}
+
+Eigen::MatrixXd gather(MatrixCRef F, const std::vector<int>& rows) {
+  Eigen::MatrixXd S(static_cast<Index>(rows.size()), F.cols());
+  for (std::size_t i = 0; i < rows.size(); ++i) S.row(static_cast<Index>(i)) = F.row(rows[i]);
+  return S;
+}
+
+/// B = F F_H^{-1} for the rows `selection` of F (one LU, one level-3 solve).
+Eigen::MatrixXd coefficients(MatrixCRef F, const std::vector<int>& selection) {
+  // B^T = F_H^{-T} F^T.
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(gather(F, selection).transpose());
+  return lu.solve(F.transpose()).transpose();
+}
+
+struct SwapState {
+  Index iterations = 0;
+  double log_volume = 0.0;
+  std::vector<double>* history = nullptr;
+};
+
+/// Plain MaxVol swaps on a (candidate) matrix whose coefficient matrix is B,
+/// with the selection at rows `selected` of B. Returns the final max |B_ij|.
+double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, double delta,
+                           Index max_iterations, SwapState& state, const ProgressCallback& progress) {
+  const Index n = B.rows(), m = B.cols();
+  Eigen::VectorXd col_max(m);
+  Eigen::VectorXi col_arg(m);
+#pragma omp parallel for schedule(static)
+  for (Index c = 0; c < m; ++c) {
+    Index arg = 0;
+    col_max(c) = B.col(c).cwiseAbs().maxCoeff(&arg);
+    col_arg(c) = static_cast<int>(arg);
+  }
+  Eigen::VectorXd u(n), v(m);
+  while (true) {
+    // Serial reduction of the per-column maxima: deterministic whatever the threads.
+    Index i = 0, j = 0;
+    double best = -1.0;
+    for (Index c = 0; c < m; ++c)
+      if (col_max(c) > best) best = col_max(c), i = col_arg(c), j = c;
+    if (best <= 1.0 + delta || state.iterations >= max_iterations) return best;
+    const double bij = B(i, j);
+    // B -= (B[:,j] - e_{I_j}) (B[i,:] - e_j^T) / B_ij, fused with the next search.
+    u = B.col(j);
+    u(selected[static_cast<std::size_t>(j)]) -= 1.0;
+    v = B.row(i).transpose() / bij;
+    v(j) -= 1.0 / bij;
+#pragma omp parallel for schedule(static)
+    for (Index c = 0; c < m; ++c) {
+      if (v(c) != 0.0) B.col(c).noalias() -= v(c) * u;
+      Index arg = 0;
+      col_max(c) = B.col(c).cwiseAbs().maxCoeff(&arg);
+      col_arg(c) = static_cast<int>(arg);
+    }
+    selected[static_cast<std::size_t>(j)] = static_cast<int>(i);
+    state.log_volume += std::log(std::abs(bij));
+    state.history->push_back(state.log_volume);
+    ++state.iterations;
+    if (progress && state.iterations % 16 == 0) {
+      const double f = std::min(0.99, static_cast<double>(state.iterations) / static_cast<double>(2 * m));
+      if (!progress("maxvol", f)) throw Cancelled("maxvol: cancelled");
+    }
+  }
+}
+
+/// Up to `per_column` rows with the largest |B_ij| in each column j, among
+/// those above `threshold`, plus rows already in `into` (kept, no duplicates).
+void add_candidates(const Eigen::MatrixXd& B, Index per_column, double threshold,
+                    std::vector<char>& in_set, std::vector<int>& into) {
+  const Index n = B.rows(), m = B.cols();
+  std::vector<std::vector<int>> picks(static_cast<std::size_t>(m));
+#pragma omp parallel for schedule(static)
+  for (Index c = 0; c < m; ++c) {
+    std::vector<std::pair<double, int>> top;  // min-heap of size per_column
+    for (Index r = 0; r < n; ++r) {
+      const double a = std::abs(B(r, c));
+      if (a <= threshold) continue;
+      if (static_cast<Index>(top.size()) < per_column) {
+        top.emplace_back(a, static_cast<int>(r));
+        std::push_heap(top.begin(), top.end(), std::greater<>());
+      } else if (a > top.front().first) {
+        std::pop_heap(top.begin(), top.end(), std::greater<>());
+        top.back() = {a, static_cast<int>(r)};
+        std::push_heap(top.begin(), top.end(), std::greater<>());
+      }
+    }
+    for (const auto& [a, r] : top) picks[static_cast<std::size_t>(c)].push_back(r);
+  }
+  for (const auto& p : picks)
+    for (int r : p)
+      if (!in_set[static_cast<std::size_t>(r)]) {
+        in_set[static_cast<std::size_t>(r)] = 1;
+        into.push_back(r);
+      }
+}
+
+}  // namespace
+
+Eigen::VectorXi lu_pivot_rows(MatrixCRef F) {
+  check_input(F);
+  return checked_lu(F).perm.head(F.cols());
+}
+
+MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
+  check_input(F);
+  if (!(options.delta >= 0.0)) throw InvalidInputError("maxvol: delta must be >= 0");
+  const Index n = F.rows(), m = F.cols();
+  const internal::PivotedLU lu = checked_lu(F);
+
+  // Start: the LU pivots. B over all rows comes for free from the factors:
+  // with F P = L U and F_H = L_1 U, B = L L_1^{-1}.
+  std::vector<int> selection(lu.perm.data(), lu.perm.data() + m);
+  Eigen::MatrixXd B_all(n, m);
+  {
+    Eigen::MatrixXd B_perm(n, m);
+    B_perm.topRows(m).setIdentity();
+    B_perm.bottomRows(n - m) = lu.LU.topRows(m)
+                                   .triangularView<Eigen::UnitLower>()
+                                   .solve<Eigen::OnTheRight>(lu.LU.bottomRows(n - m));
+    for (Index r = 0; r < n; ++r) B_all.row(lu.perm(r)) = B_perm.row(r);
+  }
+
+  MaxVolResult result;
+  result.log_volume_initial = lu.log_abs_det;
+  result.log_volume_history.push_back(lu.log_abs_det);
+  SwapState state{.iterations = 0, .log_volume = lu.log_abs_det, .history = &result.log_volume_history};
+  const Index max_iterations = options.max_iterations > 0 ? options.max_iterations : 100 * m;
+
+  // Candidates: the selection plus the strongest rows of each column.
+  std::vector<char> in_set(static_cast<std::size_t>(n), 0);
+  std::vector<int> candidates = selection;
+  for (int r : selection) in_set[static_cast<std::size_t>(r)] = 1;
+  if (n <= 8 * m) {  // small F: every row is a candidate, no certification needed
+    candidates.resize(static_cast<std::size_t>(n));
+    std::iota(candidates.begin(), candidates.end(), 0);
+    std::fill(in_set.begin(), in_set.end(), 1);
+  }
+  const Index per_column = 4;
+  double best = 0.0;
+  while (true) {
+    add_candidates(B_all, per_column, 1.0 + options.delta, in_set, candidates);
+    // Swaps restricted to the candidate rows (positions into `candidates`).
+    std::vector<int> position(static_cast<std::size_t>(n), -1);
+    for (std::size_t k = 0; k < candidates.size(); ++k) position[static_cast<std::size_t>(candidates[k])] = static_cast<int>(k);
+    std::vector<int> selected(static_cast<std::size_t>(m));
+    for (Index j = 0; j < m; ++j) selected[static_cast<std::size_t>(j)] = position[static_cast<std::size_t>(selection[static_cast<std::size_t>(j)])];
+    Eigen::MatrixXd B(static_cast<Index>(candidates.size()), m);
+    for (std::size_t k = 0; k < candidates.size(); ++k) B.row(static_cast<Index>(k)) = B_all.row(candidates[k]);
+    best = swap_until_dominant(B, selected, options.delta, max_iterations, state, options.progress);
+    for (Index j = 0; j < m; ++j) selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
+    if (state.iterations >= max_iterations && best > 1.0 + options.delta) break;
+    if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
+    // Certify over every row with a fresh level-3 solve.
+    B_all = coefficients(F, selection);
+    best = B_all.cwiseAbs().maxCoeff();
+    if (best <= 1.0 + options.delta) break;
+  }
+
+  result.iterations = state.iterations;
+  result.converged = best <= 1.0 + options.delta;
+  result.max_abs_coefficient = best;
+  result.log_volume_final = state.log_volume;
+  result.rows = Eigen::Map<const Eigen::VectorXi>(selection.data(), m);
+  if (options.progress && !options.progress("maxvol", 1.0)) throw Cancelled("maxvol: cancelled");
+  return result;
+}
+
+}  // namespace cager

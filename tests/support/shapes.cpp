@@ -1,5 +1,7 @@
 #include "support/shapes.hpp"
 
+#include <cager/demo.hpp>
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -25,51 +27,7 @@ Mesh tetrahedron() {
 Mesh cube() { return box(1, 1, 1, 1, 1, 1); }
 
 Mesh box(double sx, double sy, double sz, int nx, int ny, int nz) {
-  // Build the six faces as grids, welding shared vertices by integer lattice key.
-  std::map<std::tuple<int, int, int>, int> index;
-  std::vector<Eigen::Vector3d> verts;
-  std::vector<Eigen::Vector3i> tris;
-  auto vid = [&](int i, int j, int k) {
-    auto key = std::make_tuple(i, j, k);
-    auto it = index.find(key);
-    if (it != index.end()) return it->second;
-    const int id = static_cast<int>(verts.size());
-    verts.emplace_back(sx * (2.0 * i / nx - 1), sy * (2.0 * j / ny - 1), sz * (2.0 * k / nz - 1));
-    index.emplace(key, id);
-    return id;
-  };
-  const int n[3] = {nx, ny, nz};
-  for (int axis = 0; axis < 3; ++axis) {
-    const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-    for (int side = 0; side < 2; ++side) {
-      for (int u = 0; u < n[a]; ++u)
-        for (int v = 0; v < n[b]; ++v) {
-          int q[4];
-          const int du[4] = {0, 1, 1, 0}, dv[4] = {0, 0, 1, 1};
-          for (int c = 0; c < 4; ++c) {
-            int ijk[3];
-            ijk[axis] = side * n[axis];
-            ijk[a] = u + du[c];
-            ijk[b] = v + dv[c];
-            q[c] = vid(ijk[0], ijk[1], ijk[2]);
-          }
-          // (a, b, axis) is right-handed: counter-clockwise in (a, b) faces +axis.
-          if (side == 1) {
-            tris.emplace_back(q[0], q[1], q[2]);
-            tris.emplace_back(q[0], q[2], q[3]);
-          } else {
-            tris.emplace_back(q[0], q[2], q[1]);
-            tris.emplace_back(q[0], q[3], q[2]);
-          }
-        }
-    }
-  }
-  Mesh m;
-  m.V.resize(static_cast<Index>(verts.size()), 3);
-  for (std::size_t i = 0; i < verts.size(); ++i) m.V.row(static_cast<Index>(i)) = verts[i];
-  m.F.resize(static_cast<Index>(tris.size()), 3);
-  for (std::size_t i = 0; i < tris.size(); ++i) m.F.row(static_cast<Index>(i)) = tris[i];
-  return m;
+  return box_mesh({sx, sy, sz}, {nx, ny, nz});
 }
 
 Mesh icosphere(int subdivisions) {

@@ -17,6 +17,9 @@ namespace cager {
 struct RegularizationTerm {
   Eigen::SparseMatrix<double> D;
   Eigen::MatrixXd d;
+  /// Temporal term: the target of frame t is `d_t = D C_{t-1}` (d is ignored),
+  /// so each frame's cage is pulled toward the previous one and frames chain.
+  bool temporal = false;
   std::string name;  ///< for reports
 };
 
@@ -41,7 +44,7 @@ Eigen::SparseMatrix<double> cotangent_laplacian(MatrixCRef V, IndexMatrixCRef F)
 
 /// Builds the term of `kind` for a cage (C_R #V by 3, CF) and m unknowns
 /// (m >= #V; the extra unknowns, e.g. Green face vectors, get zero columns).
-/// For `previous`, d is left empty: the inversion fills it frame by frame.
+/// For `previous` the term is temporal (see RegularizationTerm::temporal).
 RegularizationTerm make_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, Index unknowns);
 
 }  // namespace cager

@@ -1,0 +1,102 @@
+#include <cager/errors.hpp>
+#include <cager/measures/measures.hpp>
+#include <cager/mesh.hpp>
+
+#include "support/shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace {
+
+using cager::Index;
+
+// Identity "coordinates": points are the cage vertices, so F = I and every
+// measure can be predicted by hand.
+struct Fixture {
+  cager::Mesh cage = cager::test::cube();
+  Eigen::MatrixXd F = Eigen::MatrixXd::Identity(8, 8);
+  Index T = 5;
+  Eigen::MatrixXd frames(const std::function<Eigen::MatrixXd(Index)>& f) const {
+    Eigen::MatrixXd X(8, 3 * T);
+    for (Index t = 0; t < T; ++t) X.middleCols(3 * t, 3) = f(t);
+    return X;
+  }
+};
+
+TEST(Measures, PerfectReconstructionHasZeroError) {
+  Fixture fx;
+  const Eigen::MatrixXd X = fx.frames([&](Index t) { return Eigen::MatrixXd(fx.cage.V * (1.0 + 0.1 * t)); });
+  const auto m = cager::measure_sequence(fx.F, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  EXPECT_DOUBLE_EQ(m.l2_max, 0.0);
+  EXPECT_DOUBLE_EQ(m.linf_max, 0.0);
+  EXPECT_DOUBLE_EQ(m.diagonal, std::sqrt(12.0));
+}
+
+TEST(Measures, ConstantOffsetGivesKnownErrors) {
+  Fixture fx;
+  const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
+  Eigen::MatrixXd C = X;
+  C.col(0).array() += 0.3;  // frame 0, x, every point
+  const auto m = cager::measure_sequence(fx.F, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  const double diag = std::sqrt(12.0);
+  EXPECT_NEAR(m.l2(0), 0.3 / diag, 1e-15);
+  EXPECT_NEAR(m.linf(0), 0.3 / diag, 1e-15);
+  EXPECT_DOUBLE_EQ(m.l2(1), 0.0);
+  EXPECT_NEAR(m.l2_mean, 0.3 / diag / 5.0, 1e-15);
+  EXPECT_NEAR(m.linf_max, 0.3 / diag, 1e-15);
+}
+
+TEST(Measures, JitterIsZeroForUniformMotionAndKnownForAcceleration) {
+  Fixture fx;
+  const Eigen::RowVector3d v(0.1, 0.2, -0.1);
+  const Eigen::MatrixXd X = fx.frames([&](Index t) {
+    return Eigen::MatrixXd(fx.cage.V.rowwise() + static_cast<double>(t) * v);
+  });
+  auto m = cager::measure_sequence(fx.F, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  EXPECT_NEAR(m.jitter, 0.0, 1e-15);
+  EXPECT_NEAR(m.edge_stretch_max, 0.0, 1e-12);
+  EXPECT_NEAR(m.laplacian_ratio_max, 1.0, 1e-12);
+  // Quadratic motion x(t) = a t^2 / 2: second difference a everywhere.
+  const Eigen::MatrixXd Y = fx.frames([&](Index t) {
+    return Eigen::MatrixXd(fx.cage.V.rowwise() + 0.5 * static_cast<double>(t * t) * v);
+  });
+  m = cager::measure_sequence(fx.F, Y, Y, fx.cage.V, fx.cage.F, fx.cage.V);
+  EXPECT_NEAR(m.jitter, v.norm() / std::sqrt(12.0), 1e-14);
+  EXPECT_NEAR(m.motion_jitter, m.jitter, 1e-14);
+  EXPECT_NEAR(m.jitter_ratio, 1.0, 1e-12);
+}
+
+TEST(Measures, StretchAndLaplacianOfAScaledCage) {
+  Fixture fx;
+  const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
+  const Eigen::MatrixXd C = fx.frames([&](Index t) { return Eigen::MatrixXd(fx.cage.V * (t == 3 ? 2.0 : 1.0)); });
+  const auto m = cager::measure_sequence(fx.F, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  EXPECT_NEAR(m.edge_stretch_max, std::log(2.0), 1e-12);
+  EXPECT_NEAR(m.edge_stretch_p95, 0.0, 1e-12);  // only 1 frame in 5 is stretched
+  EXPECT_NEAR(m.laplacian_ratio_max, 2.0, 1e-12);
+}
+
+TEST(Measures, ConditioningOfAKnownSpectrum) {
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(6, 3);
+  F(0, 0) = 10;
+  F(1, 1) = 2;
+  F(2, 2) = 0.5;
+  F(5, 2) = 1.0;  // the selection {0, 1, 5} is better conditioned than {0, 1, 2}
+  const Eigen::VectorXi rows = (Eigen::VectorXi(3) << 0, 1, 5).finished();
+  const auto c = cager::conditioning(F, rows);
+  EXPECT_NEAR(c.cond_F, 10.0 / std::sqrt(1.25), 1e-10);
+  EXPECT_NEAR(c.cond_FtF, c.cond_F * c.cond_F, 1e-8);
+  EXPECT_NEAR(c.cond_FH, 10.0, 1e-10);
+  EXPECT_EQ(c.sv_F.size(), 3);
+}
+
+TEST(Measures, RejectsInconsistentShapes) {
+  Fixture fx;
+  const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
+  EXPECT_THROW(cager::measure_sequence(fx.F, X.leftCols(6), X, fx.cage.V, fx.cage.F, fx.cage.V),
+               cager::InvalidInputError);
+}
+
+}  // namespace

@@ -1,0 +1,118 @@
+#include <cager/errors.hpp>
+#include <cager/selection/maxvol.hpp>
+
+#include <Eigen/LU>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+namespace {
+
+using cager::Index;
+
+Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd A(n, m);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = 0; j < m; ++j) A(i, j) = g(rng);
+  return A;
+}
+
+Eigen::MatrixXd rows_of(const Eigen::MatrixXd& F, const Eigen::VectorXi& rows) {
+  Eigen::MatrixXd S(rows.size(), F.cols());
+  for (Index i = 0; i < rows.size(); ++i) S.row(i) = F.row(rows(i));
+  return S;
+}
+
+double log_abs_det(const Eigen::MatrixXd& A) {
+  return std::log(std::abs(Eigen::PartialPivLU<Eigen::MatrixXd>(A).determinant()));
+}
+
+TEST(MaxVol, StoppingRuleHoldsOnExit) {
+  const Eigen::MatrixXd F = random_matrix(500, 20, 3);
+  const double delta = 1e-2;
+  const cager::MaxVolResult r = cager::maxvol(F, {.delta = delta});
+  ASSERT_TRUE(r.converged);
+  // Recompute B independently of the rank-one updates.
+  const Eigen::MatrixXd FH = rows_of(F, r.rows);
+  const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose()).transpose();
+  EXPECT_LE(B.cwiseAbs().maxCoeff(), 1.0 + delta + 1e-9);
+  EXPECT_NEAR(B.cwiseAbs().maxCoeff(), r.max_abs_coefficient, 1e-8);
+  // B restricted to the selection is the identity.
+  EXPECT_LT((rows_of(B, r.rows) - Eigen::MatrixXd::Identity(20, 20)).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(MaxVol, VolumeNeverDecreasesAndIsTrackedExactly) {
+  const Eigen::MatrixXd F = random_matrix(300, 15, 5);
+  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0});
+  ASSERT_EQ(r.log_volume_history.size(), static_cast<std::size_t>(r.iterations + 1));
+  for (std::size_t k = 1; k < r.log_volume_history.size(); ++k)
+    EXPECT_GT(r.log_volume_history[k], r.log_volume_history[k - 1]);
+  EXPECT_GE(r.log_volume_final, r.log_volume_initial);
+  EXPECT_NEAR(r.log_volume_final, log_abs_det(rows_of(F, r.rows)), 1e-8);
+  EXPECT_NEAR(r.log_volume_initial, log_abs_det(rows_of(F, cager::lu_pivot_rows(F))), 1e-8);
+}
+
+TEST(MaxVol, SelectsDistinctRows) {
+  const Eigen::MatrixXd F = random_matrix(200, 30, 11);
+  const cager::MaxVolResult r = cager::maxvol(F);
+  std::set<int> s(r.rows.data(), r.rows.data() + r.rows.size());
+  EXPECT_EQ(s.size(), 30u);
+  EXPECT_GE(*s.begin(), 0);
+  EXPECT_LT(*s.rbegin(), 200);
+}
+
+TEST(MaxVol, ResultIsDominantAgainstEverySingleSwap) {
+  // With delta = 0, no single-row exchange can increase |det| (brute force).
+  const Eigen::MatrixXd F = random_matrix(12, 4, 17);
+  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0});
+  const double best = log_abs_det(rows_of(F, r.rows));
+  for (Index j = 0; j < 4; ++j)
+    for (Index i = 0; i < 12; ++i) {
+      Eigen::VectorXi rows = r.rows;
+      if ((rows.array() == static_cast<int>(i)).any()) continue;
+      rows(j) = static_cast<int>(i);
+      EXPECT_LE(log_abs_det(rows_of(F, rows)), best + 1e-10);
+    }
+}
+
+TEST(MaxVol, FindsTheObviousSubmatrix) {
+  // Rows 0..m-1 of a scaled identity dominate every other row.
+  Eigen::MatrixXd F = 0.1 * random_matrix(50, 5, 2);
+  F.bottomRows(5) = 10.0 * Eigen::MatrixXd::Identity(5, 5);
+  const cager::MaxVolResult r = cager::maxvol(F);
+  std::set<int> s(r.rows.data(), r.rows.data() + r.rows.size());
+  EXPECT_EQ(s, (std::set<int>{45, 46, 47, 48, 49}));
+}
+
+TEST(MaxVol, IterationBoundIsReportedNotThrown) {
+  // Start from a deliberately poor matrix so that swaps are needed.
+  Eigen::MatrixXd F = random_matrix(400, 25, 23);
+  const cager::MaxVolResult full = cager::maxvol(F, {.delta = 0.0});
+  ASSERT_GT(full.iterations, 1);
+  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0, .max_iterations = 1});
+  EXPECT_EQ(r.iterations, 1);
+  EXPECT_FALSE(r.converged);
+}
+
+TEST(MaxVol, RejectsBadInput) {
+  EXPECT_THROW(cager::maxvol(random_matrix(3, 5, 1)), cager::InvalidInputError);
+  Eigen::MatrixXd F = random_matrix(20, 4, 1);
+  F(3, 2) = std::nan("");
+  EXPECT_THROW(cager::maxvol(F), cager::InvalidInputError);
+  Eigen::MatrixXd deficient = random_matrix(20, 4, 1);
+  deficient.col(3) = deficient.col(0) + deficient.col(1);
+  EXPECT_THROW(cager::maxvol(deficient), cager::SolverError);
+}
+
+TEST(MaxVol, DeterministicAcrossRuns) {
+  const Eigen::MatrixXd F = random_matrix(1000, 40, 29);
+  const auto a = cager::maxvol(F), b = cager::maxvol(F);
+  EXPECT_EQ(a.rows, b.rows);
+  EXPECT_EQ(a.iterations, b.iterations);
+}
+
+}  // namespace

@@ -1,0 +1,107 @@
+#include <cager/demo.hpp>
+#include <cager/errors.hpp>
+#include <cager/pipeline.hpp>
+
+#include "support/shapes.hpp"
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using cager::Index;
+
+// A sequence generated from a known cage animation through the cage's own
+// coordinates: inversion must give that cage animation back.
+struct Generated {
+  cager::Mesh cage = cager::test::box(1.0, 1.0, 1.5, 2, 2, 3);
+  Eigen::MatrixXd P_R = cager::test::random_points(600, -0.9, 0.9, 21);
+  Eigen::MatrixXd cages;
+  cager::Sequence seq;
+  explicit Generated(const std::string& kind, Index T = 6) {
+    P_R.col(2) *= 1.5;
+    const Eigen::MatrixXd F = cager::compute_coordinates(cage.V, cage.F, P_R);
+    cages = cager::test::animate_cage(cage.V, T, kind);
+    seq.X = F * cages;
+  }
+};
+
+cager::EncodeOptions plain(cager::Solver solver) {
+  cager::EncodeOptions o;
+  o.solver = solver;
+  o.inversion.regularization = cager::Regularization::none;
+  return o;
+}
+
+class ExactRecovery : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ExactRecovery, MaxVolAndLeastSquaresRecoverTheGeneratingCages) {
+  Generated g(GetParam());
+  for (cager::Solver solver : {cager::Solver::maxvol, cager::Solver::lsq}) {
+    const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, plain(solver));
+    const double scale = g.cages.cwiseAbs().maxCoeff();
+    EXPECT_LT((r.cages - g.cages).cwiseAbs().maxCoeff(), 1e-8 * scale) << cager::to_string(solver);
+    EXPECT_LT(r.measures.l2_max, 1e-10);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Motions, ExactRecovery,
+                         ::testing::Values("rigid", "affine", "twist", "bend", "stretch", "random"));
+
+TEST(Pipeline, ReferencePoseIsReproduced) {
+  Generated g("twist");
+  const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, plain(cager::Solver::maxvol));
+  EXPECT_LT(r.reference_residual, 1e-12);
+  EXPECT_TRUE(r.selection.converged);
+  EXPECT_EQ(r.rows.size(), g.cage.V.rows());
+  EXPECT_GT(r.conditioning.cond_F, r.conditioning.cond_FH);  // MaxVol improves conditioning
+}
+
+TEST(Pipeline, UserWeightsReplaceTheCoordinates) {
+  Generated g("bend");
+  cager::EncodeOptions o = plain(cager::Solver::maxvol);
+  const cager::EncodeResult a = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  o.weights = a.F;
+  const cager::EncodeResult b = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  EXPECT_EQ(a.cages, b.cages);
+  o.weights = a.F.leftCols(a.F.cols() - 1);
+  EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::InvalidInputError);
+}
+
+TEST(Pipeline, DecodeRebuildsTheEncodedReconstruction) {
+  Generated g("affine");
+  const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  const Eigen::MatrixXd Q = cager::decode(g.P_R, g.cage.V, g.cage.F, r.cages);
+  EXPECT_LT((Q - r.F * r.cages).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Pipeline, DefaultSpectralSettingFitsTheDemoAndKeepsCagesSmooth) {
+  const cager::DemoScene d = cager::make_demo_scene({.frames = 24, .resolution = 24});
+  const cager::EncodeResult spectral = cager::encode(d.sequence, d.cage.V, d.cage.F, {});
+  EXPECT_EQ(spectral.inverse.regularized_directions, 20);
+  EXPECT_LT(spectral.measures.l2_mean, 1e-2);
+  const cager::EncodeResult none = cager::encode(d.sequence, d.cage.V, d.cage.F, plain(cager::Solver::maxvol));
+  EXPECT_LE(none.measures.l2_mean, spectral.measures.l2_mean + 1e-12);
+}
+
+TEST(Pipeline, RejectsBadInput) {
+  Generated g("rigid");
+  cager::EncodeOptions o;
+  o.reference_frame = 99;
+  EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::InvalidInputError);
+  cager::Sequence nan = g.seq;
+  nan.X(3, 4) = std::nan("");
+  EXPECT_THROW(cager::encode(nan, g.cage.V, g.cage.F, {}), cager::InvalidInputError);
+  cager::Mesh open = g.cage;
+  open.F.conservativeResize(open.F.rows() - 1, 3);
+  EXPECT_THROW(cager::encode(g.seq, open.V, open.F, {}), cager::InvalidInputError);
+  EXPECT_THROW(cager::parse_solver("qr"), cager::InvalidInputError);
+}
+
+TEST(Pipeline, ProgressCanCancel) {
+  Generated g("rigid");
+  cager::EncodeOptions o;
+  o.progress = [](std::string_view, double) { return false; };
+  EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::Cancelled);
+}
+
+}  // namespace
