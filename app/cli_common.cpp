@@ -1,0 +1,92 @@
+#include "cli_common.hpp"
+
+#include <cager/errors.hpp>
+
+#include <Eigen/Core>
+#include <fmt/core.h>
+#include <omp.h>
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <mutex>
+
+#include "../src/internal/atomic_file.hpp"
+
+namespace cager::cli {
+
+void add_global_flags(CLI::App& app, GlobalOptions& global) {
+  app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", global.quiet, "No progress and no summary on the terminal");
+}
+
+void apply_threads(const GlobalOptions& global) {
+  if (global.threads > 0) {
+    omp_set_num_threads(global.threads);
+    Eigen::setNbThreads(global.threads);
+  }
+}
+
+ProgressCallback make_progress(const GlobalOptions& global) {
+  if (global.quiet) return {};
+  const bool tty = ::isatty(STDERR_FILENO) != 0;
+  struct State {
+    std::string stage;
+    int last_percent = -1;
+    std::mutex mutex;
+  };
+  auto state = std::make_shared<State>();
+  return [state, tty](std::string_view stage, double fraction) {
+    std::lock_guard lock(state->mutex);
+    const int percent = static_cast<int>(fraction * 100.0);
+    if (stage != state->stage) {
+      state->stage = std::string(stage);
+      state->last_percent = -1;
+    }
+    if (percent == state->last_percent) return true;
+    state->last_percent = percent;
+    if (tty) {
+      std::fprintf(stderr, "\r  %-28s %3d%%%s", state->stage.c_str(), percent,
+                   percent >= 100 ? "\n" : "");
+    } else if (percent >= 100) {
+      std::fprintf(stderr, "  %s done\n", state->stage.c_str());
+    }
+    std::fflush(stderr);
+    return true;
+  };
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is KiB on Linux
+}
+
+void say(const GlobalOptions& global, const std::string& text) {
+  if (!global.quiet) std::fputs(text.c_str(), stdout);
+}
+
+void write_json(const std::string& path, const nlohmann::json& j) {
+  internal::write_file_atomic(path, j.dump(2) + "\n");
+}
+
+void write_text(const std::string& path, const std::string& text) {
+  internal::write_file_atomic(path, text);
+}
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+void make_directory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError(dir + ": cannot create directory: " + ec.message());
+}
+
+}  // namespace cager::cli

@@ -1,0 +1,48 @@
+#pragma once
+// Shared pieces of the command line: global flags, progress display,
+// resource usage, atomic JSON output. Never included by the library.
+
+#include <cager/types.hpp>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <string>
+
+namespace cager::cli {
+
+/// Flags every subcommand accepts.
+struct GlobalOptions {
+  int threads = 0;     ///< 0: all cores
+  bool quiet = false;  ///< no progress, no summary
+};
+
+/// Adds --threads and --quiet to a (sub)command.
+void add_global_flags(CLI::App& app, GlobalOptions& global);
+/// Applies --threads (OpenMP and Eigen); the only place that sets threads.
+void apply_threads(const GlobalOptions& global);
+
+/// A progress callback drawing one line per stage on stderr (nothing when quiet
+/// or when stderr is not a terminal, except a line per finished stage).
+ProgressCallback make_progress(const GlobalOptions& global);
+
+/// Peak resident set size of this process, MiB.
+double peak_rss_mb();
+
+/// Prints to stdout unless quiet.
+void say(const GlobalOptions& global, const std::string& text);
+
+/// Writes JSON (indented) to a file atomically.
+void write_json(const std::string& path, const nlohmann::json& j);
+
+/// Writes text to a file atomically.
+void write_text(const std::string& path, const std::string& text);
+
+/// Milliseconds since `start`.
+double ms_since(std::chrono::steady_clock::time_point start);
+
+/// Creates a directory (and parents); IoError on failure.
+void make_directory(const std::string& dir);
+
+}  // namespace cager::cli

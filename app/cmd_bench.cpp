@@ -1,0 +1,190 @@
+// `cager bench`: the end-to-end benchmark over a data folder (each dataset a
+// reference.obj, animation.pc2 and cage.obj). Every run is a real
+// `cager encode` in a child process, so peak memory is per run.
+
+#include "cmd_encode.hpp"
+#include "commands.hpp"
+
+#include <cager/demo.hpp>
+#include <cager/errors.hpp>
+#include <cager/io/obj.hpp>
+#include <cager/io/pc2.hpp>
+
+#include <fmt/core.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+namespace cager::cli {
+
+namespace fs = std::filesystem;
+
+struct BenchCommandOptions {
+  std::string data = "../shared/data";
+  std::vector<std::string> datasets;  ///< empty: every folder with the three files
+  /// solver:regularization pairs
+  std::vector<std::string> configs = {"maxvol:spectral", "maxvol:none", "lsq:none"};
+  std::string coords = "mvc";
+  std::string out = "bench-results";
+  bool scaling = false;
+};
+
+namespace {
+
+/// Runs `work` in a child process; returns false if it failed.
+template <typename Work>
+bool in_child(Work&& work) {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  const pid_t pid = ::fork();
+  if (pid < 0) throw IoError("bench: fork failed");
+  if (pid == 0) {
+    int code = 0;
+    try {
+      work();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "cager bench: %s\n", e.what());
+      code = 1;
+    }
+    std::fflush(stdout);
+    std::_Exit(code);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open");
+  return nlohmann::json::parse(in);
+}
+
+std::string g(const nlohmann::json& v, const char* f = "{:.3g}") {
+  return v.is_number() ? fmt::format(fmt::runtime(f), v.get<double>()) : "-";
+}
+
+std::string table_row(const std::string& name, const std::string& config, const nlohmann::json& r) {
+  const auto& t = r["timings_ms"];
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                     name, config, r["points"].get<long>(), r["frames"].get<long>(),
+                     r["cage_vertices"].get<long>(), g(r["l2_mean"]), g(r["l2_max"]),
+                     g(r["linf_mean"]), g(r["linf_max"]), g(r["jitter_ratio"]),
+                     g(r["edge_stretch_max"]), g(r["edge_stretch_p95"]),
+                     g(r["laplacian_ratio_max"]), g(r["cond_F"]), g(r["cond_FH"]),
+                     r["maxvol_iterations"].get<long>(), g(t["read"], "{:.0f}"),
+                     g(t["encode"], "{:.0f}"), g(r["peak_rss_mb"], "{:.0f}"));
+}
+
+const char* kHeader =
+    "| dataset | solver:reg | points | frames | cage V | L2 mean | L2 max | Linf mean | Linf max | "
+    "jitter ratio | stretch max | stretch p95 | Lap. ratio | cond F | cond F_H | swaps | read ms | "
+    "encode ms | peak MiB |\n"
+    "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+
+}  // namespace
+
+void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
+  make_directory(o.out);
+  nlohmann::json all = nlohmann::json::array();
+  std::string md = kHeader;
+  std::vector<std::string> names = o.datasets;
+  if (names.empty()) {
+    if (!fs::is_directory(o.data)) throw IoError(o.data + ": not a directory");
+    for (const auto& e : fs::directory_iterator(o.data))
+      if (fs::exists(e.path() / "reference.obj") && fs::exists(e.path() / "animation.pc2") &&
+          fs::exists(e.path() / "cage.obj"))
+        names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+  }
+  for (const std::string& name : names) {
+    for (const std::string& config : o.configs) {
+      const auto colon = config.find(':');
+      EncodeCommandOptions e;
+      e.mesh = o.data + "/" + name + "/reference.obj";
+      e.frames = o.data + "/" + name + "/animation.pc2";
+      e.cage = o.data + "/" + name + "/cage.obj";
+      e.coords = o.coords;
+      e.solver = config.substr(0, colon);
+      if (colon != std::string::npos) e.reg = config.substr(colon + 1);
+      e.out = o.out + "/" + name + "/" + e.solver + "-" + e.reg;
+      say(global, fmt::format("bench: {} {} ...\n", name, config));
+      GlobalOptions quiet = global;
+      quiet.quiet = true;
+      if (!in_child([&] { run_encode(e, quiet); })) {
+        say(global, fmt::format("bench: {} {} FAILED\n", name, config));
+        all.push_back({{"dataset", name}, {"config", config}, {"failed", true}});
+        continue;
+      }
+      nlohmann::json r = read_json(e.out + "/report.json");
+      r["dataset"] = name;
+      r["config"] = config;
+      md += table_row(name, config, r);
+      r.erase("per_frame");
+      r.erase("singular_values");
+      all.push_back(r);
+    }
+  }
+
+  if (o.scaling) {
+    // How each stage scales when points, cage size and frames double, on the
+    // built-in scene (so every size exists).
+    md += "\n| case | points | cage V | frames | coordinates ms | selection ms | factorisation ms | inversion ms | measures ms | encode ms |\n"
+          "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    struct Case { const char* name; const char* slug; Index resolution, segments, frames; };
+    // Points grow as resolution^2 / 8 (x1.41 resolution doubles them); the
+    // cage has 4 (segments + 1) vertices.
+    for (const Case c : {Case{"base", "base", 96, 16, 48}, Case{"2x points", "points", 136, 16, 48},
+                         Case{"2x cage", "cage", 96, 33, 48}, Case{"2x frames", "frames", 96, 16, 96}}) {
+      const std::string dir = o.out + "/scaling/" + c.slug;
+      const bool ok = in_child([&] {
+        const DemoScene s = make_demo_scene({.frames = c.frames, .resolution = c.resolution, .cage_segments = c.segments});
+        make_directory(dir);
+        write_obj(dir + "/shape.obj", s.shape.V, s.shape.F);
+        write_obj(dir + "/cage.obj", s.cage.V, s.cage.F);
+        write_pc2(dir + "/anim.pc2", s.sequence.X);
+        EncodeCommandOptions e;
+        e.mesh = dir + "/shape.obj";
+        e.frames = dir + "/anim.pc2";
+        e.cage = dir + "/cage.obj";
+        e.out = dir;
+        GlobalOptions quiet = global;
+        quiet.quiet = true;
+        run_encode(e, quiet);
+      });
+      if (!ok) continue;
+      const nlohmann::json r = read_json(dir + "/report.json");
+      const auto& t = r["timings_ms"];
+      md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", c.name,
+                        r["points"].get<long>(), r["cage_vertices"].get<long>(), r["frames"].get<long>(),
+                        g(t["coordinates"], "{:.1f}"), g(t["selection"], "{:.1f}"),
+                        g(t["factorisation"], "{:.1f}"), g(t["inversion"], "{:.2f}"),
+                        g(t["measures"], "{:.1f}"), g(t["encode"], "{:.1f}"));
+    }
+  }
+  write_json(o.out + "/bench.json", all);
+  write_text(o.out + "/bench.md", md);
+  say(global, md);
+}
+
+void add_bench_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<BenchCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("bench", "End-to-end benchmark: encode every dataset of a data folder, tabulate every measure");
+  cmd->add_option("--data", o->data, "Folder of datasets (each with reference.obj, animation.pc2, cage.obj)")
+      ->capture_default_str();
+  cmd->add_option("--datasets", o->datasets, "Only these datasets");
+  cmd->add_option("--configs", o->configs, "solver:regularization pairs to run")->capture_default_str();
+  cmd->add_option("--coords", o->coords, "Coordinates for every run")->capture_default_str();
+  cmd->add_option("-o,--out", o->out, "Output directory (bench.json, bench.md, one encode per run)")
+      ->capture_default_str();
+  cmd->add_flag("--scaling", o->scaling, "Also time each stage as points, cage size and frames double");
+  add_global_flags(*cmd, global);
+  cmd->callback([o, &global] { run_bench(*o, global); });
+}
+
+}  // namespace cager::cli

@@ -1,0 +1,154 @@
+#include "cmd_encode.hpp"
+
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "report.hpp"
+
+#include <cager/errors.hpp>
+#include <cager/noise.hpp>
+#include <cager/io/npy.hpp>
+#include <cager/io/obj.hpp>
+#include <cager/io/pc2.hpp>
+
+#include <Eigen/Sparse>
+#include <fmt/core.h>
+
+#include <chrono>
+#include <memory>
+
+namespace cager::cli {
+
+EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vertices,
+                                  Index cage_faces, ProgressCallback progress) {
+  EncodeOptions e;
+  CoordsChoice coords = parse_coords(o.coords, o.hc_resolution);
+  e.coordinates = coords.options;
+  e.weights = std::move(coords.weights);
+  e.solver = parse_solver(o.solver);
+  e.reference_frame = o.reference;
+  e.rect_rows = o.rows;
+  e.maxvol.delta = o.delta;
+  e.inversion.regularization = parse_regularization(o.reg);
+  e.inversion.spectrum = o.spectrum;
+  e.inversion.spectrum_tau = o.spectrum_tau;
+  e.inversion.lambda = o.lambda;
+  e.inversion.mu = o.mu;
+  if (o.term.size() > 4 && o.term.substr(o.term.size() - 4) == ".npy") {
+    const Eigen::MatrixXd D = read_npy(o.term);
+    const Index m = unknown_count(e.coordinates.system, cage_vertices, cage_faces);
+    if (D.cols() != m)
+      throw InvalidInputError(o.term + ": the term matrix D has " + std::to_string(D.cols()) +
+                              " columns, expected one per cage unknown (" + std::to_string(m) + ")");
+    RegularizationTerm t;
+    t.D = D.sparseView();
+    t.name = o.term;
+    if (!o.target.empty()) {
+      t.d = read_npy(o.target);
+      if (t.d.rows() != D.rows() || t.d.cols() != 3)
+        throw InvalidInputError(o.target + ": the target d must be " + std::to_string(D.rows()) +
+                                " by 3 (one row per row of D)");
+    }
+    e.user_term = std::move(t);
+  } else {
+    if (!o.target.empty())
+      throw InvalidInputError("--target is only used with a user term (--term D.npy)");
+    e.term = parse_term_kind(o.term);
+  }
+  e.progress = std::move(progress);
+  return e;
+}
+
+nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, const Mesh& cage,
+                            double sigma, unsigned seed, Index reference) {
+  const SequenceMeasures c =
+      measure_sequence(result.F, result.cages, clean.X, cage.V, cage.F, clean.frame(reference));
+  const SequenceMeasures& n = result.measures;
+  return {{"sigma", sigma}, {"seed", seed},
+          {"linf_max_clean_input", c.linf_max}, {"linf_max_noisy_input", n.linf_max},
+          {"linf_mean_clean_input", c.linf_mean}, {"linf_mean_noisy_input", n.linf_mean},
+          {"l2_mean_clean_input", c.l2_mean}, {"l2_mean_noisy_input", n.l2_mean},
+          {"l2_max_clean_input", c.l2_max}, {"l2_max_noisy_input", n.l2_max}};
+}
+
+nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  const auto t_read = std::chrono::steady_clock::now();
+  const Mesh mesh = read_obj(o.mesh);
+  const Mesh cage = read_cage(o.cage);
+  const Sequence seq = read_frames_for(o.frames, mesh, o.mesh);
+  check_reference(o.reference, seq);
+  EncodeSettings settings{.mesh = o.mesh, .frames = o.frames, .cage = o.cage, .coords = o.coords,
+                          .term = o.term, .cage_vertices = cage.V.rows(),
+                          .cage_faces = cage.F.rows()};
+  settings.read_ms = ms_since(t_read);
+
+  const EncodeOptions options =
+      make_encode_options(o, cage.V.rows(), cage.F.rows(), make_progress(global));
+  // Noise study: encode a perturbed copy, measure against both.
+  const bool noisy = o.noise > 0.0;
+  const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
+  const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
+
+  const auto t_write = std::chrono::steady_clock::now();
+  make_directory(o.out);
+  write_obj(o.out + "/cage.obj", cage.V, cage.F, "cager reference cage");
+  const Index nv = cage.V.rows();
+  Eigen::MatrixXd vertices(nv, result.cages.cols());
+  vertices = result.cages.topRows(nv);
+  write_pc2(o.out + "/cages.pc2", vertices, seq.start_frame, 1.0);
+  if (result.cages.rows() > nv) write_npy(o.out + "/unknowns.npy", result.cages);
+  settings.write_ms = ms_since(t_write);
+
+  nlohmann::json report = encode_report(result, options, settings);
+  if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
+  write_json(o.out + "/report.json", report);
+  say(global, "cager encode\n" + encode_summary(report) +
+                  (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
+                                       o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
+                                       report["noise"]["linf_max_clean_input"].get<double>())
+                         : std::string()) +
+                  "  wrote " + o.out + "/{cage.obj, cages.pc2, report.json}\n");
+  return report;
+}
+
+void add_encode_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<EncodeCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "encode", "Reverse engineer a cage animation from an animated mesh and a reference cage");
+  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ); its vertices are the sequence's points")
+      ->required();
+  cmd->add_option("--frames", o->frames, "Animation: a .pc2 or .mdd point cache, a directory or a glob of OBJ frames")
+      ->required();
+  cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ)")->required();
+  cmd->add_option("-o,--out", o->out, "Output directory")->required();
+  cmd->add_option("--coords", o->coords, "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)")
+      ->capture_default_str();
+  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
+      ->capture_default_str();
+  cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares)")
+      ->capture_default_str();
+  cmd->add_option("--rows", o->rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();
+  cmd->add_option("--reference", o->reference, "Reference frame (the one the cage encloses)")
+      ->capture_default_str();
+  cmd->add_option("--delta", o->delta, "MaxVol stopping tolerance: stop when all |B_ij| <= 1 + delta")
+      ->capture_default_str();
+  cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")
+      ->capture_default_str();
+  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized")
+      ->capture_default_str();
+  cmd->add_option("--spectrum-tau", o->spectrum_tau, "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
+      ->capture_default_str();
+  cmd->add_option("--lambda", o->lambda, "Spectral: weight of the term against the data, in [0, 1]")
+      ->capture_default_str();
+  cmd->add_option("--mu", o->mu, "Global: weight of the term")->capture_default_str();
+  cmd->add_option("--term", o->term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
+      ->capture_default_str();
+  cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
+  cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of --noise")->capture_default_str();
+  add_global_flags(*cmd, global);
+  cmd->callback([o, &global] { run_encode(*o, global); });
+}
+
+}  // namespace cager::cli

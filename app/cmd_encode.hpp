@@ -1,0 +1,46 @@
+#pragma once
+
+#include "cli_common.hpp"
+
+#include <cager/pipeline.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace cager::cli {
+
+struct EncodeCommandOptions {
+  std::string mesh, frames, cage, out;
+  std::string coords = "mvc";
+  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  std::string solver = "maxvol";
+  Index reference = 0;
+  Index rows = 0;  ///< rectangular maxvol rows (0: 2m)
+  std::string reg = "spectral";
+  Index spectrum = InversionOptions{}.spectrum;
+  double spectrum_tau = InversionOptions{}.spectrum_tau;
+  double lambda = InversionOptions{}.lambda;
+  double mu = InversionOptions{}.mu;
+  std::string term = "laplacian";  ///< a TermKind name or a D.npy path
+  std::string target;              ///< d.npy for a user term
+  double delta = MaxVolOptions{}.delta;
+  /// Noise study: displace every input point by up to noise x diagonal (0: off).
+  double noise = 0.0;
+  unsigned seed = 1;  ///< seed of the noise
+};
+
+/// Builds the library options from the command's (parses names, reads .npy terms).
+EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vertices,
+                                  Index cage_faces, ProgressCallback progress);
+
+/// The "noise" object of a report: measures of an encode of noisy input
+/// against the noisy input (as encoded) and against the clean input.
+nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, const Mesh& cage,
+                            double sigma, unsigned seed, Index reference);
+
+/// Runs `cager encode`: reads, encodes, writes OUT/cage.obj, OUT/cages.pc2,
+/// OUT/report.json (and OUT/unknowns.npy when m > #V). Returns the report.
+nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global);
+
+}  // namespace cager::cli

@@ -1,0 +1,18 @@
+#pragma once
+// One function per subcommand registers its options on the parent app; the
+// work itself is a plain `run_*` function in the same file so tests and other
+// commands can call it without parsing.
+
+#include "cli_common.hpp"
+
+#include <CLI/CLI.hpp>
+
+namespace cager::cli {
+
+void add_encode_command(CLI::App& app, GlobalOptions& global);
+void add_decode_command(CLI::App& app, GlobalOptions& global);
+void add_demo_command(CLI::App& app, GlobalOptions& global);
+void add_bench_command(CLI::App& app, GlobalOptions& global);
+void add_compare_command(CLI::App& app, GlobalOptions& global);
+
+}  // namespace cager::cli

@@ -1,0 +1,35 @@
+// cager command line. Parsing only: every subcommand's work is in its own file.
+
+#include "commands.hpp"
+
+#include <cager/errors.hpp>
+
+#include <cstdio>
+#include <exception>
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "cager: cage-based reverse engineering of animated 3D shapes.\n"
+      "Turns an animated mesh (same points, every frame) into one cage per frame\n"
+      "that drives the shape through cage coordinates (Thiery, Tierny, Boubekeur 2012)."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "cager 0.1.0");
+  cager::cli::GlobalOptions global;
+  cager::cli::add_encode_command(app, global);
+  cager::cli::add_decode_command(app, global);
+  cager::cli::add_demo_command(app, global);
+  cager::cli::add_bench_command(app, global);
+  cager::cli::add_compare_command(app, global);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const cager::Error& e) {
+    std::fprintf(stderr, "cager: error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cager: internal error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}

@@ -1,0 +1,110 @@
+#include "report.hpp"
+
+#include "cli_common.hpp"
+
+#include <fmt/core.h>
+
+#include <cmath>
+
+namespace cager::cli {
+
+nlohmann::json to_json(const Eigen::VectorXd& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Index i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v(i)) ? nlohmann::json(v(i)) : nlohmann::json());
+  return a;
+}
+
+namespace {
+nlohmann::json finite(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+}  // namespace
+
+nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
+                             const EncodeSettings& s) {
+  const SequenceMeasures& m = r.measures;
+  nlohmann::json j;
+  j["inputs"] = {{"mesh", s.mesh}, {"frames", s.frames}, {"cage", s.cage}};
+  j["frames"] = r.cages.cols() / 3;
+  j["points"] = r.F.rows();
+  j["cage_vertices"] = s.cage_vertices;
+  j["cage_faces"] = s.cage_faces;
+  j["unknowns"] = r.F.cols();
+  j["coords"] = s.coords;
+  j["solver"] = to_string(o.solver);
+  j["reference_frame"] = o.reference_frame;
+  j["regularization"] = {
+      {"kind", to_string(o.inversion.regularization)},
+      {"term", o.user_term ? o.user_term->name : s.term},
+      {"spectrum", o.inversion.spectrum},
+      {"spectrum_tau", o.inversion.spectrum_tau},
+      {"lambda", o.inversion.lambda},
+      {"mu", o.inversion.mu},
+      {"regularized_directions", r.inverse.regularized_directions},
+      {"ridge_added", r.inverse.ridge_added}};
+  j["diagonal"] = m.diagonal;
+  j["l2_mean"] = m.l2_mean;
+  j["l2_max"] = m.l2_max;
+  j["linf_mean"] = m.linf_mean;
+  j["linf_max"] = m.linf_max;
+  j["jitter"] = m.jitter;
+  j["motion_jitter"] = m.motion_jitter;
+  j["jitter_ratio"] = m.jitter_ratio;
+  j["edge_stretch_max"] = finite(m.edge_stretch_max);
+  j["edge_stretch_p95"] = finite(m.edge_stretch_p95);
+  j["laplacian_ratio_max"] = m.laplacian_ratio_max;
+  j["reference_residual"] = r.reference_residual;
+  j["cond_F"] = finite(r.conditioning.cond_F);
+  j["cond_FtF"] = finite(r.conditioning.cond_FtF);
+  j["cond_FH"] = finite(r.conditioning.cond_FH);
+  j["maxvol_iterations"] = r.selection.iterations;
+  j["maxvol"] = {{"iterations", r.selection.iterations},
+                 {"converged", r.selection.converged},
+                 {"delta", o.maxvol.delta},
+                 {"max_abs_coefficient", r.selection.max_abs_coefficient},
+                 {"log_volume_initial", r.selection.log_volume_initial},
+                 {"log_volume_final", r.selection.log_volume_final},
+                 {"rows", r.selection.rows.size()}};
+  j["singular_values"] = {{"fitting_matrix", to_json(r.inverse.singular_values)},
+                          {"F", to_json(r.conditioning.sv_F)},
+                          {"F_H", to_json(r.conditioning.sv_FH)}};
+  j["timings_ms"] = {{"read", s.read_ms},
+                     {"coordinates", r.timings.coordinates},
+                     {"selection", r.timings.selection},
+                     {"factorisation", r.timings.factorisation},
+                     {"inversion", r.timings.inversion},
+                     {"measures", r.timings.measures},
+                     {"conditioning", r.timings.conditioning},
+                     {"encode", r.timings.total},
+                     {"write", s.write_ms},
+                     {"total", s.read_ms + r.timings.total + s.write_ms}};
+  j["peak_rss_mb"] = peak_rss_mb();
+  j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}};
+  return j;
+}
+
+std::string encode_summary(const nlohmann::json& j) {
+  auto num = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : NAN; };
+  std::string s;
+  s += fmt::format("  {} frames of {} points, cage of {} vertices ({} unknowns, {} coordinates)\n",
+                   j["frames"].get<long>(), j["points"].get<long>(),
+                   j["cage_vertices"].get<long>(), j["unknowns"].get<long>(),
+                   j["coords"].get<std::string>());
+  s += fmt::format("  solver {} + {} regularization; maxvol swaps {}\n",
+                   j["solver"].get<std::string>(),
+                   j["regularization"]["kind"].get<std::string>(),
+                   j["maxvol_iterations"].get<long>());
+  s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
+                   num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));
+  s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
+                   num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
+                   num(j["laplacian_ratio_max"]));
+  s += fmt::format("  cond(F) {:.3g}, cond(F_H) {:.3g}\n", num(j["cond_F"]), num(j["cond_FH"]));
+  const auto& t = j["timings_ms"];
+  s += fmt::format("  time: read {:.0f} ms, coordinates {:.0f}, selection {:.0f}, factorisation {:.0f}, "
+                   "inversion {:.1f}, measures {:.0f}, total {:.0f} ms; peak memory {:.0f} MiB\n",
+                   num(t["read"]), num(t["coordinates"]), num(t["selection"]), num(t["factorisation"]),
+                   num(t["inversion"]), num(t["measures"]) + num(t["conditioning"]), num(t["total"]),
+                   num(j["peak_rss_mb"]));
+  return s;
+}
+
+}  // namespace cager::cli

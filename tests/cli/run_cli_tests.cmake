@@ -1,0 +1,90 @@
+# Drives the real `cager` binary: the demo, encode/decode on its files, and
+# the error path of every kind of bad input (clear message, non-zero exit).
+# Invoked by CTest with -DCAGER=<binary> -DWORK=<scratch dir> -DDATA=<shared data>.
+
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+set(failures 0)
+
+function(run_ok name)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
+  else()
+    message(STATUS "[${name}] ok")
+  endif()
+  set(LAST_OUT "${out}" PARENT_SCOPE)
+endfunction()
+
+# run_fail(name expected-substring args...)
+function(run_fail name expect)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected failure, got success\n${out}")
+  elseif(NOT err MATCHES "${expect}")
+    message(SEND_ERROR "[${name}] error does not mention '${expect}':\n${err}")
+  elseif(err MATCHES "internal error|terminate|Segmentation")
+    message(SEND_ERROR "[${name}] crashed instead of a clean error:\n${err}")
+  else()
+    message(STATUS "[${name}] rejected: ${err}")
+  endif()
+endfunction()
+
+run_ok(help --help)
+run_ok(encode-help encode --help)
+run_ok(demo demo -o ${WORK}/demo --frames 12 --resolution 16)
+if(NOT LAST_OUT MATCHES "decoded 12 frames")
+  message(SEND_ERROR "[demo] summary missing:\n${LAST_OUT}")
+endif()
+foreach(f input/bar.obj input/cage.obj input/bar.pc2 encoded/cage.obj encoded/cages.pc2 encoded/report.json decoded.pc2)
+  if(NOT EXISTS ${WORK}/demo/${f})
+    message(SEND_ERROR "[demo] missing output ${f}")
+  endif()
+endforeach()
+file(READ ${WORK}/demo/encoded/report.json report)
+foreach(key frames points cage_vertices unknowns coords solver l2_mean l2_max linf_mean linf_max
+        jitter edge_stretch_max edge_stretch_p95 laplacian_ratio_max cond_F cond_FH
+        maxvol_iterations timings_ms peak_rss_mb per_frame)
+  string(JSON value ERROR_VARIABLE jerr GET "${report}" ${key})
+  if(jerr)
+    message(SEND_ERROR "[report] missing key ${key}")
+  endif()
+endforeach()
+string(JSON total GET "${report}" timings_ms total)
+
+set(IN ${WORK}/demo/input)
+run_ok(encode-lsq encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+       --solver lsq --reg none -o ${WORK}/lsq --quiet --threads 1)
+run_ok(decode decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/lsq/cages.pc2
+       -o ${WORK}/decoded.pc2 --quiet)
+run_ok(decode-objdir decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/lsq/cages.pc2
+       -o ${WORK}/decoded_objs --quiet)
+run_ok(encode-objdir encode --mesh ${IN}/bar.obj --frames ${WORK}/decoded_objs --cage ${IN}/cage.obj
+       -o ${WORK}/from_objs --quiet)
+run_ok(encode-glob encode --mesh ${IN}/bar.obj --frames "${WORK}/decoded_objs/frame_000*.obj" --cage ${IN}/cage.obj
+       -o ${WORK}/from_glob --quiet)
+
+# Bad inputs: each names the file and fails cleanly.
+run_fail(missing-mesh "nope.obj" encode --mesh ${WORK}/nope.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+file(WRITE ${WORK}/bad_number.obj "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n")
+run_fail(bad-number "bad_number.obj:2" encode --mesh ${WORK}/bad_number.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+file(WRITE ${WORK}/bad_face.obj "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n")
+run_fail(face-out-of-range "bad_face.obj:4" encode --mesh ${WORK}/bad_face.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+file(READ ${IN}/cage.obj cage_text)
+string(REGEX REPLACE "\nf [^\n]*\n" "\n" open_cage "${cage_text}")
+file(WRITE ${WORK}/open_cage.obj "${open_cage}")
+run_fail(open-cage "open_cage.obj.*not closed" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/open_cage.obj -o ${WORK}/x)
+execute_process(COMMAND ${CMAKE_COMMAND} -E copy ${IN}/bar.pc2 ${WORK}/truncated.pc2)
+execute_process(COMMAND truncate -s 1000 ${WORK}/truncated.pc2)
+run_fail(truncated-pc2 "truncated.pc2" encode --mesh ${IN}/bar.obj --frames ${WORK}/truncated.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(count-mismatch "points per frame" encode --mesh ${IN}/cage.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(bad-reference "reference" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --reference 500 -o ${WORK}/x)
+run_fail(bad-solver "solver" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --solver qr -o ${WORK}/x)
+run_fail(no-frames "nothing.*match|no .*obj|not found|cannot" encode --mesh ${IN}/bar.obj --frames "${WORK}/none_*.obj" --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(decode-wrong-cages "rows per frame|unknowns" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${IN}/bar.pc2 -o ${WORK}/x.pc2)
+
+# Nothing half-written is left behind by the failures above.
+file(GLOB leftovers ${WORK}/x* ${WORK}/*.tmp.*)
+if(leftovers)
+  message(SEND_ERROR "[atomic] failed runs left files: ${leftovers}")
+endif()
