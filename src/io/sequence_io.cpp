@@ -1,1 +1,56 @@
-// placeholder: being written
+// The container is chosen from the path alone (its extension, else it is a
+// directory or glob of OBJ frames), so the same path means the same format
+// for reading and for writing.
+
+#include <cager/errors.hpp>
+#include <cager/io/mdd.hpp>
+#include <cager/io/obj_sequence.hpp>
+#include <cager/io/pc2.hpp>
+#include <cager/io/sequence_io.hpp>
+
+#include <cctype>
+#include <cmath>
+#include <string>
+
+namespace cager {
+namespace {
+
+enum class Container { kPc2, kMdd, kObjFrames };
+
+Container container_of(const std::string& path) {
+  const std::size_t dot = path.find_last_of('.');
+  const std::size_t slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    return Container::kObjFrames;
+  std::string ext = path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == "pc2") return Container::kPc2;
+  if (ext == "mdd") return Container::kMdd;
+  return Container::kObjFrames;
+}
+
+}  // namespace
+
+Sequence read_sequence(const std::string& path) {
+  switch (container_of(path)) {
+    case Container::kPc2: return read_pc2(path);
+    case Container::kMdd: return read_mdd(path);
+    case Container::kObjFrames: break;
+  }
+  return read_obj_sequence(path);
+}
+
+void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRef F) {
+  switch (container_of(path)) {
+    case Container::kPc2:
+      // PC2 counts time in scene frames: a sample every 24 / fps of them (see read_pc2).
+      if (!(std::isfinite(seq.fps) && seq.fps > 0.0))
+        throw InvalidInputError(path + ": fps must be finite and positive");
+      return write_pc2(path, seq.X, seq.start_frame, kPc2SceneFps / seq.fps);
+    case Container::kMdd: return write_mdd(path, seq.X, seq.fps, seq.start_frame);
+    case Container::kObjFrames: break;
+  }
+  write_obj_sequence(path, seq.X, F);
+}
+
+}  // namespace cager

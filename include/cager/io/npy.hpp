@@ -11,11 +11,16 @@
 
 namespace cager {
 
-/// Reads a 1-D (as a column) or 2-D numeric array into doubles.
-/// Throws FormatError on a bad magic, header, dtype or a truncated file.
+/// Reads a 1-D (as an n by 1 column) or 2-D numeric array into doubles.
+/// dtypes: float32/64, (u)int8/16/32/64 and bool, either byte order.
+/// NaN and infinities are returned as stored. Throws IoError if the file
+/// cannot be read, FormatError on a bad magic or version, a header that is
+/// not exactly NumPy's dict (`descr`, `fortran_order`, `shape`), an
+/// unsupported dtype or rank, or data shorter or longer than the shape.
 Eigen::MatrixXd read_npy(const std::string& path);
 
-/// Reads an integer (or integral-valued float) array into int32.
+/// Reads an integer, bool or integral-valued float array into int32
+/// (FormatError naming the element when a value is not an int32).
 Eigen::MatrixXi read_npy_int(const std::string& path);
 
 /// Writes a float64 C-order 2-D array (temporary file, then rename).

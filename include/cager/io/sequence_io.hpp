@@ -8,11 +8,14 @@
 
 namespace cager {
 
-/// `.pc2` → PC2; `.mdd` → MDD; a directory or a glob → OBJ per frame.
+/// `.pc2` → PC2 (`read_pc2`); `.mdd` → MDD (`read_mdd`); anything else is a
+/// directory or a glob of OBJ frames (`read_obj_sequence`). Extensions are
+/// compared case-insensitively.
 Sequence read_sequence(const std::string& path);
 
-/// `.pc2` → PC2; `.mdd` → MDD; anything else is a directory of OBJ frames
-/// written with faces F.
+/// `.pc2` → PC2 (sample rate kPc2SceneFps / fps, start frame as given); `.mdd` → MDD
+/// (times (start_frame + t) / fps); anything else is a directory of OBJ
+/// frames written with faces F (`write_obj_sequence`).
 void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRef F);
 
 }  // namespace cager

@@ -1,0 +1,101 @@
+#pragma once
+// The sample block that PC2 and MDD share: float32 x, y, z of every point of
+// every frame, frame-major; only the byte order differs (never installed).
+
+#include <cager/errors.hpp>
+#include <cager/types.hpp>
+
+#include "internal/parallel.hpp"
+#include "io/file_util.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace cager::internal {
+
+/// Reads `count` frames of `n` xyz float32 triples stored from byte `offset`
+/// of `file` into an n by 3 count matrix. The bytes go through a buffer of a
+/// few megabytes rather than one the size of the file: touching fresh pages
+/// costs more than the decoding, and the buffer stays in cache. Frames of a
+/// chunk are decoded in parallel. A non-finite value is a FormatError naming
+/// the file, the frame (numbered from `first_frame`) and the point; the first
+/// one in file order is reported whatever the thread count.
+inline Eigen::MatrixXd read_xyz_frames(const InputFile& file, std::uint64_t offset, Index n,
+                                       Index count, bool big, Index first_frame) {
+  Eigen::MatrixXd X(n, 3 * count);
+  // A valid file may announce 2^31 frames of no point (or the converse):
+  // nothing to read, and nothing may be allocated per frame.
+  if (X.size() == 0) return X;
+  const std::size_t frame_bytes = static_cast<std::size_t>(n) * 12;
+  constexpr std::size_t kChunkBytes = std::size_t{4} << 20;
+  const Index chunk = std::max<Index>(1, static_cast<Index>(kChunkBytes / frame_bytes));
+  std::unique_ptr<unsigned char[]> buffer(
+      new unsigned char[frame_bytes * static_cast<std::size_t>(std::min(chunk, count))]);
+  std::vector<Index> bad(static_cast<std::size_t>(std::min(chunk, count)));
+  for (Index begin = 0; begin < count; begin += chunk) {
+    const Index frames = std::min(chunk, count - begin);
+    file.read_at(offset + frame_bytes * static_cast<std::uint64_t>(begin), buffer.get(),
+                 frame_bytes * static_cast<std::size_t>(frames));
+    parallel_for(frames, [&](std::ptrdiff_t k) {
+      const unsigned char* p = buffer.get() + frame_bytes * static_cast<std::size_t>(k);
+      const Index t = begin + k;
+      double* x = X.col(3 * t).data();
+      double* y = X.col(3 * t + 1).data();
+      double* z = X.col(3 * t + 2).data();
+      bool finite = true;
+      for (Index j = 0; j < n; ++j, p += 12) {
+        const float fx = load<float>(p, big);
+        const float fy = load<float>(p + 4, big);
+        const float fz = load<float>(p + 8, big);
+        x[j] = fx;
+        y[j] = fy;
+        z[j] = fz;
+        finite &= std::isfinite(fx) & std::isfinite(fy) & std::isfinite(fz);
+      }
+      Index first_bad = n;
+      for (Index j = 0; !finite && j < n; ++j)
+        if (!(std::isfinite(x[j]) && std::isfinite(y[j]) && std::isfinite(z[j]))) {
+          first_bad = j;
+          break;
+        }
+      bad[static_cast<std::size_t>(k)] = first_bad;
+    });
+    for (Index k = 0; k < frames; ++k)
+      if (const Index j = bad[static_cast<std::size_t>(k)]; j < n)
+        throw FormatError(file.path(), "non-finite value at frame " +
+                                           std::to_string(first_frame + begin + k) + ", point " +
+                                           std::to_string(j));
+  }
+  return X;
+}
+
+/// Encodes frame t of X (n by 3T) as n xyz float32 triples at `dst`.
+inline void encode_xyz_frame(const Eigen::Ref<const Eigen::MatrixXd>& X, Index t, bool big,
+                             unsigned char* dst) {
+  for (Index j = 0; j < X.rows(); ++j)
+    for (Index c = 0; c < 3; ++c, dst += 4) store<float>(dst, static_cast<float>(X(j, 3 * t + c)), big);
+}
+
+/// Throws InvalidInputError (prefixed by `path`) unless X is n by 3T with
+/// finite values that float32 can hold and counts that fit 32 bits.
+inline void check_point_cache_input(const std::string& path,
+                                    const Eigen::Ref<const Eigen::MatrixXd>& X) {
+  if (X.cols() % 3 != 0)
+    throw InvalidInputError(path + ": X must be n by 3T, got " + std::to_string(X.cols()) +
+                            " columns");
+  constexpr Index kMax = 2147483647;
+  if (X.rows() > kMax || X.cols() / 3 > kMax)
+    throw InvalidInputError(path + ": too many points or frames for 32-bit counts");
+  // Beyond float range a value would be stored as an infinity, which the
+  // readers (rightly) reject: refuse it here too.
+  constexpr double kFloatMax = 3.4028234663852886e38;
+  if (!X.allFinite() || (X.size() > 0 && X.cwiseAbs().maxCoeff() > kFloatMax))
+    throw InvalidInputError(path + ": X has NaN, infinite or beyond-float32 values");
+}
+
+}  // namespace cager::internal
