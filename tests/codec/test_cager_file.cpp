@@ -1,0 +1,402 @@
+#include <cager/codec/cager_file.hpp>
+#include <cager/errors.hpp>
+#include <cager/io/obj.hpp>
+
+#include "support/shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <numeric>
+#include <random>
+
+namespace cager {
+namespace {
+
+/// A mesh of double-precision points (not float32-representable), its cage
+/// and a twisting cage animation.
+CagerArchive make_archive(Index frames = 12, CoordinateSystem system = CoordinateSystem::mvc) {
+  CagerArchive a;
+  const Mesh sphere = test::icosphere(2);
+  a.reference_points = 0.7 * sphere.V + 0.01 * test::random_points(sphere.V.rows(), -1, 1, 3);
+  a.reference_faces = sphere.F;
+  const Mesh cage = test::icosphere(1);
+  a.cage_vertices = 1.3 * cage.V;
+  a.cage_faces = cage.F;
+  a.coordinates = system;
+  a.hc_resolution = 48;
+  a.reference_frame = frames / 2;
+  a.cages = test::animate_cage(a.cage_vertices, frames, "twist");
+  a.fps = 30.0;
+  a.start_frame = 5.0;
+  return a;
+}
+
+bool bit_equal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  return A.rows() == B.rows() && A.cols() == B.cols() &&
+         std::memcmp(A.data(), B.data(), sizeof(double) * static_cast<std::size_t>(A.size())) == 0;
+}
+
+void expect_same_mesh_and_metadata(const CagerArchive& a, const CagerArchive& b) {
+  EXPECT_TRUE(bit_equal(a.reference_points, b.reference_points));
+  EXPECT_EQ(a.reference_faces, b.reference_faces);
+  EXPECT_TRUE(bit_equal(a.cage_vertices, b.cage_vertices));
+  EXPECT_EQ(a.cage_faces, b.cage_faces);
+  EXPECT_EQ(a.coordinates, b.coordinates);
+  EXPECT_EQ(a.hc_resolution, b.hc_resolution);
+  EXPECT_EQ(a.reference_frame, b.reference_frame);
+  EXPECT_EQ(a.fps, b.fps);
+  EXPECT_EQ(a.start_frame, b.start_frame);
+}
+
+/// Largest per-coordinate quantisation error allowed: half a step plus the
+/// round-off of lo + q * step.
+double tolerance(double step, const Eigen::MatrixXd& cages) {
+  return 0.5 * step + 1e-14 * (1.0 + cages.cwiseAbs().maxCoeff());
+}
+
+TEST(CagerFile, PackThenUnpackIsExactForTheMeshAndWithinHalfAStepForTheCages) {
+  const CagerArchive a = make_archive();
+  const std::string bytes = pack_cager(a);
+  const CagerArchive b = unpack_cager(bytes, "memory");
+  expect_same_mesh_and_metadata(a, b);
+  ASSERT_EQ(b.cages.rows(), a.cages.rows());
+  ASSERT_EQ(b.cages.cols(), a.cages.cols());
+  const CagerInfo info = describe_cager(bytes, "memory");
+  EXPECT_EQ(info.bits, PackOptions{}.bits);
+  EXPECT_GT(info.vertex_step, 0.0);
+  EXPECT_LE((b.cages - a.cages).cwiseAbs().maxCoeff(), tolerance(info.vertex_step, a.cages));
+  // the error is a quantisation error, not zero: the test can fail
+  EXPECT_GT((b.cages - a.cages).cwiseAbs().maxCoeff(), 0.1 * info.vertex_step);
+}
+
+TEST(CagerFile, StepCoversTheLargestAxisRangeInTwoToTheBitsMinusOneSteps) {
+  const CagerArchive a = make_archive();
+  for (int bits : {4, 8, 12, 16, 24}) {
+    const std::string bytes = pack_cager(a, {.bits = bits});
+    const CagerInfo info = describe_cager(bytes, "memory");
+    double range = 0;
+    for (int k = 0; k < 3; ++k) {
+      Eigen::VectorXd axis(a.cages.rows() * (a.cages.cols() / 3));
+      for (Index t = 0; t < a.cages.cols() / 3; ++t)
+        axis.segment(t * a.cages.rows(), a.cages.rows()) = a.cages.col(3 * t + k);
+      range = std::max(range, axis.maxCoeff() - axis.minCoeff());
+    }
+    EXPECT_NEAR(info.vertex_step, range / (std::ldexp(1.0, bits) - 1), 1e-15 * range) << bits;
+    const CagerArchive b = unpack_cager(bytes, "memory");
+    EXPECT_LE((b.cages - a.cages).cwiseAbs().maxCoeff(), tolerance(info.vertex_step, a.cages)) << bits;
+  }
+}
+
+TEST(CagerFile, QuantisedCagesAreExactlyWhatTheDecoderReproduces) {
+  for (CoordinateSystem system : {CoordinateSystem::mvc, CoordinateSystem::green}) {
+    CagerArchive a = make_archive(9, system);
+    if (system == CoordinateSystem::green) {
+      // vertices then one unit vector per face, all frames
+      Eigen::MatrixXd normals = Eigen::MatrixXd::Random(a.cage_faces.rows(), a.cages.cols());
+      Eigen::MatrixXd cages(a.cages.rows() + normals.rows(), a.cages.cols());
+      cages << a.cages, normals;
+      a.cages = cages;
+    }
+    const CagerArchive b = unpack_cager(pack_cager(a, {.bits = 10}), "memory");
+    EXPECT_TRUE(bit_equal(b.cages, quantised_cages(a.cages, a.cage_vertices.rows(), 10)));
+  }
+}
+
+TEST(CagerFile, GreenFaceVectorsAreAQuantisationBlockOfTheirOwn) {
+  CagerArchive a = make_archive(8, CoordinateSystem::green);
+  Eigen::MatrixXd normals = 1e-3 * Eigen::MatrixXd::Random(a.cage_faces.rows(), a.cages.cols());
+  Eigen::MatrixXd cages(a.cages.rows() + normals.rows(), a.cages.cols());
+  cages << a.cages, normals;
+  a.cages = cages;
+  const std::string bytes = pack_cager(a);
+  const CagerInfo info = describe_cager(bytes, "memory");
+  EXPECT_EQ(info.unknowns, a.cage_vertices.rows() + a.cage_faces.rows());
+  // the tiny face vectors get a step of their own, not the vertices' step
+  EXPECT_LT(info.face_vector_step, 0.01 * info.vertex_step);
+  const CagerArchive b = unpack_cager(bytes, "memory");
+  const Index nv = a.cage_vertices.rows();
+  EXPECT_LE((b.cages.topRows(nv) - a.cages.topRows(nv)).cwiseAbs().maxCoeff(),
+            tolerance(info.vertex_step, a.cages));
+  EXPECT_LE((b.cages.bottomRows(normals.rows()) - normals).cwiseAbs().maxCoeff(),
+            tolerance(info.face_vector_step, normals));
+  // Green cages may also be stored without their face vectors
+  a.cages = a.cages.topRows(nv).eval();
+  EXPECT_EQ(unpack_cager(pack_cager(a), "memory").cages.rows(), nv);
+}
+
+TEST(CagerFile, Float32PointsAreStoredAsFloat32AndStillBitExact) {
+  CagerArchive a = make_archive();
+  a.reference_points = a.reference_points.cast<float>().cast<double>();
+  const std::string single = pack_cager(a);
+  EXPECT_EQ(describe_cager(single, "memory").point_precision_bytes, 4);
+  expect_same_mesh_and_metadata(a, unpack_cager(single, "memory"));
+  // one value that is not a float32 forces float64 for all
+  a.reference_points(3, 1) += 1e-12;
+  const std::string dbl = pack_cager(a);
+  EXPECT_EQ(describe_cager(dbl, "memory").point_precision_bytes, 8);
+  expect_same_mesh_and_metadata(a, unpack_cager(dbl, "memory"));
+  // float32 values printed as text and read back as doubles stay 4 bytes
+  for (int digits : {9, 6}) {
+    a.reference_points = make_archive().reference_points.cast<float>().cast<double>();
+    for (Index i = 0; i < a.reference_points.size(); ++i) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%.*g", digits, a.reference_points.data()[i]);
+      a.reference_points.data()[i] = std::strtod(text, nullptr);
+    }
+    const std::string printed = pack_cager(a);
+    const CagerInfo info = describe_cager(printed, "memory");
+    EXPECT_EQ(info.point_precision_bytes, 4) << digits;
+    EXPECT_GE(info.point_decimal_digits, digits);  // more digits print the same value
+    expect_same_mesh_and_metadata(a, unpack_cager(printed, "memory"));
+  }
+  // negative zero keeps its sign bit
+  a.reference_points(0, 0) = -0.0;
+  expect_same_mesh_and_metadata(a, unpack_cager(pack_cager(a), "memory"));
+}
+
+TEST(CagerFile, FacesKeepTheirOrderAndCornerRotationWhateverTheOrder) {
+  CagerArchive a = make_archive(3);
+  std::mt19937 rng(11);
+  // shuffled triangles with rotated corners: meshopt's codec would rotate some back
+  std::vector<Index> order(static_cast<std::size_t>(a.reference_faces.rows()));
+  std::iota(order.begin(), order.end(), Index{0});
+  std::shuffle(order.begin(), order.end(), rng);
+  Eigen::MatrixXi F(a.reference_faces.rows(), 3);
+  for (Index t = 0; t < F.rows(); ++t) {
+    const int r = static_cast<int>(rng() % 3);
+    for (int c = 0; c < 3; ++c) F(t, c) = a.reference_faces(order[static_cast<std::size_t>(t)], (c + r) % 3);
+  }
+  a.reference_faces = F;
+  EXPECT_EQ(unpack_cager(pack_cager(a), "memory").reference_faces, F);
+  // both face codecs are exercised: meshopt wins on a cache-friendly order
+  EXPECT_EQ(describe_cager(pack_cager(a), "memory").face_codec, "corner deltas");
+  {
+    CagerArchive strip = make_archive(3);
+    const Mesh grid = test::box(1, 1, 1, 12, 12, 12);
+    strip.reference_points = grid.V;
+    strip.reference_faces = grid.F;
+    const std::string bytes = pack_cager(strip);
+    EXPECT_EQ(unpack_cager(bytes, "memory").reference_faces, grid.F);
+    EXPECT_EQ(describe_cager(bytes, "memory").face_codec, "meshopt");
+  }
+  // degenerate and repeated triangles are stored too
+  F.row(0) << 1, 1, 2;
+  F.row(1) << 5, 5, 5;
+  F.row(2) = F.row(3);
+  a.reference_faces = F;
+  EXPECT_EQ(unpack_cager(pack_cager(a), "memory").reference_faces, F);
+}
+
+TEST(CagerFile, PointCloudsWithoutFacesRoundTrip) {
+  CagerArchive a = make_archive(4);
+  a.reference_faces.resize(0, 3);
+  const CagerArchive b = unpack_cager(pack_cager(a), "memory");
+  expect_same_mesh_and_metadata(a, b);
+  EXPECT_EQ(b.reference_faces.rows(), 0);
+}
+
+TEST(CagerFile, StaticAndSingleFrameSequencesRoundTrip) {
+  CagerArchive a = make_archive(1);
+  a.reference_frame = 0;
+  CagerArchive b = unpack_cager(pack_cager(a), "memory");
+  EXPECT_EQ(b.cages.cols(), 3);
+  // 50 identical frames cost almost nothing more than one
+  a.cages = a.cages.replicate(1, 50).eval();
+  const std::string bytes = pack_cager(a);
+  b = unpack_cager(bytes, "memory");
+  for (Index t = 1; t < 50; ++t) EXPECT_EQ(b.cages.middleCols(3 * t, 3), b.cages.leftCols(3));
+  const auto& sections = describe_cager(bytes, "memory").sections;
+  const auto frames = std::find_if(sections.begin(), sections.end(), [](auto& s) { return s.tag == "FRAM"; });
+  ASSERT_NE(frames, sections.end());
+  EXPECT_LT(frames->size, 400u);
+}
+
+TEST(CagerFile, SmoothMotionCompressesFarBelowRawFloats) {
+  CagerArchive a = make_archive(120);
+  const std::string bytes = pack_cager(a);
+  const CagerInfo info = describe_cager(bytes, "memory");
+  const auto frames = std::find_if(info.sections.begin(), info.sections.end(),
+                                   [](auto& s) { return s.tag == "FRAM"; });
+  ASSERT_NE(frames, info.sections.end());
+  const double raw = 12.0 * static_cast<double>(a.cages.size()) / 3.0;  // float32 x, y, z
+  EXPECT_LT(static_cast<double>(frames->size), raw / 4.0);
+  EXPECT_FALSE(info.predictor.empty());
+}
+
+TEST(CagerFile, DescribeReportsTheLayoutAndCounts) {
+  const CagerArchive a = make_archive(7);
+  const std::string bytes = pack_cager(a, {.bits = 14});
+  const CagerInfo info = describe_cager(bytes, "memory");
+  EXPECT_EQ(info.version_major, 1);
+  EXPECT_EQ(info.file_size, bytes.size());
+  EXPECT_EQ(info.points, a.reference_points.rows());
+  EXPECT_EQ(info.faces, a.reference_faces.rows());
+  EXPECT_EQ(info.cage_vertices, a.cage_vertices.rows());
+  EXPECT_EQ(info.cage_faces, a.cage_faces.rows());
+  EXPECT_EQ(info.unknowns, a.cages.rows());
+  EXPECT_EQ(info.frames, 7);
+  EXPECT_EQ(info.bits, 14);
+  EXPECT_EQ(info.reference_frame, a.reference_frame);
+  EXPECT_EQ(info.raw_frame_bytes, static_cast<std::uint64_t>(a.reference_points.rows()) * 7 * 12);
+  std::uint64_t covered = 32 + 24 * info.sections.size();
+  for (const auto& s : info.sections) {
+    EXPECT_EQ(s.offset, covered) << s.tag;
+    covered += s.size;
+  }
+  EXPECT_EQ(covered, bytes.size());
+  std::vector<std::string> tags;
+  for (const auto& s : info.sections) tags.push_back(s.tag);
+  EXPECT_EQ(tags, (std::vector<std::string>{"META", "COOR", "PNTS", "FACE", "CAGE", "FRAM"}));
+}
+
+TEST(CagerFile, PackingIsDeterministic) {
+  const CagerArchive a = make_archive(5);
+  EXPECT_EQ(pack_cager(a), pack_cager(a));
+}
+
+TEST(CagerFile, FlippingAnyByteIsRejectedWithAFormatError) {
+  const std::string bytes = pack_cager(make_archive(3));
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    for (unsigned char mask : {0x01, 0x80, 0xFF}) {
+      std::string bad = bytes;
+      bad[i] = static_cast<char>(bad[i] ^ mask);
+      EXPECT_THROW(unpack_cager(bad, "bad.cager"), FormatError) << "byte " << i;
+    }
+  }
+}
+
+TEST(CagerFile, CuttingAtAnyLengthIsRejectedWithAFormatError) {
+  const std::string bytes = pack_cager(make_archive(3));
+  for (std::size_t n = 0; n < bytes.size(); ++n)
+    EXPECT_THROW(unpack_cager(std::string_view(bytes).substr(0, n), "cut.cager"), FormatError) << n;
+  EXPECT_THROW(unpack_cager(bytes + "x", "long.cager"), FormatError);
+}
+
+TEST(CagerFile, WithoutChecksumsCorruptionStillNeverEscapesAsAnythingButAnError) {
+  // the parsers behind the checksums must stand on their own
+  const std::string bytes = pack_cager(make_archive(3));
+  const UnpackOptions unchecked{.verify_checksums = false, .max_decoded_bytes = 1u << 26};
+  std::mt19937 rng(5);
+  int rejected = 0;
+  for (std::size_t i = 0; i < bytes.size(); ++i) {
+    std::string bad = bytes;
+    bad[i] = static_cast<char>(rng() & 0xFF);
+    try {
+      const CagerArchive a = unpack_cager(bad, "bad.cager", unchecked);
+      EXPECT_TRUE(a.cages.allFinite());
+      EXPECT_TRUE(a.reference_points.allFinite());
+      if (a.reference_faces.size() > 0) {
+        EXPECT_GE(a.reference_faces.minCoeff(), 0);
+        EXPECT_LT(a.reference_faces.maxCoeff(), a.reference_points.rows());
+      }
+    } catch (const Error&) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 0);
+}
+
+TEST(CagerFile, ErrorsNameTheFileAndTheProblem) {
+  const std::string bytes = pack_cager(make_archive(3));
+  auto message = [](const std::string& data) -> std::string {
+    try {
+      unpack_cager(data, "x.cager");
+    } catch (const FormatError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(message("hello").find("x.cager"), std::string::npos);
+  EXPECT_NE(message("hello").find("magic"), std::string::npos);
+  std::string future = bytes;
+  future[8] = 2;  // major version 2
+  EXPECT_NE(message(future).find("unsupported version 2"), std::string::npos);
+  EXPECT_NE(message(bytes.substr(0, bytes.size() - 1)).find("truncated"), std::string::npos);
+  std::string flipped = bytes;
+  flipped[bytes.size() - 3] ^= 0x10;
+  EXPECT_NE(message(flipped).find("checksum"), std::string::npos);
+}
+
+TEST(CagerFile, TheDecoderRefusesToAllocateBeyondItsBudget) {
+  const CagerArchive a = make_archive(6);
+  const std::string bytes = pack_cager(a);
+  EXPECT_THROW(unpack_cager(bytes, "memory", {.max_decoded_bytes = 1000}), FormatError);
+  EXPECT_NO_THROW(unpack_cager(bytes, "memory", {.max_decoded_bytes = 1u << 24}));
+}
+
+TEST(CagerFile, PackRejectsInconsistentInput) {
+  const CagerArchive good = make_archive(4);
+  auto rejects = [](CagerArchive a, PackOptions o = {}) { EXPECT_THROW(pack_cager(a, o), InvalidInputError); };
+  CagerArchive a = good;
+  a.reference_points(0, 0) = std::nan("");
+  rejects(a);
+  a = good;
+  a.reference_faces(0, 0) = static_cast<int>(good.reference_points.rows());
+  rejects(a);
+  a = good;
+  a.cage_faces(2, 1) = -1;
+  rejects(a);
+  a = good;
+  a.cages = good.cages.topRows(good.cages.rows() - 1).eval();
+  rejects(a);
+  a = good;
+  a.cages = good.cages.leftCols(4).eval();
+  rejects(a);
+  a = good;
+  a.cages(1, 1) = INFINITY;
+  rejects(a);
+  a = good;
+  a.reference_frame = 4;
+  rejects(a);
+  a = good;
+  a.fps = 0;
+  rejects(a);
+  rejects(good, {.bits = 1});
+  rejects(good, {.bits = 25});
+  rejects(good, {.zstd_level = 0});
+  // face vectors only belong to Green coordinates
+  a = good;
+  Eigen::MatrixXd extra(good.cages.rows() + good.cage_faces.rows(), good.cages.cols());
+  extra << good.cages, Eigen::MatrixXd::Zero(good.cage_faces.rows(), good.cages.cols());
+  a.cages = extra;
+  rejects(a);
+  a.coordinates = CoordinateSystem::green;
+  EXPECT_NO_THROW(pack_cager(a));
+}
+
+TEST(CagerFile, FilesRoundTripAndMissingFilesAreIoErrors) {
+  const auto path = std::filesystem::temp_directory_path() / "cager_test_roundtrip.cager";
+  const CagerArchive a = make_archive(5, CoordinateSystem::harmonic);
+  write_cager_file(path.string(), a);
+  const CagerArchive b = read_cager_file(path.string());
+  expect_same_mesh_and_metadata(a, b);
+  std::filesystem::remove(path);
+  EXPECT_THROW(read_cager_file(path.string()), IoError);
+}
+
+TEST(CagerFile, TheSambaMeshRoundTripsBitExactly) {
+  const std::string dir = test::shared_dataset("samba");
+  if (dir.empty()) GTEST_SKIP() << "shared data absent";
+  const Mesh mesh = read_obj(dir + "/reference.obj");
+  const Mesh cage = read_obj(dir + "/cage.obj");
+  CagerArchive a;
+  a.reference_points = mesh.V;
+  a.reference_faces = mesh.F;
+  a.cage_vertices = cage.V;
+  a.cage_faces = cage.F;
+  a.cages = test::animate_cage(cage.V, 4, "bend");
+  const std::string bytes = pack_cager(a);
+  const CagerArchive b = unpack_cager(bytes, "samba.cager");
+  expect_same_mesh_and_metadata(a, b);
+  // reference.obj prints float32 values with %.9g
+  EXPECT_EQ(describe_cager(bytes, "samba.cager").point_precision_bytes, 4);
+  EXPECT_EQ(describe_cager(bytes, "samba.cager").point_decimal_digits, 9);
+}
+
+}  // namespace
+}  // namespace cager
