@@ -1,0 +1,46 @@
+#pragma once
+/// \file
+/// Green coordinates (Lipman, Levin, Cohen-Or 2008, "Green Coordinates",
+/// ACM TOG 27(3)), in closed form, for points inside a triangle cage.
+///
+/// Green's third identity for the linear function x inside the cage D gives
+///
+///     p = sum_i phi_i(p) v_i + sum_j psi_j(p) n_j,
+///
+/// phi_i(p) = sum_{j ∋ i} ∫_{t_j} Γ_i(ξ) ∂G/∂n(ξ, p) dσ (the double-layer part, Γ_i the
+/// hat function of vertex i) and psi_j(p) = -∫_{t_j} G(ξ, p) dσ (the single-layer
+/// part), with G(ξ, p) = -1 / (4π |ξ - p|). Both integrals are exact per triangle.
+/// In cager the face vectors n_j are free unknowns (at the reference, the unit
+/// outward normals): the map from the unknowns to the points stays linear.
+
+#include <cager/types.hpp>
+
+#include <Eigen/Core>
+
+namespace cager {
+
+struct GreenOptions {
+  ProgressCallback progress = {};
+};
+
+/// Unit outward normals of the faces of the cage (C #V by 3, CF #T by 3): #T by 3.
+/// Throws InvalidInputError on a face of zero area.
+Eigen::MatrixXd unit_face_normals(MatrixCRef C, IndexMatrixCRef CF);
+
+/// Green coordinates of the points P (#P by 3) against the closed, outward
+/// oriented triangle cage (C #V by 3, CF #T by 3).
+/// \returns #P by (#V + #T): columns [0, #V) are the vertex coordinates phi,
+/// columns [#V, #V + #T) the face coordinates psi, so that
+/// `G * [C; unit_face_normals(C, CF)] == P` to round-off for points inside the cage.
+///
+/// The vertex part of a row sums to the generalised winding number of the cage
+/// at the point: 1 inside, 0 outside. Points outside the cage get the value of
+/// the same integrals, which reproduce 0 rather than the point (Green's
+/// identity on the exterior); points exactly on the cage are not supported
+/// (the single layer is continuous there, the double layer jumps).
+/// Robust near faces, edges and vertices: no division by the distance to a
+/// face's plane. Parallel over points; deterministic.
+Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
+                                  const GreenOptions& options = {});
+
+}  // namespace cager
