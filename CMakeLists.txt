@@ -23,6 +23,8 @@ find_package(fmt REQUIRED)
 find_package(zstd REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(TinyGLTF REQUIRED)
+# SuiteSparse 5 has no CMake config: cmake/FindCHOLMOD.cmake.
+find_package(CHOLMOD REQUIRED)
 
 # Flags are set per target through this interface library, never globally.
 add_library(cager_warnings INTERFACE)

@@ -3,12 +3,24 @@
 add_executable(cager_cli
   main.cpp
   cli_common.cpp
+  inputs.cpp
   report.cpp
   cmd_encode.cpp
   cmd_decode.cpp
   cmd_demo.cpp
+  cmd_bench.cpp
+  cmd_codec.cpp
+  cmd_coords.cpp
+  cmd_compare.cpp svg_plot.cpp
 )
 set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager)
 target_include_directories(cager_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cager_cli PRIVATE cager CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   OpenMP::OpenMP_CXX cager_warnings)
+
+# `cager cage` needs the automatic cage builder (GPL parts of CGAL).
+if(CAGER_BUILD_CAGEGEN)
+  target_sources(cager_cli PRIVATE cmd_cage.cpp)
+  target_link_libraries(cager_cli PRIVATE cager_cagegen)
+  target_compile_definitions(cager_cli PRIVATE CAGER_WITH_CAGEGEN)
+endif()

@@ -138,7 +138,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
           "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     struct Case { const char* name; const char* slug; Index resolution, segments, frames; };
     // Points grow as resolution^2 / 8 (x1.41 resolution doubles them); the
-    // cage has 4 (segments + 1) vertices.
+    // cage has 8 (segments + 1) + 2 vertices.
     for (const Case c : {Case{"base", "base", 96, 16, 48}, Case{"2x points", "points", 136, 16, 48},
                          Case{"2x cage", "cage", 96, 33, 48}, Case{"2x frames", "frames", 96, 16, 96}}) {
       const std::string dir = o.out + "/scaling/" + c.slug;

@@ -1,5 +1,6 @@
 #include "cmd_encode.hpp"
 
+#include "cmd_codec.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
@@ -84,6 +85,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   const EncodeOptions options =
       make_encode_options(o, cage.V.rows(), cage.F.rows(), make_progress(global));
+  if (!o.pack.empty() && options.weights)
+    throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
+                            "so it cannot hold an encoding made with user weights " + o.coords);
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
@@ -101,6 +105,14 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   nlohmann::json report = encode_report(result, options, settings);
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
+  if (!o.pack.empty()) {
+    report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
+                                        options.coordinates, o.reference, o.bits);
+    say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits add {:.2f}% to the mean L2)\n",
+                            report["pack"]["bytes"].get<std::size_t>(), o.pack,
+                            report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
+                            100.0 * report["pack"]["l2_mean_increase"].get<double>()));
+  }
   write_json(o.out + "/report.json", report);
   say(global, "cager encode\n" + encode_summary(report) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
@@ -144,6 +156,9 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--term", o->term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
       ->capture_default_str();
   cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
+  cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file");
+  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest that add under 1% to the mean L2)")
+      ->capture_default_str()->check(CLI::Range(0, 24));
   cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of --noise")->capture_default_str();

@@ -2,6 +2,7 @@
 
 #include "cli_common.hpp"
 
+#include <cager/codec/cager_file.hpp>
 #include <cager/pipeline.hpp>
 
 #include <nlohmann/json.hpp>
@@ -25,6 +26,9 @@ struct EncodeCommandOptions {
   std::string term = "laplacian";  ///< a TermKind name or a D.npy path
   std::string target;              ///< d.npy for a user term
   double delta = MaxVolOptions{}.delta;
+  std::string pack;  ///< also write a .cager file here
+  /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
+  int bits = 0;
   /// Noise study: displace every input point by up to noise x diagonal (0: off).
   double noise = 0.0;
   unsigned seed = 1;  ///< seed of the noise

@@ -13,6 +13,12 @@ void add_encode_command(CLI::App& app, GlobalOptions& global);
 void add_decode_command(CLI::App& app, GlobalOptions& global);
 void add_demo_command(CLI::App& app, GlobalOptions& global);
 void add_bench_command(CLI::App& app, GlobalOptions& global);
+void add_coords_command(CLI::App& app, GlobalOptions& global);
+#ifdef CAGER_WITH_CAGEGEN
+void add_cage_command(CLI::App& app, GlobalOptions& global);
+#endif
+/// unpack, info and transfer.
+void add_codec_commands(CLI::App& app, GlobalOptions& global);
 void add_compare_command(CLI::App& app, GlobalOptions& global);
 
 }  // namespace cager::cli

@@ -19,6 +19,11 @@ int main(int argc, char** argv) {
   cager::cli::add_decode_command(app, global);
   cager::cli::add_demo_command(app, global);
   cager::cli::add_bench_command(app, global);
+  cager::cli::add_codec_commands(app, global);
+  cager::cli::add_coords_command(app, global);
+#ifdef CAGER_WITH_CAGEGEN
+  cager::cli::add_cage_command(app, global);
+#endif
   cager::cli::add_compare_command(app, global);
   try {
     app.parse(argc, argv);

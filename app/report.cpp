@@ -29,6 +29,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["cage_faces"] = s.cage_faces;
   j["unknowns"] = r.F.cols();
   j["coords"] = s.coords;
+  j["hc_resolution"] = o.coordinates.hc_resolution;
   j["solver"] = to_string(o.solver);
   j["reference_frame"] = o.reference_frame;
   j["regularization"] = {

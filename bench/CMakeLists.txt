@@ -1,7 +1,20 @@
 find_package(benchmark REQUIRED)
 add_executable(cager_bench
   bench_kernels.cpp
+  bench_coordinates.cpp
+  bench_pipeline.cpp
+  bench_codec.cpp
 )
 target_link_libraries(cager_bench PRIVATE cager benchmark::benchmark OpenMP::OpenMP_CXX)
 target_compile_definitions(cager_bench PRIVATE
   CAGER_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+
+# The automatic cage builder on real data (its own executable: GPL parts of CGAL).
+if(CAGER_BUILD_CAGEGEN)
+  add_executable(cager_cagegen_bench
+    bench_cagegen.cpp
+  )
+  target_link_libraries(cager_cagegen_bench PRIVATE cager_cagegen benchmark::benchmark)
+  target_compile_definitions(cager_cagegen_bench PRIVATE
+    CAGER_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+endif()

@@ -7,6 +7,7 @@ PKGS=(cmake ninja-build g++ pkg-config
       libgtest-dev libbenchmark-dev
       libtinyobjloader-dev libtinygltf-dev libmeshoptimizer-dev libzstd-dev
       libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev libtbb-dev libopenvdb-dev)
+PKGS+=(librsvg2-bin)  # optional: rsvg-convert turns cager compare's SVG plots into PNG
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

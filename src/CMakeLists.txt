@@ -4,6 +4,7 @@ add_library(cager
   mesh.cpp
   demo.cpp
   pipeline.cpp
+  noise.cpp
   internal/atomic_file.cpp
   internal/blocked_lu.cpp
   # io
@@ -12,11 +13,18 @@ add_library(cager
   io/obj_sequence.cpp
   io/npy.cpp
   io/sequence_io.cpp
+  io/mdd.cpp
+  io/gltf.cpp
+  # codec
+  codec/cager_file.cpp
   # coordinates
   coordinates/coordinates.cpp
+  coordinates/green.cpp
+  coordinates/harmonic.cpp
   coordinates/mvc.cpp
   # selection
   selection/maxvol.cpp
+  selection/rect_maxvol.cpp
   # inversion
   inversion/inversion.cpp
   inversion/terms.cpp
@@ -30,5 +38,16 @@ target_include_directories(cager PUBLIC
 target_link_libraries(cager
   PUBLIC Eigen3::Eigen
   PRIVATE OpenMP::OpenMP_CXX cager_warnings)
+# Container codecs and glTF parsing stay private to the library.
+target_link_libraries(cager PRIVATE zstd::libzstd_shared meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF)
+# The sparse Cholesky of harmonic coordinates; public headers stay Eigen-only.
+target_link_libraries(cager PRIVATE CHOLMOD::CHOLMOD)
 # Eigen's own products use OpenMP too (the caller sets the thread count).
-target_compile_options(cager PRIVATE -march=x86-64-v2)
+# AVX2 + FMA (every x86-64 server of the last decade) roughly doubles Eigen's
+# kernels. PUBLIC: Eigen's alignment assumptions must agree in every
+# translation unit that shares matrices with the library.
+target_compile_options(cager PUBLIC -march=x86-64-v3)
+
+if(CAGER_BUILD_CAGEGEN)
+  add_subdirectory(cagegen)
+endif()

@@ -104,7 +104,7 @@ DemoScene make_demo_scene(const DemoOptions& options) {
     p.y() *= s;
   }
   scene.cage = box_mesh({0.5, 0.5, length + 0.2},
-                        {1, 1, static_cast<int>(options.cage_segments)});
+                        {2, 2, static_cast<int>(options.cage_segments)});
   scene.sequence.X.resize(scene.shape.V.rows(), 3 * options.frames);
   scene.sequence.fps = 24.0;
   for (Index t = 0; t < options.frames; ++t) {

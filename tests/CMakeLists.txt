@@ -15,14 +15,26 @@ add_executable(cager_tests
   io/test_pc2.cpp
   io/test_npy.cpp
   io/test_obj_sequence.cpp
+  io/test_mdd.cpp
+  io/test_gltf.cpp
+  codec/test_cager_file.cpp
   test_mesh.cpp
+  coordinates/test_coordinates.cpp
+  coordinates/test_green.cpp
+  coordinates/test_harmonic.cpp
   coordinates/test_mvc.cpp
   selection/test_maxvol.cpp
+  selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
   measures/test_measures.cpp
   test_pipeline.cpp
+  test_noise.cpp
 )
 target_link_libraries(cager_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
+# the glTF tests build their inputs as JSON
+target_link_libraries(cager_tests PRIVATE nlohmann_json::nlohmann_json)
+# the MVC determinism test sets OpenMP's thread count
+target_link_libraries(cager_tests PRIVATE OpenMP::OpenMP_CXX)
 gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 
 # Regression tests on ../shared/data (skip when it is absent).
@@ -38,3 +50,48 @@ add_test(NAME cli COMMAND ${CMAKE_COMMAND}
   -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
   -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_cli_tests.cmake)
 set_tests_properties(cli PROPERTIES LABELS "cli")
+
+# The automatic cage builder (its own target: GPL parts of CGAL).
+if(CAGER_BUILD_CAGEGEN)
+  add_executable(cager_cagegen_tests
+    cagegen/test_cagegen.cpp
+  )
+  target_link_libraries(cager_cagegen_tests PRIVATE cager_cagegen cager_test_support
+    GTest::gtest_main cager_warnings)
+  # Discovered tests take one label each (their PROPERTIES list is flattened),
+  # so the label lists are set by a script ctest runs after discovery.
+  gtest_discover_tests(cager_cagegen_tests DISCOVERY_TIMEOUT 60
+    TEST_FILTER "-SharedData/*:DatasetCage*" TEST_LIST cagegen_unit_tests)
+  gtest_discover_tests(cager_cagegen_tests DISCOVERY_TIMEOUT 60
+    TEST_FILTER "SharedData/*:DatasetCage*" TEST_LIST cagegen_data_tests)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cagegen_labels.cmake
+    "set_tests_properties(\${cagegen_unit_tests} PROPERTIES LABELS \"unit;cagegen\")\n"
+    "set_tests_properties(\${cagegen_data_tests} PROPERTIES LABELS \"cagegen;data\")\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
+    ${CMAKE_CURRENT_BINARY_DIR}/cagegen_labels.cmake)
+endif()
+
+# Fuzzing the parsers. The entry points in fuzz/ are libFuzzer targets; the
+# driver runs them on seeded mutations of valid files so any compiler fuzzes.
+set(CAGER_FUZZ_TARGETS fuzz/fuzz_obj.cpp fuzz/fuzz_pc2.cpp fuzz/fuzz_npy.cpp fuzz/fuzz_mdd.cpp
+  fuzz/fuzz_cager.cpp fuzz/fuzz_gltf.cpp)
+add_executable(cager_fuzz_driver fuzz/fuzz_driver.cpp ${CAGER_FUZZ_TARGETS})
+target_include_directories(cager_fuzz_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(cager_fuzz_driver PRIVATE CAGER_FUZZ_DRIVER)
+target_link_libraries(cager_fuzz_driver PRIVATE cager cager_warnings)
+add_test(NAME fuzz COMMAND cager_fuzz_driver 2000)
+set_tests_properties(fuzz PROPERTIES LABELS "fuzz" TIMEOUT 120)
+# With clang: -DCAGER_LIBFUZZER=ON builds cager_fuzz_obj etc. (run them by hand).
+option(CAGER_LIBFUZZER "Build a libFuzzer binary per parser (clang only)" OFF)
+if(CAGER_LIBFUZZER)
+  target_compile_options(cager PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
+  target_link_options(cager INTERFACE -fsanitize=address,undefined)
+  foreach(source ${CAGER_FUZZ_TARGETS})
+    get_filename_component(name ${source} NAME_WE)
+    add_executable(cager_${name} ${source})
+    target_include_directories(cager_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+    target_compile_options(cager_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_options(cager_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+    target_link_libraries(cager_${name} PRIVATE cager)
+  endforeach()
+endif()

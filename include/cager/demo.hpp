@@ -11,8 +11,8 @@ struct DemoOptions {
   Index frames = 60;
   /// Vertices along the bar's length; the cross-section grows with it.
   Index resolution = 40;
-  /// Cage subdivisions along the bar.
-  Index cage_segments = 6;
+  /// Cage subdivisions along the bar (2 by 2 across): 8 (segments + 1) + 2 vertices.
+  Index cage_segments = 12;
 };
 
 struct DemoScene {

@@ -39,7 +39,8 @@ struct EncodeOptions {
   MaxVolOptions maxvol = {};
   /// Rectangular maxvol: rows to select (0: 2 m).
   Index rect_rows = 0;
-  InversionOptions inversion = {};
+  /// The paper's default: sub-spectral, s = 20, lambda = 1 (with `term` = laplacian).
+  InversionOptions inversion = {.regularization = Regularization::spectral};
   TermKind term = TermKind::laplacian;
   /// A user term replacing `term` when set (D r by m, d r by 3 or empty).
   std::optional<RegularizationTerm> user_term = std::nullopt;

@@ -19,7 +19,8 @@ struct PivotedLU {
   double max_abs_pivot = 0.0;
 };
 
-/// Factorises A (n by m, n >= m). Never throws; a zero pivot shows as min_abs_pivot == 0.
+/// Factorises A (n by m, n >= m: the caller checks). Never throws; a zero
+/// pivot shows as min_abs_pivot == 0.
 PivotedLU pivoted_lu(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Index block = 48);
 
 }  // namespace cager::internal

@@ -3,12 +3,12 @@
 // The textbook iteration updates B = F F_H^{-1} (n by m) by a rank-one
 // correction per swap: O(n m) memory traffic each, which dominates when n is
 // tens of thousands of points. Most rows can never win a swap, so the swaps
-// run on a candidate subset of rows (a few per column, the largest |B_ij|),
-// small enough to stay in cache; then one level-3 solve recomputes B over all
-// rows to certify the stopping rule |B_ij| <= 1 + delta for every row of F. Rows
-// that violate it join the candidates and the swaps resume. The result obeys
-// exactly the same rule as the plain iteration, and every swap still grows
-// the volume by |B_ij| > 1 + delta.
+// run on a candidate subset of rows (a few per column: the largest |F_ij| to
+// start, the largest violating |B_ij| later), small enough to stay in cache;
+// then one GEMM recomputes B over all rows to certify the stopping rule
+// |B_ij| <= 1 + delta for every row of F. Rows that violate it join the
+// candidates and the swaps resume. The result obeys exactly the same rule as
+// the plain iteration, and every swap still grows the volume by |B_ij| > 1 + delta.
 
 #include <cager/errors.hpp>
 #include <cager/selection/maxvol.hpp>
@@ -46,16 +46,11 @@ internal::PivotedLU checked_lu(MatrixCRef F) {
 }
 
 Eigen::MatrixXd gather(MatrixCRef F, const std::vector<int>& rows) {
+  // (rows of a column-major matrix: each copy is strided, but only m by m or
+  // a few thousand rows are ever gathered)
   Eigen::MatrixXd S(static_cast<Index>(rows.size()), F.cols());
   for (std::size_t i = 0; i < rows.size(); ++i) S.row(static_cast<Index>(i)) = F.row(rows[i]);
   return S;
-}
-
-/// B = F F_H^{-1} for the rows `selection` of F (one LU, one level-3 solve).
-Eigen::MatrixXd coefficients(MatrixCRef F, const std::vector<int>& selection) {
-  // B^T = F_H^{-T} F^T.
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(gather(F, selection).transpose());
-  return lu.solve(F.transpose()).transpose();
 }
 
 struct SwapState {
@@ -71,7 +66,10 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
   const Index n = B.rows(), m = B.cols();
   Eigen::VectorXd col_max(m);
   Eigen::VectorXi col_arg(m);
-#pragma omp parallel for schedule(static)
+  // Threads only pay off when B is much larger than the caches; below that
+  // the barrier per swap costs more than the update itself.
+  const bool parallel = n * m > (Index{1} << 22);
+#pragma omp parallel for schedule(static) if (parallel)
   for (Index c = 0; c < m; ++c) {
     Index arg = 0;
     col_max(c) = B.col(c).cwiseAbs().maxCoeff(&arg);
@@ -91,7 +89,7 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
     u(selected[static_cast<std::size_t>(j)]) -= 1.0;
     v = B.row(i).transpose() / bij;
     v(j) -= 1.0 / bij;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (parallel)
     for (Index c = 0; c < m; ++c) {
       if (v(c) != 0.0) B.col(c).noalias() -= v(c) * u;
       Index arg = 0;
@@ -111,7 +109,7 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
 
 /// Up to `per_column` rows with the largest |B_ij| in each column j, among
 /// those above `threshold`, plus rows already in `into` (kept, no duplicates).
-void add_candidates(const Eigen::MatrixXd& B, Index per_column, double threshold,
+void add_candidates(MatrixCRef B, Index per_column, double threshold,
                     std::vector<char>& in_set, std::vector<int>& into) {
   const Index n = B.rows(), m = B.cols();
   std::vector<std::vector<int>> picks(static_cast<std::size_t>(m));
@@ -151,59 +149,85 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   check_input(F);
   if (!(options.delta >= 0.0)) throw InvalidInputError("maxvol: delta must be >= 0");
   const Index n = F.rows(), m = F.cols();
-  const internal::PivotedLU lu = checked_lu(F);
+  // Round-off makes the identity block of B read 1 + O(eps): a floor on delta
+  // keeps delta = 0 from swapping a selected row with itself forever.
+  const double delta = std::max(options.delta, 1e-12);
 
-  // Start: the LU pivots. B over all rows comes for free from the factors:
-  // with F P = L U and F_H = L_1 U, B = L L_1^{-1}.
-  std::vector<int> selection(lu.perm.data(), lu.perm.data() + m);
-  Eigen::MatrixXd B_all(n, m);
-  {
-    Eigen::MatrixXd B_perm(n, m);
-    B_perm.topRows(m).setIdentity();
-    B_perm.bottomRows(n - m) = lu.LU.topRows(m)
-                                   .triangularView<Eigen::UnitLower>()
-                                   .solve<Eigen::OnTheRight>(lu.LU.bottomRows(n - m));
-    for (Index r = 0; r < n; ++r) B_all.row(lu.perm(r)) = B_perm.row(r);
+  // Candidates: every row of a small F; otherwise the rows holding the largest
+  // |F_ij| of each column (for cage coordinates, the points nearest each
+  // handle), extended below by certification until the rule holds on all rows.
+  std::vector<char> in_set(static_cast<std::size_t>(n), 0);
+  std::vector<int> candidates;
+  const Index per_column = 8;
+  if (n <= 8 * m) {
+    candidates.resize(static_cast<std::size_t>(n));
+    std::iota(candidates.begin(), candidates.end(), 0);
+    std::fill(in_set.begin(), in_set.end(), 1);
+  } else {
+    // Columns can share their strongest rows: widen until there are at least
+    // 2 m candidates, so that the candidate LU is tall.
+    for (Index k = per_column; static_cast<Index>(candidates.size()) < 2 * m; k *= 2)
+      add_candidates(F, k, -1.0, in_set, candidates);
   }
 
+  // Start: the pivots of a row-pivoted LU of the candidate rows, which also
+  // gives their B for free: with F_c P = L U and F_H = L_1 U, B_c = L L_1^{-1}.
+  Eigen::MatrixXd Fc = gather(F, candidates);
+  internal::PivotedLU lu = internal::pivoted_lu(Fc);
+  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot) && static_cast<Index>(candidates.size()) < n) {
+    // The candidates do not span F's columns: start from all rows instead.
+    candidates.resize(static_cast<std::size_t>(n));
+    std::iota(candidates.begin(), candidates.end(), 0);
+    std::fill(in_set.begin(), in_set.end(), 1);
+    Fc = F;
+    lu = internal::pivoted_lu(Fc);
+  }
+  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot)) lu = checked_lu(Fc);  // throws: rank deficient
+  const Index nc = Fc.rows();
+  Eigen::MatrixXd B(nc, m);
+  {
+    Eigen::MatrixXd B_perm(nc, m);
+    B_perm.topRows(m).setIdentity();
+    B_perm.bottomRows(nc - m) = lu.LU.topRows(m)
+                                    .triangularView<Eigen::UnitLower>()
+                                    .solve<Eigen::OnTheRight>(lu.LU.bottomRows(nc - m));
+    for (Index r = 0; r < nc; ++r) B.row(lu.perm(r)) = B_perm.row(r);
+  }
+  std::vector<int> selected(static_cast<std::size_t>(m));  // positions into `candidates`
+  for (Index j = 0; j < m; ++j) selected[static_cast<std::size_t>(j)] = lu.perm(j);
+
   MaxVolResult result;
+  result.initial_rows.resize(m);
+  for (Index j = 0; j < m; ++j) result.initial_rows(j) = candidates[static_cast<std::size_t>(lu.perm(j))];
   result.log_volume_initial = lu.log_abs_det;
   result.log_volume_history.push_back(lu.log_abs_det);
   SwapState state{.iterations = 0, .log_volume = lu.log_abs_det, .history = &result.log_volume_history};
   const Index max_iterations = options.max_iterations > 0 ? options.max_iterations : 100 * m;
 
-  // Candidates: the selection plus the strongest rows of each column.
-  std::vector<char> in_set(static_cast<std::size_t>(n), 0);
-  std::vector<int> candidates = selection;
-  for (int r : selection) in_set[static_cast<std::size_t>(r)] = 1;
-  if (n <= 8 * m) {  // small F: every row is a candidate, no certification needed
-    candidates.resize(static_cast<std::size_t>(n));
-    std::iota(candidates.begin(), candidates.end(), 0);
-    std::fill(in_set.begin(), in_set.end(), 1);
-  }
-  const Index per_column = 4;
+  std::vector<int> selection(static_cast<std::size_t>(m));
   double best = 0.0;
   while (true) {
-    add_candidates(B_all, per_column, 1.0 + options.delta, in_set, candidates);
-    // Swaps restricted to the candidate rows (positions into `candidates`).
+    best = swap_until_dominant(B, selected, delta, max_iterations, state, options.progress);
+    for (Index j = 0; j < m; ++j)
+      selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
+    if (state.iterations >= max_iterations && best > 1.0 + delta) break;
+    if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
+    // Certify over every row: B = F F_H^{-1} as one GEMM.
+    const Eigen::MatrixXd B_all = F * Eigen::PartialPivLU<Eigen::MatrixXd>(gather(F, selection)).inverse();
+    best = B_all.cwiseAbs().maxCoeff();
+    if (best <= 1.0 + delta) break;
+    // Violating rows join the candidates; swaps resume on the exact B.
+    add_candidates(B_all, per_column, 1.0 + delta, in_set, candidates);
     std::vector<int> position(static_cast<std::size_t>(n), -1);
     for (std::size_t k = 0; k < candidates.size(); ++k) position[static_cast<std::size_t>(candidates[k])] = static_cast<int>(k);
-    std::vector<int> selected(static_cast<std::size_t>(m));
-    for (Index j = 0; j < m; ++j) selected[static_cast<std::size_t>(j)] = position[static_cast<std::size_t>(selection[static_cast<std::size_t>(j)])];
-    Eigen::MatrixXd B(static_cast<Index>(candidates.size()), m);
+    for (Index j = 0; j < m; ++j)
+      selected[static_cast<std::size_t>(j)] = position[static_cast<std::size_t>(selection[static_cast<std::size_t>(j)])];
+    B.resize(static_cast<Index>(candidates.size()), m);
     for (std::size_t k = 0; k < candidates.size(); ++k) B.row(static_cast<Index>(k)) = B_all.row(candidates[k]);
-    best = swap_until_dominant(B, selected, options.delta, max_iterations, state, options.progress);
-    for (Index j = 0; j < m; ++j) selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
-    if (state.iterations >= max_iterations && best > 1.0 + options.delta) break;
-    if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
-    // Certify over every row with a fresh level-3 solve.
-    B_all = coefficients(F, selection);
-    best = B_all.cwiseAbs().maxCoeff();
-    if (best <= 1.0 + options.delta) break;
   }
 
   result.iterations = state.iterations;
-  result.converged = best <= 1.0 + options.delta;
+  result.converged = best <= 1.0 + delta;
   result.max_abs_coefficient = best;
   result.log_volume_final = state.log_volume;
   result.rows = Eigen::Map<const Eigen::VectorXi>(selection.data(), m);

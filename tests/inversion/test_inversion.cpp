@@ -24,16 +24,16 @@ Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed) {
 }
 
 // An ill-conditioned fitting matrix over a real cage's vertices: singular
-// values spread over 8 decades, like F_H of a large cage.
+// values spread over `decades` decades, like F_H of a large cage.
 struct Problem {
   cager::Mesh cage = cager::test::icosphere(1);  // 42 vertices
   Eigen::MatrixXd A;
   cager::RegularizationTerm term;
-  Problem(Index k, unsigned seed) {
+  Problem(Index k, unsigned seed, double decades = 8.0) {
     const Index m = cage.V.rows();
     Eigen::JacobiSVD<Eigen::MatrixXd> svd(random_matrix(k, m, seed), Eigen::ComputeThinU | Eigen::ComputeThinV);
     Eigen::VectorXd s(m);
-    for (Index i = 0; i < m; ++i) s(i) = std::pow(10.0, -8.0 * static_cast<double>(i) / (m - 1));
+    for (Index i = 0; i < m; ++i) s(i) = std::pow(10.0, -decades * static_cast<double>(i) / (m - 1));
     A = svd.matrixU() * s.asDiagonal() * svd.matrixV().transpose();
     term = cager::make_term(cager::TermKind::laplacian, cage.V, cage.F, m);
   }
@@ -59,7 +59,9 @@ TEST(Inversion, ZeroSpectrumOrZeroLambdaIsExactlyThePlainSolution) {
 }
 
 TEST(Inversion, LowSpectrumIsUntouched) {
-  Problem p(80, 5);
+  // 3 decades: the reference SVD below must resolve the singular vectors
+  // (their error grows as eps / gap) for the comparison to mean anything.
+  Problem p(80, 5, 3.0);
   const Eigen::MatrixXd B = random_matrix(80, 3 * 4, 6);
   const Index m = p.A.cols(), s = 10;
   const Eigen::MatrixXd plain = cager::apply_inverse(cager::precompute_inverse(p.A, {}, {}), B);
@@ -76,7 +78,7 @@ TEST(Inversion, LowSpectrumIsUntouched) {
 }
 
 TEST(Inversion, HighSpectrumMatchesDirectDenseSolve) {
-  Problem p(70, 7);
+  Problem p(70, 7, 4.0);
   const Index m = p.A.cols(), s = 12, l = m - s;
   const Eigen::MatrixXd b = random_matrix(70, 3, 8);
   Eigen::JacobiSVD<Eigen::MatrixXd> svd(p.A, Eigen::ComputeThinU | Eigen::ComputeThinV);
@@ -103,7 +105,7 @@ TEST(Inversion, HighSpectrumMatchesDirectDenseSolve) {
       const double e0 = (D * got).squaredNorm();
       for (Index k = 0; k < s; ++k) {
         const Eigen::MatrixXd bumped = got + 1e-3 * V.col(l + k) * Eigen::RowVector3d(1, -1, 0.5);
-        EXPECT_GE((D * bumped).squaredNorm(), e0 - 1e-12);
+        EXPECT_GE((D * bumped).squaredNorm(), e0 * (1.0 - 1e-12));
       }
     }
   }

@@ -70,11 +70,12 @@ TEST(Measures, JitterIsZeroForUniformMotionAndKnownForAcceleration) {
 
 TEST(Measures, StretchAndLaplacianOfAScaledCage) {
   Fixture fx;
+  fx.T = 25;  // one stretched frame in 25: 4% of the edge samples, below the 95th percentile
   const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
   const Eigen::MatrixXd C = fx.frames([&](Index t) { return Eigen::MatrixXd(fx.cage.V * (t == 3 ? 2.0 : 1.0)); });
   const auto m = cager::measure_sequence(fx.F, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
   EXPECT_NEAR(m.edge_stretch_max, std::log(2.0), 1e-12);
-  EXPECT_NEAR(m.edge_stretch_p95, 0.0, 1e-12);  // only 1 frame in 5 is stretched
+  EXPECT_NEAR(m.edge_stretch_p95, 0.0, 1e-12);
   EXPECT_NEAR(m.laplacian_ratio_max, 2.0, 1e-12);
 }
 

@@ -53,7 +53,9 @@ TEST(MaxVol, VolumeNeverDecreasesAndIsTrackedExactly) {
     EXPECT_GT(r.log_volume_history[k], r.log_volume_history[k - 1]);
   EXPECT_GE(r.log_volume_final, r.log_volume_initial);
   EXPECT_NEAR(r.log_volume_final, log_abs_det(rows_of(F, r.rows)), 1e-8);
-  EXPECT_NEAR(r.log_volume_initial, log_abs_det(rows_of(F, cager::lu_pivot_rows(F))), 1e-8);
+  EXPECT_NEAR(r.log_volume_initial, log_abs_det(rows_of(F, r.initial_rows)), 1e-8);
+  // Full-F pivots are a valid start too: nonsingular.
+  EXPECT_TRUE(std::isfinite(log_abs_det(rows_of(F, cager::lu_pivot_rows(F)))));
 }
 
 TEST(MaxVol, SelectsDistinctRows) {
@@ -113,6 +115,21 @@ TEST(MaxVol, DeterministicAcrossRuns) {
   const auto a = cager::maxvol(F), b = cager::maxvol(F);
   EXPECT_EQ(a.rows, b.rows);
   EXPECT_EQ(a.iterations, b.iterations);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(MaxVol, ColumnsSharingTheirStrongestRowsStillGetATallStart) {
+  // Every column's largest entries sit in the same few rows, so the
+  // per-column candidates overlap: the start must still be a tall matrix.
+  Eigen::MatrixXd F = random_matrix(2000, 12, 31);
+  F.topRows(5).array() += 50.0;
+  const cager::MaxVolResult r = cager::maxvol(F);
+  ASSERT_TRUE(r.converged);
+  const Eigen::MatrixXd B = rows_of(F, r.rows).transpose().partialPivLu().solve(F.transpose()).transpose();
+  EXPECT_LE(B.cwiseAbs().maxCoeff(), 1.0 + cager::MaxVolOptions{}.delta + 1e-9);
 }
 
 }  // namespace

@@ -124,8 +124,9 @@ Eigen::MatrixXd animate_cage(const Eigen::MatrixXd& C_R, Index frames, const std
         const double s = 1.0 + 0.5 * a;
         p = Eigen::Vector3d(p.x() / std::sqrt(s), p.y() / std::sqrt(s), p.z() * s);
       } else {
-        // "random": independent jitter of every vertex (a cage no smooth motion makes).
-        p += 0.05 * extent * Eigen::Vector3d(u(rng), u(rng), u(rng));
+        // "random": independent jitter of every vertex (a cage no smooth
+        // motion makes), zero at the reference frame.
+        p += a * 0.05 * extent * Eigen::Vector3d(u(rng), u(rng), u(rng));
       }
       Ct.row(i) = p.transpose();
     }

@@ -13,7 +13,8 @@
 namespace cager {
 
 struct MaxVolOptions {
-  /// Stop when every |B_ij| <= 1 + delta, B = F F_H^{-1}.
+  /// Stop when every |B_ij| <= 1 + delta, B = F F_H^{-1}. Floored at 1e-12,
+  /// since round-off makes the selected rows of B read 1 + O(eps).
   double delta = 1e-2;
   /// Safety bound on swaps (0: 100 m). Reaching it is reported, not thrown.
   Index max_iterations = 0;
@@ -22,10 +23,11 @@ struct MaxVolOptions {
 
 struct MaxVolResult {
   Eigen::VectorXi rows;           ///< m selected row indices into F (order matches F's columns)
+  Eigen::VectorXi initial_rows;   ///< the pivoted-LU start the swaps began from
   Index iterations = 0;           ///< number of row swaps performed
   bool converged = false;         ///< stopping rule reached (not the iteration bound)
   double max_abs_coefficient = 0; ///< max |B_ij| at exit (<= 1 + delta when converged)
-  double log_volume_initial = 0;  ///< log |det F[rows0, :]| of the pivoted-LU start
+  double log_volume_initial = 0;  ///< log |det F[initial_rows, :]|
   double log_volume_final = 0;    ///< log |det F[rows, :]|
   /// log|det| after each swap (starts with the initial value); non-decreasing.
   std::vector<double> log_volume_history;
@@ -36,8 +38,10 @@ struct MaxVolResult {
 /// Throws SolverError if F is (numerically) rank deficient.
 Eigen::VectorXi lu_pivot_rows(MatrixCRef F);
 
-/// MaxVol from the pivoted-LU start, stopped by the rule above.
-/// Cost O(#P m^2) to start and O(#P m) per swap.
+/// MaxVol from a pivoted-LU start, stopped by the rule above. For #P > 8 m
+/// the swaps run on candidate rows and a GEMM over all of F certifies the
+/// rule (see the .cpp); the start is then the LU pivots of the candidates.
+/// Cost O(#P m^2) per certification, O(candidates m) per swap.
 MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options = {});
 
 }  // namespace cager

@@ -1,0 +1,192 @@
+// `cager cage`: an automatic reference cage for a mesh or a point cloud.
+
+#include "cmd_cage.hpp"
+
+#include "commands.hpp"
+#include "inputs.hpp"
+
+#include <cager/errors.hpp>
+#include <cager/io/obj.hpp>
+
+#include <fmt/core.h>
+
+#include <chrono>
+#include <memory>
+
+namespace cager::cli {
+
+CageGenOptions make_cage_options(const CageCommandOptions& o, ProgressCallback progress) {
+  CageGenOptions c;
+  c.target_vertices = o.vertices;
+  c.offset = o.offset;
+  c.resolution = o.resolution;
+  c.separate_parts = o.separate_parts;
+  c.progress = std::move(progress);
+  return c;
+}
+
+CageGenResult build_auto_cage(const Mesh& mesh, const Sequence& sequence, Index reference,
+                              bool all_frames, const CageGenOptions& options) {
+  if (all_frames) return build_cage_for_sequence(sequence, mesh.F, reference, options);
+  if (sequence.frames() == 0) return build_cage(mesh.V, mesh.F, options);
+  check_reference(reference, sequence);
+  return build_cage(sequence.frame(reference), mesh.F, options);
+}
+
+nlohmann::json cage_report(const CageGenResult& r, const CageGenOptions& options) {
+  nlohmann::json j;
+  j["vertices"] = r.C.rows();
+  j["faces"] = r.CF.rows();
+  j["target_vertices"] = options.target_vertices;
+  j["components"] = r.components;
+  j["genus"] = r.genus;
+  j["component_genus"] = r.component_genus;
+  j["offset"] = r.offset;
+  j["offset_absolute"] = r.offset_absolute;
+  j["max_vertex_distance"] = r.max_vertex_distance;
+  j["resolution"] = options.resolution;
+  j["alpha_absolute"] = r.alpha;
+  j["diagonal"] = r.diagonal;
+  j["separate_parts"] = options.separate_parts;
+  j["attempts"] = r.attempts;
+  j["wrap_vertices"] = r.wrap_vertices;
+  j["cage_volume"] = r.cage_volume;
+  j["shape_volume"] = r.shape_volume;
+  j["hull_volume"] = r.hull_volume;
+  j["volume_ratio"] = r.volume_ratio;
+  j["volume_ratio_of"] = r.ratio_to_hull ? "cage/hull" : "cage/shape";
+  j["min_winding_number"] = r.min_winding_number;
+  j["enclosed_points"] = r.enclosed_points;
+  j["timings_ms"] = {{"wrap", r.timings.wrap},
+                     {"simplify", r.timings.simplify},
+                     {"check", r.timings.check},
+                     {"total", r.timings.total}};
+  return j;
+}
+
+nlohmann::json cage_measures_json(const CageMeasures& m) {
+  return {{"vertices", m.vertices},
+          {"faces", m.faces},
+          {"components", m.components},
+          {"genus", m.genus},
+          {"cage_volume", m.volume},
+          {"shape_volume", m.shape_volume},
+          {"hull_volume", m.hull_volume},
+          {"volume_ratio", m.volume_ratio},
+          {"volume_ratio_of", m.ratio_to_hull ? "cage/hull" : "cage/shape"},
+          {"points_outside", m.points_outside},
+          {"min_winding_number", m.min_winding_number},
+          {"max_vertex_distance", m.max_vertex_distance},
+          {"far_volume_fraction", m.far_volume_fraction}};
+}
+
+std::string cage_summary(const nlohmann::json& j) {
+  return fmt::format(
+      "  cage: {} vertices, {} faces, {} component(s), genus {}\n"
+      "  offset {:.4g} of the diagonal ({} attempt(s)), farthest vertex {:.4g} of the diagonal\n"
+      "  volume ratio {:.4g} ({}); all {} points inside (min winding number {:.4f})\n"
+      "  time: wrap {:.0f} ms, simplify {:.0f} ms, check {:.0f} ms, total {:.0f} ms\n",
+      j["vertices"].get<Index>(), j["faces"].get<Index>(), j["components"].get<Index>(),
+      j["genus"].get<Index>(), j["offset"].get<double>(), j["attempts"].get<int>(),
+      j["max_vertex_distance"].get<double>(), j["volume_ratio"].get<double>(),
+      j["volume_ratio_of"].get<std::string>(), j["enclosed_points"].get<Index>(),
+      j["min_winding_number"].get<double>(), j["timings_ms"]["wrap"].get<double>(),
+      j["timings_ms"]["simplify"].get<double>(), j["timings_ms"]["check"].get<double>(),
+      j["timings_ms"]["total"].get<double>());
+}
+
+nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  const auto t_read = std::chrono::steady_clock::now();
+  const Mesh mesh = read_obj(o.mesh);
+  Sequence seq;
+  if (o.all_frames) {
+    if (o.frames.empty()) throw InvalidInputError("--all-frames needs --frames");
+    seq = read_frames_for(o.frames, mesh, o.mesh);
+    check_reference(o.reference, seq);
+  } else if (!o.frames.empty()) {
+    seq = read_frames_for(o.frames, mesh, o.mesh);
+    check_reference(o.reference, seq);
+  } else if (o.reference != 0) {
+    throw InvalidInputError("--reference needs --frames");
+  }
+  const double read_ms = ms_since(t_read);
+
+  const CageGenOptions options = make_cage_options(o, make_progress(global));
+  const CageGenResult result = build_auto_cage(mesh, seq, o.reference, o.all_frames, options);
+
+  const auto t_write = std::chrono::steady_clock::now();
+  write_obj(o.out, result.C, result.CF,
+            fmt::format("cager automatic cage of {}: {} vertices, offset {:.4g} of the diagonal",
+                        o.mesh, result.C.rows(), result.offset));
+  nlohmann::json report = cage_report(result, options);
+  report["mesh"] = o.mesh;
+  report["points"] = mesh.V.rows();
+  report["input_faces"] = mesh.F.rows();
+  report["all_frames"] = o.all_frames;
+  if (!o.frames.empty()) report["frames"] = o.frames;
+  report["reference"] = o.reference;
+  report["cage"] = o.out;
+  std::string report_path = o.report;
+  if (report_path.empty()) {
+    report_path = o.out;
+    if (report_path.size() > 4 && report_path.substr(report_path.size() - 4) == ".obj")
+      report_path.resize(report_path.size() - 4);
+    report_path += ".json";
+  }
+  if (!o.compare.empty()) {
+    // Both cages measured the same way, against the same points.
+    const Mesh other = read_obj(o.compare);
+    const Eigen::MatrixXd P = seq.frames() > 0 ? Eigen::MatrixXd(seq.frame(o.reference)) : mesh.V;
+    report["measures"] = cage_measures_json(measure_cage(result.C, result.CF, P, mesh.F));
+    report["compare"] = cage_measures_json(measure_cage(other.V, other.F, P, mesh.F));
+    report["compare"]["cage"] = o.compare;
+  }
+  report["timings_ms"]["read"] = read_ms;
+  report["timings_ms"]["write"] = ms_since(t_write);
+  write_json(report_path, report);
+  std::string text = "cager cage\n" + cage_summary(report);
+  if (report.contains("compare")) {
+    const auto line = [](const std::string& name, const nlohmann::json& c) {
+      return fmt::format("  {:<40} {:>5} vertices, {} component(s), genus {}, volume ratio {:.4g}, "
+                         "far volume {:.3g}, {} points outside\n",
+                         name, c["vertices"].get<Index>(), c["components"].get<Index>(),
+                         c["genus"].get<Index>(), c["volume_ratio"].get<double>(),
+                         c["far_volume_fraction"].get<double>(), c["points_outside"].get<Index>());
+    };
+    text += line(o.out, report["measures"]) + line(o.compare, report["compare"]);
+  }
+  say(global, text + "  wrote " + o.out + " and " + report_path + "\n");
+  return report;
+}
+
+void add_cage_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<CageCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "cage",
+      "Build a reference cage automatically: an enclosing offset surface (alpha wrap) simplified "
+      "by quadric edge collapse, checked closed, manifold, outward, free of self-intersections "
+      "and enclosing every point");
+  cmd->add_option("--mesh", o->mesh, "Reference mesh or point cloud (OBJ; holes, parts and non-manifold bits are fine)")
+      ->required();
+  cmd->add_option("-o,--out", o->out, "Cage to write (OBJ)")->required();
+  cmd->add_option("--vertices", o->vertices, "Target vertex count (about)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--offset", o->offset, "First offset, a fraction of the bounding-box diagonal (grown until the cage passes its checks)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--resolution", o->resolution, "Wrap resolution R: gaps narrower than diagonal / R are bridged")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag("--separate-parts", o->separate_parts, "Keep the input's separate parts in separate shells where their offsets do not overlap");
+  cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): the reference frame's points are enclosed");
+  cmd->add_flag("--all-frames", o->all_frames, "Enclose every frame rigidly placed at the reference (needs --frames)");
+  cmd->add_option("--reference", o->reference, "Reference frame (with --frames)")->capture_default_str();
+  cmd->add_option("--report", o->report, "JSON report (default: the cage path with .json)");
+  cmd->add_option("--compare", o->compare, "Another cage of the same shape (OBJ) to measure beside the new one");
+  add_global_flags(*cmd, global);
+  cmd->callback([o, &global] { run_cage(*o, global); });
+}
+
+}  // namespace cager::cli

@@ -1,0 +1,48 @@
+#pragma once
+
+#include "cli_common.hpp"
+
+#include <cager/cagegen/cagegen.hpp>
+#include <cager/mesh.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace cager::cli {
+
+struct CageCommandOptions {
+  std::string mesh;    ///< reference mesh or point cloud (OBJ; no faces: a point cloud)
+  std::string out;     ///< cage OBJ to write
+  std::string report;  ///< JSON report (default: `out` with .json in place of .obj)
+  std::string frames;  ///< with all_frames: the animation to enclose
+  std::string compare; ///< another cage of the same shape to measure beside it
+  Index vertices = CageGenOptions{}.target_vertices;
+  double offset = CageGenOptions{}.offset;
+  double resolution = CageGenOptions{}.resolution;
+  bool separate_parts = false;
+  bool all_frames = false;
+  Index reference = 0;
+};
+
+/// The library options of `cager cage` (and of `encode --cage auto`).
+CageGenOptions make_cage_options(const CageCommandOptions& o, ProgressCallback progress);
+
+/// Builds a cage for frame `reference` of the sequence (the mesh's faces
+/// used where it has any), or for every frame placed at it when `all_frames`.
+CageGenResult build_auto_cage(const Mesh& mesh, const Sequence& sequence, Index reference,
+                              bool all_frames, const CageGenOptions& options);
+
+/// The cage's counts, shape measures and stage timings as JSON.
+nlohmann::json cage_report(const CageGenResult& result, const CageGenOptions& options);
+
+/// The measures of any cage around the shape as JSON.
+nlohmann::json cage_measures_json(const CageMeasures& m);
+
+/// A few lines for people.
+std::string cage_summary(const nlohmann::json& report);
+
+/// Runs `cager cage`: reads, builds, writes the cage OBJ and its JSON report.
+nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global);
+
+}  // namespace cager::cli

@@ -1,0 +1,70 @@
+// `cager coords`: compute a coordinate system's weight matrix and summarise it.
+
+#include "commands.hpp"
+#include "inputs.hpp"
+
+#include <cager/coordinates/coordinates.hpp>
+#include <cager/errors.hpp>
+#include <cager/io/npy.hpp>
+#include <cager/io/obj.hpp>
+#include <cager/measures/measures.hpp>
+#include <cager/selection/maxvol.hpp>
+
+#include <fmt/core.h>
+
+#include <chrono>
+#include <memory>
+
+namespace cager::cli {
+
+struct CoordsCommandOptions {
+  std::string mesh, cage, out, coords = "mvc";
+  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  std::string json;
+};
+
+void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  const Mesh mesh = read_obj(o.mesh);
+  const Mesh cage = read_cage(o.cage);
+  CoordsChoice c = parse_coords(o.coords, o.hc_resolution);
+  if (c.weights) throw InvalidInputError("--coords: give a coordinate system (mvc, green, harmonic), not a weights file");
+  c.options.progress = make_progress(global);
+  const auto start = std::chrono::steady_clock::now();
+  const Eigen::MatrixXd F = compute_coordinates(cage.V, cage.F, mesh.V, c.options);
+  const double ms = ms_since(start);
+  write_npy(o.out, F);
+  const Index nv = cage.V.rows();
+  const double diag = bounding_box_diagonal(mesh.V);
+  const double row_sum = (F.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
+  const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
+  const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
+  const MaxVolResult mv = maxvol(F);
+  const Conditioning cond = conditioning(F, mv.rows);
+  nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
+                      {"time_ms", ms}, {"row_sum_error", row_sum},
+                      {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},
+                      {"cond_F", cond.cond_F}, {"cond_FtF", cond.cond_FtF}, {"cond_FH", cond.cond_FH},
+                      {"maxvol_iterations", mv.iterations}};
+  if (!o.json.empty()) write_json(o.json, j);
+  say(global, fmt::format("cager coords ({})\n  F is {} by {} ({} unknowns), computed in {:.0f} ms, written to {}\n"
+                          "  row-sum error {:.2e} (vertex part), linear precision error {:.2e} of the diagonal, min entry {:.3g}\n"
+                          "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n",
+                          o.coords, F.rows(), F.cols(), F.cols(), ms, o.out, row_sum, precision,
+                          F.minCoeff(), cond.cond_F, cond.cond_FtF, cond.cond_FH, mv.iterations));
+}
+
+void add_coords_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<CoordsCommandOptions>();
+  CLI::App* cmd = app.add_subcommand("coords", "Write a coordinate system's weight matrix (.npy) and summarise it");
+  cmd->add_option("--mesh", o->mesh, "Points to encode (OBJ)")->required();
+  cmd->add_option("--cage", o->cage, "Cage (OBJ)")->required();
+  cmd->add_option("--coords", o->coords, "mvc, green or harmonic")->capture_default_str();
+  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")->capture_default_str();
+  cmd->add_option("-o,--out", o->out, "Output weights W.npy (#points by unknowns)")->required();
+  cmd->add_option("--json", o->json, "Also write the summary as JSON");
+  add_global_flags(*cmd, global);
+  cmd->callback([o, &global] { run_coords(*o, global); });
+}
+
+}  // namespace cager::cli
