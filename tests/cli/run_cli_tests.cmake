@@ -80,7 +80,7 @@ run_fail(truncated-pc2 "truncated.pc2" encode --mesh ${IN}/bar.obj --frames ${WO
 run_fail(count-mismatch "points per frame" encode --mesh ${IN}/cage.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
 run_fail(bad-reference "reference" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --reference 500 -o ${WORK}/x)
 run_fail(bad-solver "solver" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --solver qr -o ${WORK}/x)
-run_fail(no-frames "nothing.*match|no .*obj|not found|cannot" encode --mesh ${IN}/bar.obj --frames "${WORK}/none_*.obj" --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(no-frames "none_.*no file|nothing.*match|not found" encode --mesh ${IN}/bar.obj --frames "${WORK}/none_*.obj" --cage ${IN}/cage.obj -o ${WORK}/x)
 run_fail(decode-wrong-cages "rows per frame|unknowns" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${IN}/bar.pc2 -o ${WORK}/x.pc2)
 
 # Nothing half-written is left behind by the failures above.

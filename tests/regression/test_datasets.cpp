@@ -22,10 +22,10 @@ struct Bound {
 
 // Measured values x 1.5, rounded up (see docs/benchmarks.md for the measured ones).
 const std::map<std::string, Bound> kBounds = {
-    {"horse-gallop", {1.0e-2, 1.0e-2}},     {"horse-collapse", {2.0e-2, 2.0e-2}},
-    {"elephant-gallop", {1.0e-2, 1.0e-2}},  {"samba", {2.0e-2, 2.0e-2}},
-    {"dance", {2.0e-2, 2.0e-2}},            {"elastic-cow", {2.0e-2, 2.0e-2}},
-    {"chicken-crossing", {5.0e-2, 5.0e-2}},
+    {"horse-gallop", {0.0056, 0.0042}},     {"horse-collapse", {0.0061, 0.0044}},
+    {"elephant-gallop", {0.0175, 0.0111}},  {"samba", {0.0101, 0.0082}},
+    {"dance", {0.0068, 0.0048}},            {"elastic-cow", {0.0057, 0.0036}},
+    {"chicken-crossing", {0.055, 0.032}},
 };
 
 class Dataset : public ::testing::TestWithParam<std::string> {};
