@@ -11,10 +11,9 @@ endif()
 
 option(CAGER_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ON)
-# Off by default while the automatic cage builder (issue 5) is unfinished: its
-# tests have not yet passed on every dataset. -DCAGER_BUILD_CAGEGEN=ON builds it
-# and the `cager cage` subcommand.
-option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" OFF)
+# The automatic cage builder and `cager cage` (GPL parts of CGAL); the core
+# library never depends on it.
+option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 

@@ -86,7 +86,8 @@ struct CageGenResult {
   std::vector<Index> component_genus;
   /// Offset of the accepted wrap, fraction of the diagonal, and absolute.
   double offset = 0, offset_absolute = 0;
-  /// Largest distance from a cage vertex to the points, fraction of the diagonal.
+  /// Largest distance from a cage vertex to the reference points, fraction
+  /// of the diagonal.
   double max_vertex_distance = 0;
   double alpha = 0;           ///< alpha of the wrap, absolute
   double diagonal = 0;        ///< bounding-box diagonal of the enclosed points
