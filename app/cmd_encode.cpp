@@ -1,6 +1,9 @@
 #include "cmd_encode.hpp"
 
 #include "cmd_codec.hpp"
+#ifdef CAGER_WITH_CAGEGEN
+#include "cmd_cage.hpp"
+#endif
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
@@ -75,9 +78,25 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   apply_threads(global);
   const auto t_read = std::chrono::steady_clock::now();
   const Mesh mesh = read_obj(o.mesh);
-  const Mesh cage = read_cage(o.cage);
   const Sequence seq = read_frames_for(o.frames, mesh, o.mesh);
   check_reference(o.reference, seq);
+  // `--cage auto`: build the reference cage from the reference frame.
+  Mesh cage;
+  nlohmann::json auto_cage;
+  if (o.cage == "auto") {
+#ifdef CAGER_WITH_CAGEGEN
+    CageCommandOptions c;
+    c.vertices = o.cage_vertices;
+    const CageGenOptions copt = make_cage_options(c, make_progress(global));
+    const CageGenResult built = build_auto_cage(mesh, seq, o.reference, false, copt);
+    cage = {built.C, built.CF};
+    auto_cage = cage_report(built, copt);
+#else
+    throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
+#endif
+  } else {
+    cage = read_cage(o.cage);
+  }
   EncodeSettings settings{.mesh = o.mesh, .frames = o.frames, .cage = o.cage, .coords = o.coords,
                           .term = o.term, .cage_vertices = cage.V.rows(),
                           .cage_faces = cage.F.rows()};
@@ -104,6 +123,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   settings.write_ms = ms_since(t_write);
 
   nlohmann::json report = encode_report(result, options, settings);
+  if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
     report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
@@ -131,7 +151,8 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->required();
   cmd->add_option("--frames", o->frames, "Animation: a .pc2 or .mdd point cache, a directory or a glob of OBJ frames")
       ->required();
-  cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ)")->required();
+  cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
+  cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory")->required();
   cmd->add_option("--coords", o->coords, "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)")
       ->capture_default_str();

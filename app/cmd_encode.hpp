@@ -27,6 +27,7 @@ struct EncodeCommandOptions {
   std::string target;              ///< d.npy for a user term
   double delta = MaxVolOptions{}.delta;
   std::string pack;  ///< also write a .cager file here
+  Index cage_vertices = 400;  ///< with cage = "auto": target vertices of the generated cage
   /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
   int bits = 0;
   /// Noise study: displace every input point by up to noise x diagonal (0: off).
