@@ -13,7 +13,8 @@ add_executable(cager_cli
   cmd_coords.cpp
   cmd_compare.cpp svg_plot.cpp
 )
-set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager)
+# build/cager, the path the README and scripts use.
+set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(cager_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cager_cli PRIVATE cager CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
   OpenMP::OpenMP_CXX cager_warnings)
