@@ -4,6 +4,7 @@
 
 #include "cmd_encode.hpp"
 #include "commands.hpp"
+#include "report.hpp"
 
 #include <cager/demo.hpp>
 #include <cager/errors.hpp>
@@ -65,34 +66,12 @@ nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(in);
 }
 
-std::string g(const nlohmann::json& v, const char* f = "{:.3g}") {
-  return v.is_number() ? fmt::format(fmt::runtime(f), v.get<double>()) : "-";
-}
-
-std::string table_row(const std::string& name, const std::string& config, const nlohmann::json& r) {
-  const auto& t = r["timings_ms"];
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                     name, config, r["points"].get<long>(), r["frames"].get<long>(),
-                     r["cage_vertices"].get<long>(), g(r["l2_mean"]), g(r["l2_max"]),
-                     g(r["linf_mean"]), g(r["linf_max"]), g(r["jitter_ratio"]),
-                     g(r["edge_stretch_max"]), g(r["edge_stretch_p95"]),
-                     g(r["laplacian_ratio_max"]), g(r["cond_F"]), g(r["cond_FH"]),
-                     r["maxvol_iterations"].get<long>(), g(t["read"], "{:.0f}"),
-                     g(t["encode"], "{:.0f}"), g(r["peak_rss_mb"], "{:.0f}"));
-}
-
-const char* kHeader =
-    "| dataset | solver:reg | points | frames | cage V | L2 mean | L2 max | Linf mean | Linf max | "
-    "jitter ratio | stretch max | stretch p95 | Lap. ratio | cond F | cond F_H | swaps | read ms | "
-    "encode ms | peak MiB |\n"
-    "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-
 }  // namespace
 
 void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   make_directory(o.out);
   nlohmann::json all = nlohmann::json::array();
-  std::string md = kHeader;
+  std::string md = encode_table_header();
   std::vector<std::string> names = o.datasets;
   if (names.empty()) {
     if (!fs::is_directory(o.data)) throw IoError(o.data + ": not a directory");
@@ -124,7 +103,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
       nlohmann::json r = read_json(e.out + "/report.json");
       r["dataset"] = name;
       r["config"] = config;
-      md += table_row(name, config, r);
+      md += encode_table_row(name, config, r);
       r.erase("per_frame");
       r.erase("singular_values");
       all.push_back(r);
@@ -162,9 +141,9 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
       const auto& t = r["timings_ms"];
       md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", c.name,
                         r["points"].get<long>(), r["cage_vertices"].get<long>(), r["frames"].get<long>(),
-                        g(t["coordinates"], "{:.1f}"), g(t["selection"], "{:.1f}"),
-                        g(t["factorisation"], "{:.1f}"), g(t["inversion"], "{:.2f}"),
-                        g(t["measures"], "{:.1f}"), g(t["encode"], "{:.1f}"));
+                        format_cell(t["coordinates"], "{:.1f}"), format_cell(t["selection"], "{:.1f}"),
+                        format_cell(t["factorisation"], "{:.1f}"), format_cell(t["inversion"], "{:.2f}"),
+                        format_cell(t["measures"], "{:.1f}"), format_cell(t["encode"], "{:.1f}"));
     }
   }
   write_json(o.out + "/bench.json", all);

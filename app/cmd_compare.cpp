@@ -31,30 +31,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string g(const nlohmann::json& v, const char* f = "{:.3g}") {
-  return v.is_number() ? fmt::format(fmt::runtime(f), v.get<double>()) : "-";
-}
-
 double num(const nlohmann::json& v) { return v.is_number() ? v.get<double>() : NAN; }
-
-// The columns of `cager bench`'s table, so the two read side by side.
-const char* kHeader =
-    "| dataset | solver:reg | points | frames | cage V | L2 mean | L2 max | Linf mean | Linf max | "
-    "jitter ratio | stretch max | stretch p95 | Lap. ratio | cond F | cond F_H | swaps | read ms | "
-    "encode ms | peak MiB |\n"
-    "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
-
-std::string table_row(const std::string& name, const std::string& config, const nlohmann::json& r) {
-  const auto& t = r["timings_ms"];
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                     name, config, r["points"].get<long>(), r["frames"].get<long>(),
-                     r["cage_vertices"].get<long>(), g(r["l2_mean"]), g(r["l2_max"]),
-                     g(r["linf_mean"]), g(r["linf_max"]), g(r["jitter_ratio"]),
-                     g(r["edge_stretch_max"]), g(r["edge_stretch_p95"]),
-                     g(r["laplacian_ratio_max"]), g(r["cond_F"]), g(r["cond_FH"]),
-                     r["maxvol_iterations"].get<long>(), g(t["read"], "{:.0f}"),
-                     g(t["encode"], "{:.0f}"), g(r["peak_rss_mb"], "{:.0f}"));
-}
 
 std::string solver_color(const std::string& solver) {
   if (solver == "lsq") return "#d62728";
@@ -142,7 +119,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
     md += fmt::format("Noise: every point of every frame displaced by up to {} x diagonal (seed {}); "
                       "the main table measures against the noisy input.\n",
                       base.noise, base.seed);
-  md += "\n" + std::string(kHeader);
+  md += "\n" + encode_table_header();
   std::string timing_md =
       "| solver:reg | regularized dirs | ridge | cond F^T F | selection ms | factorisation ms | "
       "inversion ms (all frames) | inversion us/frame | measures ms |\n"
@@ -180,20 +157,20 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
         r["config"] = config;
         r["dataset"] = dataset;
         if (noisy) r["noise"] = noise_report(result, clean, cage, base.noise, base.seed, base.reference);
-        md += table_row(dataset, config, r);
+        md += encode_table_row(dataset, config, r);
         const auto& t = r["timings_ms"];
         timing_md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", config,
                                  result.inverse.regularized_directions,
-                                 result.inverse.ridge_added ? "yes" : "no", g(r["cond_FtF"]),
-                                 g(t["selection"], "{:.0f}"), g(t["factorisation"], "{:.0f}"),
-                                 g(t["inversion"], "{:.2f}"),
+                                 result.inverse.ridge_added ? "yes" : "no", format_cell(r["cond_FtF"]),
+                                 format_cell(t["selection"], "{:.0f}"), format_cell(t["factorisation"], "{:.0f}"),
+                                 format_cell(t["inversion"], "{:.2f}"),
                                  fmt::format("{:.1f}", 1e3 * num(t["inversion"]) / static_cast<double>(seq.frames())),
-                                 g(t["measures"], "{:.0f}"));
+                                 format_cell(t["measures"], "{:.0f}"));
         if (noisy) {
           const auto& n = r["noise"];
-          noise_md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", config, g(n["linf_max_noisy_input"]),
-                                  g(n["linf_max_clean_input"]), g(n["linf_mean_clean_input"]),
-                                  g(n["l2_mean_noisy_input"]), g(n["l2_mean_clean_input"]));
+          noise_md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", config, format_cell(n["linf_max_noisy_input"]),
+                                  format_cell(n["linf_max_clean_input"]), format_cell(n["linf_mean_clean_input"]),
+                                  format_cell(n["l2_mean_noisy_input"]), format_cell(n["l2_mean_clean_input"]));
         }
         best_l2 = std::min(best_l2, result.measures.l2_mean);
         if (sv_F.size() == 0) sv_F = result.conditioning.sv_F;

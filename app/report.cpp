@@ -82,6 +82,30 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   return j;
 }
 
+std::string format_cell(const nlohmann::json& v, const char* format) {
+  return v.is_number() ? fmt::format(fmt::runtime(format), v.get<double>()) : "-";
+}
+
+std::string encode_table_header() {
+  return "| dataset | solver:reg | points | frames | cage V | L2 mean | L2 max | Linf mean | Linf max | "
+         "jitter ratio | stretch max | stretch p95 | Lap. ratio | cond F | cond F_H | swaps | read ms | "
+         "encode ms | peak MiB |\n"
+         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+}
+
+std::string encode_table_row(const std::string& name, const std::string& config, const nlohmann::json& r) {
+  const auto& t = r["timings_ms"];
+  const auto& c = format_cell;
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                     name, config, r["points"].get<long>(), r["frames"].get<long>(),
+                     r["cage_vertices"].get<long>(), c(r["l2_mean"], "{:.3g}"), c(r["l2_max"], "{:.3g}"),
+                     c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"), c(r["jitter_ratio"], "{:.3g}"),
+                     c(r["edge_stretch_max"], "{:.3g}"), c(r["edge_stretch_p95"], "{:.3g}"),
+                     c(r["laplacian_ratio_max"], "{:.3g}"), c(r["cond_F"], "{:.3g}"), c(r["cond_FH"], "{:.3g}"),
+                     r["maxvol_iterations"].get<long>(), c(t["read"], "{:.0f}"),
+                     c(t["encode"], "{:.0f}"), c(r["peak_rss_mb"], "{:.0f}"));
+}
+
 std::string encode_summary(const nlohmann::json& j) {
   auto num = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : NAN; };
   std::string s;

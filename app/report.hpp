@@ -23,6 +23,14 @@ nlohmann::json encode_report(const EncodeResult& result, const EncodeOptions& op
 /// A few lines: sizes, accuracy, stability, time.
 std::string encode_summary(const nlohmann::json& report);
 
+/// A report number as a table cell ("-" when absent or not finite).
+std::string format_cell(const nlohmann::json& v, const char* format = "{:.3g}");
+
+/// Header and one row of the per-run table that `cager bench` and `cager compare` share.
+std::string encode_table_header();
+std::string encode_table_row(const std::string& name, const std::string& config,
+                             const nlohmann::json& report);
+
 /// Vector as a JSON array.
 nlohmann::json to_json(const Eigen::VectorXd& v);
 
