@@ -2,6 +2,8 @@
 #include <cager/pipeline.hpp>
 #include <cager/selection/rect_maxvol.hpp>
 
+#include "internal/panel_product.hpp"
+
 #include <chrono>
 #include <string>
 
@@ -153,7 +155,7 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +
                             std::to_string(F.cols()) + " (unknowns) by 3T");
-  return F * cages;
+  return internal::panel_product(F, cages);
 }
 
 }  // namespace cager

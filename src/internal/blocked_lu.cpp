@@ -1,4 +1,5 @@
 #include "internal/blocked_lu.hpp"
+#include "internal/panel_product.hpp"
 
 #include <cmath>
 #include <limits>
@@ -43,8 +44,9 @@ PivotedLU pivoted_lu(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Index bl
     M.block(k0, k0 + kb, kb, right) = M.block(k0, k0, kb, kb)
                                           .triangularView<Eigen::UnitLower>()
                                           .solve(M.block(k0, k0 + kb, kb, right));
-    M.block(k0 + kb, k0 + kb, n - k0 - kb, right).noalias() -=
-        M.block(k0 + kb, k0, n - k0 - kb, kb) * M.block(k0, k0 + kb, kb, right);
+    auto trailing = M.block(k0 + kb, k0 + kb, n - k0 - kb, right);
+    panel_product(M.block(k0 + kb, k0, n - k0 - kb, kb), M.block(k0, k0 + kb, kb, right), trailing,
+                  /*subtract=*/true);
   }
   if (m == 0) r.min_abs_pivot = 0.0;
   return r;

@@ -4,6 +4,11 @@
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "internal/panel_product.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -51,7 +56,7 @@ SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, 
   const Index chunk = std::max<Index>(1, std::min<Index>(T, (Index{1} << 24) / std::max<Index>(1, 3 * n)));
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index tc = std::min(chunk, T - t0);
-    Eigen::MatrixXd Q = F * cages.middleCols(3 * t0, 3 * tc);
+    Eigen::MatrixXd Q = internal::panel_product(F, cages.middleCols(3 * t0, 3 * tc));
     Q -= X.middleCols(3 * t0, 3 * tc);
     for (Index t = 0; t < tc; ++t) {
       const Eigen::VectorXd e2 = Q.middleCols(3 * t, 3).rowwise().squaredNorm();
@@ -102,21 +107,52 @@ SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, 
   return r;
 }
 
+namespace {
+
+/// Singular values of F (n by m) through a square, invertible row block F_H:
+/// F = B F_H with B = F F_H^{-1}, and B^T B = R^T R (Cholesky), so F = Q R F_H
+/// with Q orthonormal and the singular values of F are those of the m by m
+/// matrix R F_H. This is CholeskyQR preconditioned by F_H: the Gram matrix is
+/// formed of B, not of F, and B is well conditioned whenever F_H is a good
+/// selection (B holds the identity, so s_min(B) >= 1, and |B_ij| is small, so
+/// s_max(B) <= ||B||_F). The cost is two level-3 products over F instead of a
+/// Householder QR of F. Empty when the Cholesky factorisation fails (then
+/// cond(B)^2 is beyond double precision and the caller falls back to QR).
+Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH) {
+  const Index m = F.cols();
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(FH);
+  const Eigen::MatrixXd B = internal::panel_product(F, lu.inverse());
+  if (!B.allFinite()) return {};
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
+  G.selfadjointView<Eigen::Lower>().rankUpdate(B.transpose());
+  const Eigen::LLT<Eigen::MatrixXd> llt(G);
+  if (llt.info() != Eigen::Success) return {};
+  // s_min(B)^2 >= 1 is what makes the Gram matrix safe; check it held.
+  const Eigen::VectorXd sB = singular_values(llt.matrixU().toDenseMatrix());
+  if (!(sB.size() == m && sB(m - 1) > 0.5 && sB(0) / sB(m - 1) < 1e6)) return {};
+  return singular_values(llt.matrixU() * FH);
+}
+
+}  // namespace
+
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
   Conditioning c;
-  c.sv_F = singular_values(F);
   auto cond = [](const Eigen::VectorXd& s) {
     return s.size() && s(s.size() - 1) > 0 ? s(0) / s(s.size() - 1)
                                            : std::numeric_limits<double>::infinity();
   };
-  c.cond_F = cond(c.sv_F);
-  c.cond_FtF = c.cond_F * c.cond_F;
+  Eigen::MatrixXd FH;
   if (rows.size() > 0) {
-    Eigen::MatrixXd FH(rows.size(), F.cols());
+    FH.resize(rows.size(), F.cols());
     for (Index i = 0; i < rows.size(); ++i) FH.row(i) = F.row(rows(i));
     c.sv_FH = singular_values(FH);
     c.cond_FH = cond(c.sv_FH);
+    if (FH.rows() == F.cols() && F.rows() > F.cols() && std::isfinite(c.cond_FH) && c.cond_FH < 1e12)
+      c.sv_F = singular_values_through(F, FH);
   }
+  if (c.sv_F.size() == 0) c.sv_F = singular_values(F);
+  c.cond_F = cond(c.sv_F);
+  c.cond_FtF = c.cond_F * c.cond_F;
   return c;
 }
 

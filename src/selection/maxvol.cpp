@@ -4,16 +4,20 @@
 // correction per swap: O(n m) memory traffic each, which dominates when n is
 // tens of thousands of points. Most rows can never win a swap, so the swaps
 // run on a candidate subset of rows (a few per column: the largest |F_ij| to
-// start, the largest violating |B_ij| later), small enough to stay in cache;
-// then one GEMM recomputes B over all rows to certify the stopping rule
-// |B_ij| <= 1 + delta for every row of F. Rows that violate it join the
-// candidates and the swaps resume. The result obeys exactly the same rule as
-// the plain iteration, and every swap still grows the volume by |B_ij| > 1 + delta.
+// start, the largest violating |B_ij| later), small enough to stay in cache.
+// The stopping rule |B_ij| <= 1 + delta is then certified on every row of F:
+// the first time by one GEMM over all rows, later by the rank-k correction
+// that the k changed handles make to that B (B M^{-1}, with M = I except k
+// rows, by Woodbury), so a later round costs O(n m k), not O(n m^2). Rows that
+// violate the rule join the candidates and the swaps resume. The result obeys
+// exactly the same rule as the plain iteration, and every swap still grows the
+// volume by |B_ij| > 1 + delta.
 
 #include <cager/errors.hpp>
 #include <cager/selection/maxvol.hpp>
 
 #include "internal/blocked_lu.hpp"
+#include "internal/panel_product.hpp"
 
 #include <Eigen/LU>
 
@@ -64,27 +68,24 @@ struct SwapState {
 double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, double delta,
                            Index max_iterations, SwapState& state, const ProgressCallback& progress) {
   const Index n = B.rows(), m = B.cols();
+  // Column maxima without their argument vectorise; the row of the winner is
+  // found afterwards by one more pass over its column only.
   Eigen::VectorXd col_max(m);
-  Eigen::VectorXi col_arg(m);
-  // Threads only pay off when B is much larger than the caches; below that
-  // the barrier per swap costs more than the update itself.
-  const bool parallel = n * m > (Index{1} << 22);
+  // Threads pay off once B outgrows a core's cache; below that the barrier
+  // per swap costs more than the update itself.
+  const bool parallel = n * m > (Index{1} << 17);
 #pragma omp parallel for schedule(static) if (parallel)
-  for (Index c = 0; c < m; ++c) {
-    Index arg = 0;
-    col_max(c) = B.col(c).cwiseAbs().maxCoeff(&arg);
-    col_arg(c) = static_cast<int>(arg);
-  }
+  for (Index c = 0; c < m; ++c) col_max(c) = B.col(c).cwiseAbs().maxCoeff();
   Eigen::VectorXd u(n), v(m);
   while (true) {
     // Serial reduction of the per-column maxima: deterministic whatever the threads.
-    Index i = 0, j = 0;
-    double best = -1.0;
-    for (Index c = 0; c < m; ++c)
-      if (col_max(c) > best) best = col_max(c), i = col_arg(c), j = c;
+    Index j = 0;
+    const double best = col_max.maxCoeff(&j);
     if (best <= 1.0 + delta || state.iterations >= max_iterations) return best;
+    Index i = 0;
+    B.col(j).cwiseAbs().maxCoeff(&i);
     const double bij = B(i, j);
-    // B -= (B[:,j] - e_{I_j}) (B[i,:] - e_j^T) / B_ij, fused with the next search.
+    // B -= (B[:,j] - e_{I_j}) (B[i,:] - e_j^T) / B_ij.
     u = B.col(j);
     u(selected[static_cast<std::size_t>(j)]) -= 1.0;
     v = B.row(i).transpose() / bij;
@@ -92,9 +93,7 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
 #pragma omp parallel for schedule(static) if (parallel)
     for (Index c = 0; c < m; ++c) {
       if (v(c) != 0.0) B.col(c).noalias() -= v(c) * u;
-      Index arg = 0;
-      col_max(c) = B.col(c).cwiseAbs().maxCoeff(&arg);
-      col_arg(c) = static_cast<int>(arg);
+      col_max(c) = B.col(c).cwiseAbs().maxCoeff();
     }
     selected[static_cast<std::size_t>(j)] = static_cast<int>(i);
     state.log_volume += std::log(std::abs(bij));
@@ -136,6 +135,37 @@ void add_candidates(MatrixCRef B, Index per_column, double threshold,
         in_set[static_cast<std::size_t>(r)] = 1;
         into.push_back(r);
       }
+}
+
+/// B = F F_H^{-1} over every row of F, F_H = F[selection, :]. (Recomputing
+/// the candidates' rows too is cheaper than gathering the other rows of a
+/// column-major F and scattering their B back.)
+Eigen::MatrixXd coefficients_over_all_rows(MatrixCRef F, const std::vector<int>& selection) {
+  return internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(gather(F, selection)).inverse());
+}
+
+/// B = F F_old^{-1} becomes F F_new^{-1} for a selection that differs from the
+/// old one in k positions J. With M = B[new, :] (the identity but for rows J),
+/// F_new = M F_old and, by Woodbury, M^{-1} = I - E_J M_JJ^{-1} (M_J - I_J):
+/// one n by k by m product instead of a new n by m by m one.
+void update_for_new_handles(Eigen::MatrixXd& B, const std::vector<int>& old_selection,
+                            const std::vector<int>& new_selection) {
+  const Index m = B.cols();
+  std::vector<Index> J;
+  for (Index j = 0; j < m; ++j)
+    if (old_selection[static_cast<std::size_t>(j)] != new_selection[static_cast<std::size_t>(j)]) J.push_back(j);
+  const Index k = static_cast<Index>(J.size());
+  if (k == 0) return;
+  Eigen::MatrixXd D(k, m), M_JJ(k, k), B_J(B.rows(), k);
+  for (Index a = 0; a < k; ++a) {
+    D.row(a) = B.row(new_selection[static_cast<std::size_t>(J[static_cast<std::size_t>(a)])]);
+    D(a, J[static_cast<std::size_t>(a)]) -= 1.0;
+    B_J.col(a) = B.col(J[static_cast<std::size_t>(a)]);
+  }
+  for (Index a = 0; a < k; ++a)
+    for (Index b = 0; b < k; ++b) M_JJ(a, b) = D(a, J[static_cast<std::size_t>(b)]) + (a == b ? 1.0 : 0.0);
+  const Eigen::MatrixXd correction = Eigen::PartialPivLU<Eigen::MatrixXd>(M_JJ).solve(D);
+  internal::panel_product(B_J, correction, B, /*subtract=*/true);
 }
 
 }  // namespace
@@ -205,6 +235,8 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   const Index max_iterations = options.max_iterations > 0 ? options.max_iterations : 100 * m;
 
   std::vector<int> selection(static_cast<std::size_t>(m));
+  std::vector<int> certified;      // the selection that B_all belongs to (empty: none yet)
+  Eigen::MatrixXd B_all;           // F F_H^{-1} over every row, once certified
   double best = 0.0;
   while (true) {
     best = swap_until_dominant(B, selected, delta, max_iterations, state, options.progress);
@@ -212,11 +244,12 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
       selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
     if (state.iterations >= max_iterations && best > 1.0 + delta) break;
     if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
-    // Certify over every row: B = F F_H^{-1} as one GEMM.
-    const Eigen::MatrixXd B_all = F * Eigen::PartialPivLU<Eigen::MatrixXd>(gather(F, selection)).inverse();
+    if (certified.empty()) B_all = coefficients_over_all_rows(F, selection);
+    else update_for_new_handles(B_all, certified, selection);
+    certified = selection;
     best = B_all.cwiseAbs().maxCoeff();
     if (best <= 1.0 + delta) break;
-    // Violating rows join the candidates; swaps resume on the exact B.
+    // Violating rows join the candidates; swaps resume on the certified B.
     add_candidates(B_all, per_column, 1.0 + delta, in_set, candidates);
     std::vector<int> position(static_cast<std::size_t>(n), -1);
     for (std::size_t k = 0; k < candidates.size(); ++k) position[static_cast<std::size_t>(candidates[k])] = static_cast<int>(k);

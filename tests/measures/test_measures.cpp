@@ -1,12 +1,16 @@
 #include <cager/errors.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
+#include <cager/selection/maxvol.hpp>
 
 #include "support/shapes.hpp"
 
 #include <gtest/gtest.h>
 
+#include <Eigen/QR>
+
 #include <cmath>
+#include <random>
 
 namespace {
 
@@ -91,6 +95,35 @@ TEST(Measures, ConditioningOfAKnownSpectrum) {
   EXPECT_NEAR(c.cond_FtF, c.cond_F * c.cond_F, 1e-8);
   EXPECT_NEAR(c.cond_FH, 10.0, 1e-10);
   EXPECT_EQ(c.sv_F.size(), 3);
+}
+
+// The spectrum of F is taken through the selection (F = B F_H, Cholesky of
+// B^T B); it must agree with the Householder path that uses no selection, also
+// for an ill-conditioned F and for a poor selection.
+TEST(Measures, SpectrumThroughTheSelectionMatchesHouseholder) {
+  const Index n = 400, m = 30;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd U(n, m), V(m, m);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = 0; j < m; ++j) U(i, j) = g(rng);
+  for (Index i = 0; i < m; ++i)
+    for (Index j = 0; j < m; ++j) V(i, j) = g(rng);
+  Eigen::VectorXd s(m);
+  for (Index j = 0; j < m; ++j) s(j) = std::pow(10.0, -7.0 * static_cast<double>(j) / (m - 1));
+  const Eigen::MatrixXd QU = Eigen::HouseholderQR<Eigen::MatrixXd>(U).householderQ() *
+                             Eigen::MatrixXd::Identity(n, m);
+  const Eigen::MatrixXd QV = Eigen::HouseholderQR<Eigen::MatrixXd>(V).householderQ();
+  const Eigen::MatrixXd F = QU * s.asDiagonal() * QV;
+  const Eigen::VectorXd reference = cager::conditioning(F, Eigen::VectorXi()).sv_F;
+  ASSERT_NEAR(reference(0) / reference(m - 1), 1e7, 1e7 * 1e-6);
+  const Eigen::VectorXi good = cager::maxvol(F).rows;
+  const Eigen::VectorXi poor = Eigen::VectorXi::LinSpaced(m, 0, m - 1);
+  for (const Eigen::VectorXi& rows : {good, poor}) {
+    const auto c = cager::conditioning(F, rows);
+    ASSERT_EQ(c.sv_F.size(), m);
+    EXPECT_LT(((c.sv_F - reference).array() / reference.array()).abs().maxCoeff(), 1e-7);
+  }
 }
 
 TEST(Measures, RejectsInconsistentShapes) {
