@@ -29,23 +29,29 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   CoordsChoice coords = parse_coords(o.coords, o.hc_resolution);
   coords.options.progress = make_progress(global);
   // Cage frames: a PC2 of vertex positions, or the full unknowns (m by 3T) as
-  // .npy, as `encode` writes for Green coordinates.
+  // .npy, as `encode` writes for Green coordinates. With Green coordinates a
+  // PC2 (vertices only) is decoded by the standard Green deformation: each
+  // face vector is the deformed face's normal times its stretch factor.
   const bool npy = o.cages.size() > 4 && o.cages.substr(o.cages.size() - 4) == ".npy";
   Sequence cages;
   if (npy) cages.X = read_npy(o.cages);
   else cages = read_pc2(o.cages);
   const Index m = unknown_count(coords.options.system, cage.V.rows(), cage.F.rows());
-  if (cages.X.rows() != m || cages.X.cols() % 3 != 0)
+  const bool green_vertices = m > cage.V.rows() && cages.X.rows() == cage.V.rows();
+  if ((cages.X.rows() != m && !green_vertices) || cages.X.cols() % 3 != 0)
     throw InvalidInputError(o.cages + ": " + std::to_string(cages.X.rows()) + " rows per frame, but " +
                             o.cage + " with " + o.coords + " coordinates has " + std::to_string(m) +
-                            " unknowns" + (m > cage.V.rows() ? " (pass unknowns.npy)" : ""));
+                            " unknowns" +
+                            (m > cage.V.rows() ? " (or " + std::to_string(cage.V.rows()) + " cage vertices)" : ""));
   Sequence out;
   out.X = decode(mesh.V, cage.V, cage.F, cages.X, coords.options, coords.weights);
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
   write_sequence(o.out, out, mesh.F);
-  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms\n  wrote {}\n",
-                          out.frames(), out.points(), cage.V.rows(), ms_since(start), o.out));
+  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}\n  wrote {}\n",
+                          out.frames(), out.points(), cage.V.rows(), ms_since(start),
+                          green_vertices ? " (Green deformation: face vectors from the deformed cages)" : "",
+                          o.out));
 }
 
 void add_decode_command(CLI::App& app, GlobalOptions& global) {
@@ -54,7 +60,9 @@ void add_decode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ) the cage animation was encoded against")
       ->required();
   cmd->add_option("--cage", o->cage, "Reference cage (OBJ)")->required();
-  cmd->add_option("--cages", o->cages, "Cage of every frame: cages.pc2, or unknowns.npy (Green coordinates)")
+  cmd->add_option("--cages", o->cages, "Cage of every frame: cages.pc2 (vertices; with --coords green the face vectors "
+                 "come from each deformed cage, the standard Green deformation), or unknowns.npy (Green: the "
+                 "face vectors encode fitted, which rebuild what encode reconstructed)")
       ->required();
   cmd->add_option("-o,--out", o->out, "Output: a .pc2 or .mdd file, or a directory of OBJ frames")
       ->required();

@@ -1,3 +1,4 @@
+#include <cager/coordinates/green.hpp>
 #include <cager/errors.hpp>
 #include <cager/pipeline.hpp>
 #include <cager/selection/rect_maxvol.hpp>
@@ -149,6 +150,11 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
                        const std::optional<Eigen::MatrixXd>& weights) {
   require_valid_cage(C, CF, "decode: reference cage");
   const Eigen::MatrixXd F = fitting_matrix(P_R, C, CF, coordinates, weights);
+  // Green coordinates from vertex positions alone: the standard Green
+  // deformation, face vectors from each deformed cage.
+  if (coordinates.system == CoordinateSystem::green && cages.rows() == C.rows() &&
+      F.cols() == C.rows() + CF.rows())
+    return F * green_unknowns(C, CF, cages);
   if (cages.rows() != F.cols() || cages.cols() % 3 != 0)
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +

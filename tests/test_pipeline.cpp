@@ -4,6 +4,7 @@
 
 #include "support/shapes.hpp"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 namespace {
@@ -72,6 +73,31 @@ TEST(Pipeline, DecodeRebuildsTheEncodedReconstruction) {
   const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
   const Eigen::MatrixXd Q = cager::decode(g.P_R, g.cage.V, g.cage.F, r.cages);
   EXPECT_LT((Q - r.F * r.cages).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Pipeline, DecodeGreenFromCageVerticesIsTheGreenDeformation) {
+  // Vertex positions only: the face vectors come from each deformed cage
+  // (normal times stretch), so the reference cage gives the reference points
+  // and a similarity of the cage the same similarity of the points.
+  const Generated g("rigid");
+  const cager::CoordinatesOptions green{.system = cager::CoordinateSystem::green};
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1.0, -0.4).normalized()).matrix();
+  const double s = 1.7;
+  const Eigen::RowVector3d shift(-2.0, 0.5, 3.0);
+  Eigen::MatrixXd cages(g.cage.V.rows(), 6);
+  cages << g.cage.V, (s * g.cage.V * R.transpose()).rowwise() + shift;
+  const Eigen::MatrixXd Q = cager::decode(g.P_R, g.cage.V, g.cage.F, cages, green);
+  ASSERT_EQ(Q.rows(), g.P_R.rows());
+  ASSERT_EQ(Q.cols(), 6);
+  const double diag = cager::bounding_box_diagonal(g.P_R);
+  EXPECT_LT((Q.leftCols(3) - g.P_R).rowwise().norm().maxCoeff() / diag, 1e-12);
+  const Eigen::MatrixXd expected = (s * g.P_R * R.transpose()).rowwise() + shift;
+  EXPECT_LT((Q.rightCols(3) - expected).rowwise().norm().maxCoeff() / (s * diag), 1e-12);
+  // The full unknowns (as encode writes them) still decode as they are.
+  const Eigen::MatrixXd U = cager::cage_unknowns(cager::CoordinateSystem::green, g.cage.V, g.cage.F);
+  EXPECT_LT((cager::decode(g.P_R, g.cage.V, g.cage.F, U, green) - g.P_R).cwiseAbs().maxCoeff(), 1e-12 * diag);
+  // Neither #V nor #V + #T rows: rejected.
+  EXPECT_THROW(cager::decode(g.P_R, g.cage.V, g.cage.F, cages.topRows(5), green), cager::InvalidInputError);
 }
 
 TEST(Pipeline, DefaultSpectralSettingFitsTheDemoAndKeepsCagesSmooth) {

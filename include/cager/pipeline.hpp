@@ -73,8 +73,11 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options = {});
 
 /// Rebuilds the points: F of P_R against (C, CF) times the unknowns of each
-/// frame. `cages` is m by 3T, or #V by 3T for Green coordinates (the face
-/// vectors are then recomputed as the unit normals of each frame's cage).
+/// frame. `cages` is m by 3T (the unknowns as encoded), or, for Green
+/// coordinates, #V by 3T: the standard Green deformation, whose face vectors
+/// are each deformed face's unit normal times its stretch factor
+/// (green_unknowns; exact for similarity transforms of the cage, but not the
+/// free face vectors an encode fitted, so not what encode reconstructs).
 Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef cages,
                        const CoordinatesOptions& coordinates = {},
                        const std::optional<Eigen::MatrixXd>& weights = std::nullopt);

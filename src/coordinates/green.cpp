@@ -209,6 +209,43 @@ Eigen::MatrixXd unit_face_normals(MatrixCRef C, IndexMatrixCRef CF) {
   return N;
 }
 
+Eigen::MatrixXd green_face_vectors(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef C) {
+  if (C.rows() != C_R.rows() || C.cols() != 3 || C_R.cols() != 3)
+    throw InvalidInputError("green_face_vectors: the deformed cage is " + std::to_string(C.rows()) + " by " +
+                            std::to_string(C.cols()) + ", the reference " + std::to_string(C_R.rows()) + " by " +
+                            std::to_string(C_R.cols()));
+  if (!C.allFinite()) throw InvalidInputError("green_face_vectors: the deformed cage must be finite");
+  Eigen::MatrixXd N = unit_face_normals(C, CF);  // checks CF and the deformed areas
+  for (Index j = 0; j < CF.rows(); ++j) {
+    const Eigen::Vector3d x0 = C_R.row(CF(j, 0)).transpose(), y0 = C.row(CF(j, 0)).transpose();
+    const Eigen::Vector3d u = C_R.row(CF(j, 1)).transpose() - x0, v = C_R.row(CF(j, 2)).transpose() - x0;
+    const Eigen::Vector3d du = C.row(CF(j, 1)).transpose() - y0, dv = C.row(CF(j, 2)).transpose() - y0;
+    const double twice_area = u.cross(v).norm();
+    if (!(twice_area > 1e-300))
+      throw InvalidInputError("green_face_vectors: reference face " + std::to_string(j) + " has zero area");
+    // Lipman et al.'s s_j, with sqrt(8) area = sqrt(2) * twice_area. The
+    // radicand is ||u' v^T - v' u^T||_F^2, so >= 0 but for round-off.
+    const double radicand = du.squaredNorm() * v.squaredNorm() - 2.0 * du.dot(dv) * u.dot(v) +
+                            dv.squaredNorm() * u.squaredNorm();
+    N.row(j) *= std::sqrt(std::max(radicand, 0.0)) / (std::numbers::sqrt2 * twice_area);
+  }
+  return N;
+}
+
+Eigen::MatrixXd green_unknowns(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef cages) {
+  const Index nv = C_R.rows(), nt = CF.rows();
+  if (cages.rows() != nv || cages.cols() % 3 != 0)
+    throw InvalidInputError("green_unknowns: cage frames are " + std::to_string(cages.rows()) + " by " +
+                            std::to_string(cages.cols()) + ", expected " + std::to_string(nv) +
+                            " (cage vertices) by 3T");
+  const Index T = cages.cols() / 3;
+  Eigen::MatrixXd U(nv + nt, 3 * T);
+  U.topRows(nv) = cages;
+  for (Index t = 0; t < T; ++t)
+    U.block(nv, 3 * t, nt, 3) = green_face_vectors(C_R, CF, cages.middleCols(3 * t, 3));
+  return U;
+}
+
 Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                   const GreenOptions& options) {
   check_inputs(C, CF, P);

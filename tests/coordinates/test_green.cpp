@@ -18,6 +18,7 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace cager {
@@ -252,6 +253,96 @@ TEST(GreenCoordinates, DeterministicAcrossThreadCounts) {
   const Eigen::MatrixXd G2 = green_coordinates(cage.V, cage.F, P);
   omp_set_num_threads(saved);
   EXPECT_EQ((G1 - G2).cwiseAbs().maxCoeff(), 0.0);
+}
+
+// The standard Green deformation (Lipman et al. 2008, section 4.2): face
+// vectors recomputed from the deformed cage, normal times stretch factor.
+
+TEST(GreenDeformation, ReferenceCageGivesUnitNormalsAndReproducesThePoints) {
+  const Mesh cage = bumpy_sphere();
+  const Eigen::MatrixXd P = points_inside(cage, 0.95, 200);
+  const Eigen::MatrixXd N = green_face_vectors(cage.V, cage.F, cage.V);
+  EXPECT_LT((N - unit_face_normals(cage.V, cage.F)).cwiseAbs().maxCoeff(), 1e-14);
+  // Linear precision from the vertices alone.
+  const Eigen::MatrixXd U = green_unknowns(cage.V, cage.F, cage.V);
+  ASSERT_EQ(U.rows(), cage.V.rows() + cage.F.rows());
+  const Eigen::MatrixXd G = green_coordinates(cage.V, cage.F, P);
+  EXPECT_LT((G * U - P).rowwise().norm().maxCoeff() / diagonal(cage.V), 1e-12);
+}
+
+TEST(GreenDeformation, StretchFactorOfAKnownFaceDeformation) {
+  // A right triangle stretched by a and b along its legs: s = sqrt((a^2 + b^2) / 2).
+  const Mesh cage = test::cube();
+  const double a = 3.0, b = 0.5;
+  const Eigen::MatrixXd C = cage.V * Eigen::Vector3d(a, b, 1.0).asDiagonal();
+  const Eigen::MatrixXd N = green_face_vectors(cage.V, cage.F, C);
+  const Eigen::MatrixXd n = unit_face_normals(C, cage.F);
+  for (Index j = 0; j < cage.F.rows(); ++j) {
+    // Faces of the z = +-1 sides see both stretches; those of x = +-1 see b and 1; y = +-1, a and 1.
+    const Eigen::Vector3d normal = n.row(j).transpose();
+    const double expected = std::abs(normal.z()) > 0.5   ? std::sqrt((a * a + b * b) / 2.0)
+                            : std::abs(normal.x()) > 0.5 ? std::sqrt((b * b + 1.0) / 2.0)
+                                                         : std::sqrt((a * a + 1.0) / 2.0);
+    EXPECT_NEAR(N.row(j).norm(), expected, 1e-14) << "face " << j;
+    EXPECT_NEAR(N.row(j).dot(n.row(j)), N.row(j).norm(), 1e-14) << "face " << j;  // along the normal
+  }
+}
+
+TEST(GreenDeformation, SimilarityOfTheCageMapsThePointsExactly) {
+  // Conformality: a cage moved by x -> s R x + t moves every interior point
+  // the same way, the face vectors coming from the moved cage alone.
+  const Mesh bumpy = bumpy_sphere(), box = test::box(1.0, 0.5, 2.0, 2, 3, 4);
+  const std::vector<std::pair<Mesh, Eigen::MatrixXd>> cases = {
+      {bumpy, points_inside(bumpy, 0.95, 150)}, {box, test::random_points(150, -0.45, 0.45, 4)}};
+  for (const auto& [cage, P] : cases) {
+    const Eigen::MatrixXd G = green_coordinates(cage.V, cage.F, P);
+    const Index T = 4;
+    Eigen::MatrixXd cages(cage.V.rows(), 3 * T), expected(P.rows(), 3 * T);
+    for (Index t = 0; t < T; ++t) {
+      const Eigen::Matrix3d R =
+          Eigen::AngleAxisd(0.6 * static_cast<double>(t + 1), Eigen::Vector3d(1, -2, 0.5).normalized()).matrix();
+      const double s = std::pow(2.2, static_cast<double>(t) - 1.5);  // 0.31 .. 3.3
+      const Eigen::RowVector3d shift(0.4 * static_cast<double>(t), -1.0, 2.0);
+      cages.middleCols(3 * t, 3) = (s * cage.V * R.transpose()).rowwise() + shift;
+      expected.middleCols(3 * t, 3) = (s * P * R.transpose()).rowwise() + shift;
+      const Eigen::MatrixXd N = green_face_vectors(cage.V, cage.F, cages.middleCols(3 * t, 3));
+      EXPECT_LT((N.rowwise().norm().array() - s).abs().maxCoeff(), 1e-13 * s);  // stretch = scale
+    }
+    const Eigen::MatrixXd Q = G * green_unknowns(cage.V, cage.F, cages);
+    for (Index t = 0; t < T; ++t) {
+      const double s = std::pow(2.2, static_cast<double>(t) - 1.5);
+      EXPECT_LT((Q.middleCols(3 * t, 3) - expected.middleCols(3 * t, 3)).rowwise().norm().maxCoeff() /
+                    (s * diagonal(cage.V)),
+                1e-12)
+          << "frame " << t;
+    }
+  }
+}
+
+TEST(GreenDeformation, NonConformalMapIsNotTheAffineImage) {
+  // Green coordinates are not affine invariant: an anisotropic stretch moves
+  // the points off the stretched points (what makes the similarity test above
+  // a test), while keeping them finite.
+  const Mesh cage = test::icosphere(2);
+  const Eigen::MatrixXd P = test::random_points_in_ball(100, 0.8, 2);
+  const Eigen::Matrix3d A = Eigen::Vector3d(2.0, 1.0, 0.5).asDiagonal();
+  const Eigen::MatrixXd Q =
+      green_coordinates(cage.V, cage.F, P) * green_unknowns(cage.V, cage.F, cage.V * A);
+  ASSERT_TRUE(Q.allFinite());
+  EXPECT_GT((Q - P * A).rowwise().norm().maxCoeff() / diagonal(cage.V), 1e-3);
+}
+
+TEST(GreenDeformation, RejectBadInput) {
+  const Mesh cage = test::cube();
+  EXPECT_THROW(green_face_vectors(cage.V, cage.F, cage.V.topRows(7)), InvalidInputError);
+  Eigen::MatrixXd flat = cage.V;
+  flat.col(2).setZero();  // the side faces lose their area
+  EXPECT_THROW(green_face_vectors(cage.V, cage.F, flat), InvalidInputError);
+  Eigen::MatrixXd nan = cage.V;
+  nan(2, 1) = std::nan("");
+  EXPECT_THROW(green_face_vectors(cage.V, cage.F, nan), InvalidInputError);
+  EXPECT_THROW(green_unknowns(cage.V, cage.F, Eigen::MatrixXd::Zero(8, 4)), InvalidInputError);
+  EXPECT_THROW(green_unknowns(cage.V, cage.F, Eigen::MatrixXd::Zero(7, 3)), InvalidInputError);
 }
 
 }  // namespace

@@ -27,6 +27,27 @@ struct GreenOptions {
 /// Throws InvalidInputError on a face of zero area.
 Eigen::MatrixXd unit_face_normals(MatrixCRef C, IndexMatrixCRef CF);
 
+/// The face vectors of the standard Green deformation (Lipman et al. 2008,
+/// section 4.2): for every face, the unit outward normal of the deformed face
+/// times its stretch factor
+///
+///     s_j = sqrt(|u'|^2 |v|^2 - 2 (u'·v')(u·v) + |v'|^2 |u|^2) / (sqrt(8) area_j),
+///
+/// u, v the edge vectors (v_1 - v_0, v_2 - v_0) of face j on the reference cage
+/// C_R and u', v' those on the deformed cage C (both #V by 3, faces CF #T by 3).
+/// s_j is 1 when the face keeps its shape and the scale factor under a
+/// similarity, so `green_coordinates(C_R, CF, P) * [C; green_face_vectors(C_R, CF, C)]`
+/// is the similarity's image of P exactly (Green coordinates are conformal).
+/// \returns #T by 3; equals unit_face_normals(C_R, CF) when C == C_R.
+/// \throws InvalidInputError on mismatched shapes or a face of zero area
+/// (on either cage).
+Eigen::MatrixXd green_face_vectors(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef C);
+
+/// All the Green unknowns of a cage animation given by its vertices only:
+/// `cages` (#V by 3T, frame t in columns [3t, 3t+3)) becomes (#V + #T) by 3T,
+/// each frame's vertices followed by green_face_vectors(C_R, CF, C_t).
+Eigen::MatrixXd green_unknowns(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef cages);
+
 /// Green coordinates of the points P (#P by 3) against the closed, outward
 /// oriented triangle cage (C #V by 3, CF #T by 3).
 /// \returns #P by (#V + #T): columns [0, #V) are the vertex coordinates phi,
