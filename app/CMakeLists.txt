@@ -11,6 +11,7 @@ add_executable(cager_cli
   cmd_bench.cpp
   cmd_codec.cpp
   cmd_coords.cpp
+  cmd_spectra.cpp
   cmd_compare.cpp svg_plot.cpp
 )
 # build/cager, the path the README and scripts use.

@@ -30,7 +30,9 @@ struct BenchCommandOptions {
   std::vector<std::string> datasets;  ///< empty: every folder with the three files
   /// solver:regularization pairs
   std::vector<std::string> configs = {"maxvol:spectral", "maxvol:none", "lsq:none"};
-  std::string coords = "mvc";
+  /// Coordinate systems (or W.npy files): every config runs with each.
+  std::vector<std::string> coords = {"mvc"};
+  int hc_resolution = CoordinatesOptions{}.hc_resolution;
   std::string out = "bench-results";
   bool scaling = false;
 };
@@ -81,32 +83,39 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
         names.push_back(e.path().filename().string());
     std::sort(names.begin(), names.end());
   }
+  if (o.coords.empty()) throw InvalidInputError("bench: --coords needs at least one coordinate system");
   for (const std::string& name : names) {
-    for (const std::string& config : o.configs) {
-      const auto colon = config.find(':');
-      EncodeCommandOptions e;
-      e.mesh = o.data + "/" + name + "/reference.obj";
-      e.frames = o.data + "/" + name + "/animation.pc2";
-      e.cage = o.data + "/" + name + "/cage.obj";
-      e.coords = o.coords;
-      e.solver = config.substr(0, colon);
-      if (colon != std::string::npos) e.reg = config.substr(colon + 1);
-      e.out = o.out + "/" + name + "/" + e.solver + "-" + e.reg;
-      say(global, fmt::format("bench: {} {} ...\n", name, config));
-      GlobalOptions quiet = global;
-      quiet.quiet = true;
-      if (!in_child([&] { run_encode(e, quiet); })) {
-        say(global, fmt::format("bench: {} {} FAILED\n", name, config));
-        all.push_back({{"dataset", name}, {"config", config}, {"failed", true}});
-        continue;
+    for (const std::string& coords : o.coords) {
+      // One folder per system beside the others: OUT/dataset/coords/solver-reg.
+      const std::string coords_dir = fs::path(coords).extension() == ".npy" ? fs::path(coords).stem().string() : coords;
+      for (const std::string& config : o.configs) {
+        const auto colon = config.find(':');
+        EncodeCommandOptions e;
+        e.mesh = o.data + "/" + name + "/reference.obj";
+        e.frames = o.data + "/" + name + "/animation.pc2";
+        e.cage = o.data + "/" + name + "/cage.obj";
+        e.coords = coords;
+        e.hc_resolution = o.hc_resolution;
+        e.solver = config.substr(0, colon);
+        if (colon != std::string::npos) e.reg = config.substr(colon + 1);
+        e.out = o.out + "/" + name + "/" + coords_dir + "/" + e.solver + "-" + e.reg;
+        say(global, fmt::format("bench: {} {} {} ...\n", name, coords, config));
+        GlobalOptions quiet = global;
+        quiet.quiet = true;
+        if (!in_child([&] { run_encode(e, quiet); })) {
+          say(global, fmt::format("bench: {} {} {} FAILED\n", name, coords, config));
+          md += fmt::format("| {} | {} | {} | failed |\n", name, coords, config);
+          all.push_back({{"dataset", name}, {"coords", coords}, {"config", config}, {"failed", true}});
+          continue;
+        }
+        nlohmann::json r = read_json(e.out + "/report.json");
+        r["dataset"] = name;
+        r["config"] = config;
+        md += encode_table_row(name, config, r);
+        r.erase("per_frame");
+        r.erase("singular_values");
+        all.push_back(r);
       }
-      nlohmann::json r = read_json(e.out + "/report.json");
-      r["dataset"] = name;
-      r["config"] = config;
-      md += encode_table_row(name, config, r);
-      r.erase("per_frame");
-      r.erase("singular_values");
-      all.push_back(r);
     }
   }
 
@@ -158,7 +167,11 @@ void add_bench_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--datasets", o->datasets, "Only these datasets");
   cmd->add_option("--configs", o->configs, "solver:regularization pairs to run")->capture_default_str();
-  cmd->add_option("--coords", o->coords, "Coordinates for every run")->capture_default_str();
+  cmd->add_option("--coords", o->coords, "Coordinate systems (mvc, green, harmonic, W.npy), comma separated: "
+                                         "every config runs with each")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory (bench.json, bench.md, one encode per run)")
       ->capture_default_str();
   cmd->add_flag("--scaling", o->scaling, "Also time each stage as points, cage size and frames double");

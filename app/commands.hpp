@@ -14,6 +14,7 @@ void add_decode_command(CLI::App& app, GlobalOptions& global);
 void add_demo_command(CLI::App& app, GlobalOptions& global);
 void add_bench_command(CLI::App& app, GlobalOptions& global);
 void add_coords_command(CLI::App& app, GlobalOptions& global);
+void add_spectra_command(CLI::App& app, GlobalOptions& global);
 #ifdef CAGER_WITH_CAGEGEN
 void add_cage_command(CLI::App& app, GlobalOptions& global);
 #endif

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   cager::cli::add_bench_command(app, global);
   cager::cli::add_codec_commands(app, global);
   cager::cli::add_coords_command(app, global);
+  cager::cli::add_spectra_command(app, global);
 #ifdef CAGER_WITH_CAGEGEN
   cager::cli::add_cage_command(app, global);
 #endif

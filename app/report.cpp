@@ -56,6 +56,8 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["cond_F"] = finite(r.conditioning.cond_F);
   j["cond_FtF"] = finite(r.conditioning.cond_FtF);
   j["cond_FH"] = finite(r.conditioning.cond_FH);
+  j["cond_gain"] = finite(r.conditioning.cond_gain);
+  j["cond_gain_normal"] = finite(r.conditioning.cond_gain_normal);
   j["maxvol_iterations"] = r.selection.iterations;
   j["maxvol"] = {{"iterations", r.selection.iterations},
                  {"converged", r.selection.converged},
@@ -66,7 +68,9 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                  {"rows", r.selection.rows.size()}};
   j["singular_values"] = {{"fitting_matrix", to_json(r.inverse.singular_values)},
                           {"F", to_json(r.conditioning.sv_F)},
-                          {"F_H", to_json(r.conditioning.sv_FH)}};
+                          {"F_H", to_json(r.conditioning.sv_FH)},
+                          {"gain", to_json(r.conditioning.gain)},
+                          {"gain_normal", to_json(r.conditioning.gain_normal)}};
   j["timings_ms"] = {{"read", s.read_ms},
                      {"coordinates", r.timings.coordinates},
                      {"selection", r.timings.selection},
@@ -87,23 +91,30 @@ std::string format_cell(const nlohmann::json& v, const char* format) {
 }
 
 std::string encode_table_header() {
-  return "| dataset | solver:reg | points | frames | cage V | L2 mean | L2 max | Linf mean | Linf max | "
-         "jitter ratio | stretch max | stretch p95 | Lap. ratio | cond F | cond F_H | swaps | read ms | "
+  return "| dataset | coords | solver:reg | points | frames | cage V | unknowns | L2 mean | L2 max | Linf mean | "
+         "Linf max | jitter ratio | stretch max | stretch p95 | Lap. ratio | ref. residual | cond F | cond F_H | "
+         "swaps | read ms | coords ms | selection ms | factor. ms | inversion ms | measures ms | cond. ms | "
          "encode ms | peak MiB |\n"
-         "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+         "---:|---:|---:|---:|---:|---:|---:|\n";
 }
 
 std::string encode_table_row(const std::string& name, const std::string& config, const nlohmann::json& r) {
   const auto& t = r["timings_ms"];
   const auto& c = format_cell;
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                     name, config, r["points"].get<long>(), r["frames"].get<long>(),
-                     r["cage_vertices"].get<long>(), c(r["l2_mean"], "{:.3g}"), c(r["l2_max"], "{:.3g}"),
-                     c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"), c(r["jitter_ratio"], "{:.3g}"),
-                     c(r["edge_stretch_max"], "{:.3g}"), c(r["edge_stretch_p95"], "{:.3g}"),
-                     c(r["laplacian_ratio_max"], "{:.3g}"), c(r["cond_F"], "{:.3g}"), c(r["cond_FH"], "{:.3g}"),
-                     r["maxvol_iterations"].get<long>(), c(t["read"], "{:.0f}"),
-                     c(t["encode"], "{:.0f}"), c(r["peak_rss_mb"], "{:.0f}"));
+  const std::string coords = r.contains("coords") && r["coords"].is_string() ? r["coords"].get<std::string>() : "-";
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | "
+                     "{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                     name, coords, config, r["points"].get<long>(), r["frames"].get<long>(),
+                     r["cage_vertices"].get<long>(), r["unknowns"].get<long>(), c(r["l2_mean"], "{:.3g}"),
+                     c(r["l2_max"], "{:.3g}"), c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"),
+                     c(r["jitter_ratio"], "{:.3g}"), c(r["edge_stretch_max"], "{:.3g}"),
+                     c(r["edge_stretch_p95"], "{:.3g}"), c(r["laplacian_ratio_max"], "{:.3g}"),
+                     c(r["reference_residual"], "{:.2g}"), c(r["cond_F"], "{:.3g}"), c(r["cond_FH"], "{:.3g}"),
+                     r["maxvol_iterations"].get<long>(), c(t["read"], "{:.0f}"), c(t["coordinates"], "{:.0f}"),
+                     c(t["selection"], "{:.0f}"), c(t["factorisation"], "{:.0f}"), c(t["inversion"], "{:.1f}"),
+                     c(t["measures"], "{:.0f}"), c(t["conditioning"], "{:.0f}"), c(t["encode"], "{:.0f}"),
+                     c(r["peak_rss_mb"], "{:.0f}"));
 }
 
 std::string encode_summary(const nlohmann::json& j) {
@@ -122,7 +133,11 @@ std::string encode_summary(const nlohmann::json& j) {
   s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
                    num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
                    num(j["laplacian_ratio_max"]));
-  s += fmt::format("  cond(F) {:.3g}, cond(F_H) {:.3g}\n", num(j["cond_F"]), num(j["cond_FH"]));
+  s += fmt::format("  cond(F) {:.3g}, cond(F_H) {:.3g}", num(j["cond_F"]), num(j["cond_FH"]));
+  if (num(j["cond_gain"]) > 0)
+    s += fmt::format(": selection gain {:.3g} against F, {:.3g} against F^T F", num(j["cond_gain"]),
+                     num(j["cond_gain_normal"]));
+  s += "\n";
   const auto& t = j["timings_ms"];
   s += fmt::format("  time: read {:.0f} ms, coordinates {:.0f}, selection {:.0f}, factorisation {:.0f}, "
                    "inversion {:.1f}, measures {:.0f}, total {:.0f} ms; peak memory {:.0f} MiB\n",

@@ -112,10 +112,23 @@ Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
   c.cond_F = cond(c.sv_F);
   c.cond_FtF = c.cond_F * c.cond_F;
   if (rows.size() > 0) {
+    if (rows.minCoeff() < 0 || rows.maxCoeff() >= F.rows())
+      throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(F.rows()) + ")");
     Eigen::MatrixXd FH(rows.size(), F.cols());
     for (Index i = 0; i < rows.size(); ++i) FH.row(i) = F.row(rows(i));
     c.sv_FH = singular_values(FH);
     c.cond_FH = cond(c.sv_FH);
+    c.cond_gain = c.cond_F / c.cond_FH;
+    c.cond_gain_normal = c.cond_FtF / c.cond_FH;
+    // Normalised spectra (s_k / s_1): their ratio is scale-free, so systems
+    // whose columns differ in scale (Green's face part) compare on one axis.
+    const Index k = std::min(c.sv_F.size(), c.sv_FH.size());
+    if (k > 0 && c.sv_F(0) > 0 && c.sv_FH(0) > 0) {
+      const Eigen::ArrayXd f = c.sv_F.head(k).array() / c.sv_F(0);
+      const Eigen::ArrayXd h = c.sv_FH.head(k).array() / c.sv_FH(0);
+      c.gain = h / f;
+      c.gain_normal = h / f.square();
+    }
   }
   return c;
 }

@@ -64,6 +64,60 @@ run_ok(encode-objdir encode --mesh ${IN}/bar.obj --frames ${WORK}/decoded_objs -
 run_ok(encode-glob encode --mesh ${IN}/bar.obj --frames "${WORK}/decoded_objs/frame_000*.obj" --cage ${IN}/cage.obj
        -o ${WORK}/from_glob --quiet)
 
+# Green coordinates decoded from the cage vertices alone (cages.pc2): the
+# standard Green deformation; from unknowns.npy, the encoded face vectors.
+# Green coordinates have #V + #T = 314 unknowns: a finer demo has enough points.
+run_ok(demo-fine demo -o ${WORK}/demo_fine --frames 6 --resolution 40 --quiet)
+set(IN ${WORK}/demo_fine/input)
+run_ok(encode-green encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --coords green
+       -o ${WORK}/green --quiet)
+run_ok(decode-green-vertices decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/green/cages.pc2
+       --coords green -o ${WORK}/green_from_vertices.pc2)
+if(NOT LAST_OUT MATCHES "Green deformation")
+  message(SEND_ERROR "[decode-green-vertices] summary does not say the face vectors were recomputed:\n${LAST_OUT}")
+endif()
+run_ok(decode-green-unknowns decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/green/unknowns.npy
+       --coords green -o ${WORK}/green_from_unknowns.pc2 --quiet)
+
+# The spectral study (the paper's Fig. 9): every system, its spectra and gains.
+run_ok(spectra spectra --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --frames ${IN}/bar.pc2 --reference 0
+       --coords mvc,green,harmonic --hc-resolution 12 -o ${WORK}/spectra --quiet)
+foreach(f spectra.json spectra.md spectra.svg gain.svg)
+  if(NOT EXISTS ${WORK}/spectra/${f})
+    message(SEND_ERROR "[spectra] missing output ${f}")
+  endif()
+endforeach()
+if(EXISTS ${WORK}/spectra/spectra.json)
+  file(READ ${WORK}/spectra/spectra.json spectra)
+  string(JSON systems LENGTH "${spectra}" systems)
+  if(NOT systems EQUAL 3)
+    message(SEND_ERROR "[spectra] expected 3 systems, got ${systems}")
+  endif()
+  math(EXPR last "${systems} - 1")
+  foreach(i RANGE ${last})
+    string(JSON name GET "${spectra}" systems ${i} coords)
+    string(JSON m GET "${spectra}" systems ${i} unknowns)
+    string(JSON nF LENGTH "${spectra}" systems ${i} singular_values F)
+    string(JSON nH LENGTH "${spectra}" systems ${i} singular_values F_H)
+    string(JSON ng LENGTH "${spectra}" systems ${i} gain)
+    if(NOT (nF EQUAL m AND nH EQUAL m AND ng EQUAL m))
+      message(SEND_ERROR "[spectra] ${name}: ${m} unknowns but ${nF}, ${nH}, ${ng} singular values / gains")
+    endif()
+    # MaxVol's F_H is better conditioned than the normal equations' F^T F (the paper's Fig. 9).
+    string(JSON gain GET "${spectra}" systems ${i} cond_gain_normal)
+    if(NOT gain GREATER 1)
+      message(SEND_ERROR "[spectra] ${name}: cond(F^T F) / cond(F_H) = ${gain}, expected > 1")
+    endif()
+  endforeach()
+endif()
+run_fail(spectra-reference-without-frames "--reference needs --frames" spectra --mesh ${IN}/bar.obj
+         --cage ${IN}/cage.obj --reference 2 -o ${WORK}/x)
+run_fail(spectra-bad-coords "unknown coordinate system" spectra --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+         --coords mvc,bogus -o ${WORK}/x)
+set(IN ${WORK}/demo/input)
+run_fail(spectra-too-few-points "points cannot determine" spectra --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+         --coords green -o ${WORK}/spectra_coarse)
+
 # Bad inputs: each names the file and fails cleanly.
 run_fail(missing-mesh "nope.obj" encode --mesh ${WORK}/nope.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
 file(WRITE ${WORK}/bad_number.obj "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n")

@@ -1,9 +1,12 @@
 #include <cager/errors.hpp>
+#include <cager/inversion/inversion.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
+#include <cager/selection/maxvol.hpp>
 
 #include "support/shapes.hpp"
 
+#include <Eigen/LU>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -91,6 +94,60 @@ TEST(Measures, ConditioningOfAKnownSpectrum) {
   EXPECT_NEAR(c.cond_FtF, c.cond_F * c.cond_F, 1e-8);
   EXPECT_NEAR(c.cond_FH, 10.0, 1e-10);
   EXPECT_EQ(c.sv_F.size(), 3);
+}
+
+TEST(Measures, GainsOfAKnownSpectrum) {
+  // sv(F) = {10, 2, sqrt(1.25)}, sv(F_H) = {10, 2, 1}: every gain by hand.
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(6, 3);
+  F(0, 0) = 10;
+  F(1, 1) = 2;
+  F(2, 2) = 0.5;
+  F(5, 2) = 1.0;
+  const auto c = cager::conditioning(F, (Eigen::VectorXi(3) << 0, 1, 5).finished());
+  ASSERT_EQ(c.gain.size(), 3);
+  ASSERT_EQ(c.gain_normal.size(), 3);
+  EXPECT_NEAR(c.cond_gain, 1.0 / std::sqrt(1.25), 1e-12);
+  EXPECT_NEAR(c.cond_gain_normal, 8.0, 1e-10);  // (100 / 1.25) / 10
+  EXPECT_NEAR(c.gain(0), 1.0, 1e-15);
+  EXPECT_NEAR(c.gain(1), 1.0, 1e-14);
+  EXPECT_NEAR(c.gain(2), c.cond_gain, 1e-12);
+  EXPECT_NEAR(c.gain_normal(1), 5.0, 1e-12);  // 0.2 / 0.2^2
+  EXPECT_NEAR(c.gain_normal(2), c.cond_gain_normal, 1e-10);
+  // No selection: F alone.
+  const auto alone = cager::conditioning(F, Eigen::VectorXi());
+  EXPECT_EQ(alone.gain.size(), 0);
+  EXPECT_EQ(alone.cond_gain, 0.0);
+  EXPECT_THROW(cager::conditioning(F, (Eigen::VectorXi(3) << 0, 1, 6).finished()), cager::InvalidInputError);
+}
+
+TEST(Measures, MaxVolSpectraObeyInterlacingAndTheVolumeBound) {
+  // For rows I with B = F F_H^{-1}: F_H^{-1} = F^+ B, so
+  // s_m(F_H) >= s_m(F) / ||B||_2, and s_k(F_H) <= s_k(F) (rows removed);
+  // MaxVol's |B_ij| <= 1 + delta bounds ||B||_2 <= sqrt(m + (n - m) m (1 + delta)^2),
+  // so cond(F) / cond(F_H) >= 1 / that. Checked on badly scaled random F.
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const Index n = 300, m = 15;
+    Eigen::MatrixXd F = cager::test::random_points(n, -1.0, 1.0, seed).leftCols(3);
+    F.conservativeResize(n, m);
+    F.rightCols(m - 3) = Eigen::MatrixXd::NullaryExpr(n, m - 3, [&](Index i, Index j) {
+      return std::sin(1.3 * static_cast<double>(i * (j + 2) + seed)) * std::pow(0.5, static_cast<double>(j));
+    });
+    const cager::MaxVolResult mv = cager::maxvol(F);
+    ASSERT_TRUE(mv.converged);
+    const auto c = cager::conditioning(F, mv.rows);
+    ASSERT_EQ(c.sv_FH.size(), m);
+    for (Index k = 0; k < m; ++k) EXPECT_LE(c.sv_FH(k), c.sv_F(k) * (1 + 1e-12)) << "k = " << k;
+    Eigen::MatrixXd FH(m, m);
+    for (Index i = 0; i < m; ++i) FH.row(i) = F.row(mv.rows(i));
+    const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose()).transpose();
+    const double B2 = cager::singular_values(B)(0);
+    EXPECT_GE(c.sv_FH(m - 1), c.sv_F(m - 1) / B2 * (1 - 1e-10));
+    const double delta = cager::MaxVolOptions{}.delta;
+    EXPECT_LE(B2, std::sqrt(m + (n - m) * m * (1 + delta) * (1 + delta)));
+    EXPECT_GE(c.cond_gain, 1.0 / std::sqrt(m + (n - m) * m * (1 + delta) * (1 + delta)));
+    EXPECT_NEAR(c.gain(m - 1), c.cond_gain, 1e-9 * c.cond_gain);
+    EXPECT_NEAR(c.cond_gain_normal, c.cond_gain * c.cond_F, 1e-9 * c.cond_gain_normal);
+  }
 }
 
 TEST(Measures, RejectsInconsistentShapes) {

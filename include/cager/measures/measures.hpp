@@ -33,15 +33,37 @@ struct SequenceMeasures {
 SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
                                   IndexMatrixCRef CF, MatrixCRef P_R);
 
+/// Conditioning of F and of a row selection F_H = F[rows, :]: the numbers of
+/// the paper's Figs. 6 and 9 (SPEC section 5).
+///
+/// Two comparisons, kept apart because they say different things. Against
+/// F itself (`cond_gain`, `gain`): how much better conditioned the square
+/// system is than the least-squares problem solved stably (QR or SVD); since
+/// F_H is a row subset of F, interlacing gives s_k(F_H) <= s_k(F), so this
+/// gain is below 1 as often as not. Against F^T F (`cond_gain_normal`,
+/// `gain_normal`): the matrix the paper's Eq. 1 inverts, cond(F)^2; this is
+/// the comparison of the paper's Fig. 9, where MaxVol always wins.
 struct Conditioning {
   double cond_F = 0;      ///< s_1 / s_m of F
   double cond_FtF = 0;    ///< cond(F)^2: the matrix the normal equations invert
   double cond_FH = 0;     ///< s_1 / s_m of F_H (0 when no selection)
   Eigen::VectorXd sv_F;   ///< singular values of F, descending
   Eigen::VectorXd sv_FH;  ///< singular values of F_H, descending (empty when no selection)
+  /// cond(F) / cond(F_H) (0 when no selection).
+  double cond_gain = 0;
+  /// cond(F^T F) / cond(F_H) (0 when no selection).
+  double cond_gain_normal = 0;
+  /// Per index k, the normalised spectra's ratio (s_k(F_H) / s_1(F_H)) / (s_k(F) / s_1(F)):
+  /// 1 at k = 1, `cond_gain` at k = m (the paper's Fig. 9, bottom row; empty when no selection).
+  Eigen::VectorXd gain;
+  /// The same against F^T F: (s_k(F_H) / s_1(F_H)) / (s_k(F) / s_1(F))^2; `cond_gain_normal` at k = m.
+  Eigen::VectorXd gain_normal;
 };
 
-/// Condition numbers and spectra of F and of its row selection F[rows, :].
+/// Condition numbers, spectra and gains of F (#P by m, #P >= m) and of its
+/// row selection F[rows, :] (rows: indices into F, any count >= m; empty: F alone).
+/// Costs one thin SVD of F (O(#P m^2)) and one of the selection.
+/// Throws InvalidInputError on a row index out of range.
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows);
 
 }  // namespace cager

@@ -1,0 +1,214 @@
+// `cager spectra`: the spectral study of the paper's Fig. 9. For each
+// coordinate system, F of the reference points against the cage, its MaxVol
+// rows F_H, both spectra and the condition number gain, as JSON, a table and
+// two plots.
+
+#include "commands.hpp"
+#include "inputs.hpp"
+#include "report.hpp"
+#include "svg_plot.hpp"
+
+#include <cager/coordinates/coordinates.hpp>
+#include <cager/errors.hpp>
+#include <cager/io/obj.hpp>
+#include <cager/measures/measures.hpp>
+#include <cager/mesh.hpp>
+#include <cager/selection/maxvol.hpp>
+
+#include <fmt/core.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+namespace cager::cli {
+
+struct SpectraCommandOptions {
+  std::string mesh, cage, frames, out;
+  std::vector<std::string> coords = {"mvc", "green", "harmonic"};
+  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  Index reference = 0;
+  double delta = MaxVolOptions{}.delta;
+};
+
+namespace {
+
+std::string system_color(const std::string& name) {
+  if (name == "mvc") return "#1f77b4";
+  if (name == "green") return "#2ca02c";
+  if (name == "harmonic") return "#d62728";
+  return "#7f7f7f";
+}
+
+/// x = (k - 1) / (m - 1): systems with different m share one axis.
+std::vector<double> normalised_index(Index m) {
+  std::vector<double> x(static_cast<std::size_t>(m));
+  for (Index k = 0; k < m; ++k) x[static_cast<std::size_t>(k)] = m > 1 ? static_cast<double>(k) / static_cast<double>(m - 1) : 0.0;
+  return x;
+}
+
+std::vector<double> values(const Eigen::ArrayXd& a) { return {a.data(), a.data() + a.size()}; }
+
+/// A table cell: "-" when not finite.
+std::string cell(double x, const char* format = "{:.3g}") {
+  return format_cell(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(), format);
+}
+
+/// Decades a log axis needs to show every positive finite value of the series.
+double decades_spanned(const std::vector<svg::Series>& series) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (const auto& s : series)
+    for (double y : s.y)
+      if (std::isfinite(y) && y > 0) {
+        lo = std::min(lo, std::log10(y));
+        hi = std::max(hi, std::log10(y));
+      }
+  return std::isfinite(lo) ? std::clamp(hi - lo + 0.3, 1.0, 17.0) : 5.0;
+}
+
+}  // namespace
+
+nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  const Mesh mesh = read_obj(o.mesh);
+  const Mesh cage = read_cage(o.cage);
+  Eigen::MatrixXd P_R = mesh.V;
+  if (!o.frames.empty()) {
+    const Sequence seq = read_frames_for(o.frames, mesh, o.mesh);
+    check_reference(o.reference, seq);
+    P_R = seq.frame(o.reference);
+  } else if (o.reference != 0) {
+    throw InvalidInputError("--reference needs --frames");
+  }
+  if (o.coords.empty()) throw InvalidInputError("--coords: give at least one coordinate system");
+  std::vector<CoordsChoice> choices;  // all parsed and checked before any work or output
+  for (const std::string& spec : o.coords) {
+    choices.push_back(parse_coords(spec, o.hc_resolution));
+    const Index m = choices.back().weights ? choices.back().weights->cols()
+                                           : unknown_count(choices.back().options.system, cage.V.rows(), cage.F.rows());
+    if (P_R.rows() < m)
+      throw InvalidInputError(spec + ": " + std::to_string(P_R.rows()) + " points cannot determine " +
+                              std::to_string(m) + " cage unknowns");
+  }
+  const double diag = bounding_box_diagonal(P_R);
+  std::string dataset = std::filesystem::path(o.mesh).parent_path().filename().string();
+  if (dataset.empty()) dataset = std::filesystem::path(o.mesh).stem().string();
+  make_directory(o.out);
+
+  nlohmann::json systems = nlohmann::json::array();
+  std::vector<svg::Series> spectra, gains;
+  std::string md = fmt::format(
+      "# cager spectra: {}\n\nInputs: `{}`{}, `{}` ({} points, cage of {} vertices and {} faces); MaxVol delta {}.\n"
+      "gain vs F = cond(F) / cond(F_H) (the least-squares problem solved stably); gain vs F^T F = "
+      "cond(F^T F) / cond(F_H) (the normal equations, the comparison of the paper's Fig. 9).\n\n"
+      "| coords | unknowns | ref. residual | cond F | cond F^T F | cond F_H | gain vs F | gain vs F^T F | "
+      "s_m(F) / s_1(F) | s_m(F_H) / s_1(F_H) | swaps | coordinates ms | maxvol ms | SVD ms |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+      dataset, o.mesh, o.frames.empty() ? "" : fmt::format(" frame {} of `{}`", o.reference, o.frames), o.cage,
+      P_R.rows(), cage.V.rows(), cage.F.rows(), o.delta);
+
+  for (CoordsChoice& c : choices) {
+    const std::string& spec = c.name;
+    say(global, fmt::format("spectra: {} ...\n", spec));
+    c.options.progress = make_progress(global);
+    auto t0 = std::chrono::steady_clock::now();
+    const Eigen::MatrixXd F = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
+    const double coordinates_ms = ms_since(t0);
+    if (F.rows() != P_R.rows() || (c.weights && F.cols() != cage.V.rows()))
+      throw InvalidInputError(spec + ": weights are " + std::to_string(F.rows()) + " by " + std::to_string(F.cols()) +
+                              ", expected " + std::to_string(P_R.rows()) + " by " + std::to_string(cage.V.rows()));
+    require_finite(F, spec);
+    const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
+    const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+
+    t0 = std::chrono::steady_clock::now();
+    const MaxVolResult mv = maxvol(F, {.delta = o.delta, .progress = c.options.progress});
+    const double maxvol_ms = ms_since(t0);
+    t0 = std::chrono::steady_clock::now();
+    const Conditioning k = conditioning(F, mv.rows);
+    const double svd_ms = ms_since(t0);
+
+    const Index m = F.cols();
+    const Eigen::ArrayXd sF = k.sv_F.array() / k.sv_F(0), sH = k.sv_FH.array() / k.sv_FH(0);
+    const std::string color = system_color(spec);
+    spectra.push_back({spec + ": F", normalised_index(m), values(sF), color, ""});
+    spectra.push_back({spec + ": F_H (MaxVol)", normalised_index(m), values(sH), color, "6,3"});
+    gains.push_back({spec + ": vs F^T F", normalised_index(k.gain_normal.size()), values(k.gain_normal.array()), color, ""});
+    gains.push_back({spec + ": vs F", normalised_index(k.gain.size()), values(k.gain.array()), color, "6,3"});
+
+    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", spec, m,
+                      cell(residual), cell(k.cond_F), cell(k.cond_FtF), cell(k.cond_FH), cell(k.cond_gain),
+                      cell(k.cond_gain_normal), cell(sF(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
+                      cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
+    auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+    systems.push_back({{"coords", spec},
+                       {"hc_resolution", c.options.hc_resolution},
+                       {"points", F.rows()},
+                       {"unknowns", m},
+                       {"reference_residual", residual},
+                       {"cond_F", finite(k.cond_F)},
+                       {"cond_FtF", finite(k.cond_FtF)},
+                       {"cond_FH", finite(k.cond_FH)},
+                       {"cond_gain", finite(k.cond_gain)},
+                       {"cond_gain_normal", finite(k.cond_gain_normal)},
+                       {"maxvol", {{"iterations", mv.iterations}, {"converged", mv.converged},
+                                   {"log_volume_initial", mv.log_volume_initial},
+                                   {"log_volume_final", mv.log_volume_final}}},
+                       {"timings_ms", {{"coordinates", coordinates_ms}, {"maxvol", maxvol_ms}, {"svd", svd_ms}}},
+                       {"singular_values", {{"F", to_json(k.sv_F)}, {"F_H", to_json(k.sv_FH)}}},
+                       {"gain", to_json(k.gain)},
+                       {"gain_normal", to_json(k.gain_normal)}});
+  }
+
+  write_text(o.out + "/spectra.svg",
+             svg::line_chart(spectra, {.title = dataset + ": singular values of F (solid), of its MaxVol rows F_H (dashed)",
+                                       .x_label = "normalised index (k - 1) / (m - 1)",
+                                       .y_label = "s_k / s_1",
+                                       .log_y = true,
+                                       .log_decades = decades_spanned(spectra)}));
+  write_text(o.out + "/gain.svg",
+             svg::line_chart(gains, {.title = dataset + ": MaxVol gain per index, against F^T F (solid) and F (dashed)",
+                                     .x_label = "normalised index (k - 1) / (m - 1)",
+                                     .y_label = "gain",
+                                     .log_y = true,
+                                     .log_decades = decades_spanned(gains)}));
+  md += "\nPlots: [spectra.svg](spectra.svg) (normalised singular values), [gain.svg](gain.svg) (gain per index; "
+        "its last value is the condition number gain).\n";
+  nlohmann::json out = {{"dataset", dataset},
+                        {"inputs", {{"mesh", o.mesh}, {"frames", o.frames}, {"cage", o.cage}}},
+                        {"reference_frame", o.reference},
+                        {"points", P_R.rows()},
+                        {"cage_vertices", cage.V.rows()},
+                        {"cage_faces", cage.F.rows()},
+                        {"maxvol_delta", o.delta},
+                        {"systems", systems}};
+  write_json(o.out + "/spectra.json", out);
+  write_text(o.out + "/spectra.md", md);
+  say(global, md);
+  return out;
+}
+
+void add_spectra_command(CLI::App& app, GlobalOptions& global) {
+  auto o = std::make_shared<SpectraCommandOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "spectra", "Spectra of F and of its MaxVol rows for each coordinate system, and MaxVol's condition number gain "
+                 "(the paper's Fig. 9)");
+  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ); its vertices are the points")->required();
+  cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ)")->required();
+  cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): take the reference points "
+                                         "from frame --reference instead of the mesh");
+  cmd->add_option("--reference", o->reference, "Reference frame (with --frames)")->capture_default_str();
+  cmd->add_option("--coords", o->coords, "Coordinate systems (mvc, green, harmonic, or W.npy), comma separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")->capture_default_str();
+  cmd->add_option("--delta", o->delta, "MaxVol stopping tolerance")->capture_default_str();
+  cmd->add_option("-o,--out", o->out, "Output directory (spectra.json, spectra.md, spectra.svg, gain.svg)")->required();
+  add_global_flags(*cmd, global);
+  cmd->callback([o, &global] { run_spectra(*o, global); });
+}
+
+}  // namespace cager::cli
