@@ -139,7 +139,10 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     r.measures = measure_sequence(r.F, r.cages, sequence.X, C, CF, P_R);
     r.timings.measures = ms_since(t0);
     t0 = Clock::now();
-    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows);
+    // With MaxVol the inversion has already taken the SVD of F_H.
+    const bool square = options.solver == Solver::maxvol;
+    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows,
+                                  square ? r.inverse.singular_values : Eigen::VectorXd());
     r.timings.conditioning = ms_since(t0);
     report(options.progress, "measures", 1.0);
   }

@@ -114,28 +114,32 @@ namespace {
 /// with Q orthonormal and the singular values of F are those of the m by m
 /// matrix R F_H. This is CholeskyQR preconditioned by F_H: the Gram matrix is
 /// formed of B, not of F, and B is well conditioned whenever F_H is a good
-/// selection (B holds the identity, so s_min(B) >= 1, and |B_ij| is small, so
-/// s_max(B) <= ||B||_F). The cost is two level-3 products over F instead of a
-/// Householder QR of F. Empty when the Cholesky factorisation fails (then
-/// cond(B)^2 is beyond double precision and the caller falls back to QR).
+/// selection: B holds the identity in the rows of F_H, so s_min(B) >= 1, and
+/// s_max(B) <= ||B||_F, so cond(B) <= ||B||_F (at most sqrt(n m)(1 + delta)
+/// after MaxVol). The singular values then carry a relative error of about
+/// eps ||B||_F^2, and the cost is two level-3 products over F instead of a
+/// Householder QR of F. Empty when ||B||_F is too large for that bound to be
+/// useful or the factorisation fails: the caller falls back to QR.
 Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH) {
   const Index m = F.cols();
   const Eigen::PartialPivLU<Eigen::MatrixXd> lu(FH);
   const Eigen::MatrixXd B = internal::panel_product(F, lu.inverse());
-  if (!B.allFinite()) return {};
+  const double frobenius = B.norm();
+  if (!std::isfinite(frobenius) || frobenius > 1e4) return {};
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
   G.selfadjointView<Eigen::Lower>().rankUpdate(B.transpose());
   const Eigen::LLT<Eigen::MatrixXd> llt(G);
   if (llt.info() != Eigen::Success) return {};
-  // s_min(B)^2 >= 1 is what makes the Gram matrix safe; check it held.
-  const Eigen::VectorXd sB = singular_values(llt.matrixU().toDenseMatrix());
-  if (!(sB.size() == m && sB(m - 1) > 0.5 && sB(0) / sB(m - 1) < 1e6)) return {};
   return singular_values(llt.matrixU() * FH);
 }
 
 }  // namespace
 
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
+  return conditioning(F, rows, Eigen::VectorXd());
+}
+
+Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::VectorXd& sv_FH) {
   Conditioning c;
   auto cond = [](const Eigen::VectorXd& s) {
     return s.size() && s(s.size() - 1) > 0 ? s(0) / s(s.size() - 1)
@@ -147,7 +151,11 @@ Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
       throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(F.rows()) + ")");
     FH.resize(rows.size(), F.cols());
     for (Index i = 0; i < rows.size(); ++i) FH.row(i) = F.row(rows(i));
-    c.sv_FH = singular_values(FH);
+    if (sv_FH.size() > 0 && sv_FH.size() != std::min(FH.rows(), FH.cols()))
+      throw InvalidInputError("conditioning: " + std::to_string(sv_FH.size()) +
+                              " singular values given for a " + std::to_string(FH.rows()) + " by " +
+                              std::to_string(FH.cols()) + " selection");
+    c.sv_FH = sv_FH.size() > 0 ? sv_FH : singular_values(FH);
     c.cond_FH = cond(c.sv_FH);
     if (FH.rows() == F.cols() && F.rows() > F.cols() && std::isfinite(c.cond_FH) && c.cond_FH < 1e12)
       c.sv_F = singular_values_through(F, FH);

@@ -66,4 +66,8 @@ struct Conditioning {
 /// Throws InvalidInputError on a row index out of range.
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows);
 
+/// The same when the singular values of F[rows, :] are already known (the
+/// inversion computes them): `sv_FH` descending, or empty to compute them.
+Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::VectorXd& sv_FH);
+
 }  // namespace cager
