@@ -95,3 +95,8 @@ if(CAGER_LIBFUZZER)
     target_link_libraries(cager_${name} PRIVATE cager)
   endforeach()
 endif()
+
+# Optional: Blender reads what cager writes (skipped when Blender is absent).
+add_test(NAME blender COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh
+  $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
+set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)

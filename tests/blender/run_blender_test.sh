@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Optional integration test: Blender, a real consumer of cager's output, reads
+# the point caches (PC2, MDD) and glTF files that cager writes. Exits 77
+# (reported by CTest as skipped) when Blender is not installed.
+# Usage: run_blender_test.sh CAGER WORK_DIR
+set -euo pipefail
+cager=$1
+work=$2
+here=$(cd "$(dirname "$0")" && pwd)
+blender=${BLENDER:-$(command -v blender || true)}
+if [[ -z "$blender" ]]; then
+  echo "blender not found: skipped (install the Debian package blender to run it)"
+  exit 77
+fi
+rm -rf "$work"
+mkdir -p "$work"
+"$cager" demo -o "$work/demo" --quiet
+in=$work/demo/input
+"$cager" decode --mesh "$in/bar.obj" --cage "$in/cage.obj" --cages "$work/demo/encoded/cages.pc2" \
+  -o "$work/decoded.mdd" --quiet
+# glTF outputs, where this build writes them.
+"$cager" decode --mesh "$in/bar.obj" --cage "$in/cage.obj" --cages "$work/demo/encoded/cages.pc2" \
+  -o "$work/decoded.glb" --quiet 2>/dev/null || rm -f "$work/decoded.glb"
+"$blender" --background --factory-startup --python-exit-code 1 \
+  --python "$here/check_in_blender.py" -- "$work"
