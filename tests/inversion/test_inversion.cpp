@@ -14,14 +14,7 @@ namespace {
 
 using cager::Index;
 
-Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
-  Eigen::MatrixXd A(n, m);
-  for (Index i = 0; i < n; ++i)
-    for (Index j = 0; j < m; ++j) A(i, j) = g(rng);
-  return A;
-}
+using cager::test::random_matrix;
 
 // An ill-conditioned fitting matrix over a real cage's vertices: singular
 // values spread over `decades` decades, like F_H of a large cage.

@@ -17,20 +17,8 @@ namespace {
 
 using cager::Index;
 
-Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
-  Eigen::MatrixXd A(n, m);
-  for (Index i = 0; i < n; ++i)
-    for (Index j = 0; j < m; ++j) A(i, j) = g(rng);
-  return A;
-}
-
-Eigen::MatrixXd rows_of(const Eigen::MatrixXd& F, const Eigen::VectorXi& rows) {
-  Eigen::MatrixXd S(rows.size(), F.cols());
-  for (Index i = 0; i < rows.size(); ++i) S.row(i) = F.row(rows(i));
-  return S;
-}
+using cager::test::random_matrix;
+using cager::test::rows_of;
 
 /// log det(S^T S), computed directly.
 double log_det_gram(const Eigen::MatrixXd& S) {

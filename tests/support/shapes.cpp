@@ -142,4 +142,19 @@ std::string shared_dataset(const std::string& name) {
   return {};
 }
 
+Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g;
+  Eigen::MatrixXd A(n, m);
+  for (Index i = 0; i < n; ++i)
+    for (Index j = 0; j < m; ++j) A(i, j) = g(rng);
+  return A;
+}
+
+Eigen::MatrixXd rows_of(const Eigen::MatrixXd& A, const Eigen::VectorXi& rows) {
+  Eigen::MatrixXd S(rows.size(), A.cols());
+  for (Index i = 0; i < rows.size(); ++i) S.row(i) = A.row(rows(i));
+  return S;
+}
+
 }  // namespace cager::test

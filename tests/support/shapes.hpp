@@ -32,4 +32,10 @@ Eigen::MatrixXd animate_cage(const Eigen::MatrixXd& C_R, Index frames, const std
 /// Path of ../shared/data/<name>, or empty if the data is absent.
 std::string shared_dataset(const std::string& name);
 
+/// An n by m matrix of independent standard normal entries.
+Eigen::MatrixXd random_matrix(Index n, Index m, unsigned seed);
+
+/// The rows `rows` of A, in that order.
+Eigen::MatrixXd rows_of(const Eigen::MatrixXd& A, const Eigen::VectorXi& rows);
+
 }  // namespace cager::test
