@@ -4,6 +4,7 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/panel_product.hpp"
+#include "internal/rows.hpp"
 
 #include <chrono>
 #include <string>
@@ -37,12 +38,6 @@ double ms_since(Clock::time_point start) {
 
 void report(const ProgressCallback& progress, std::string_view stage, double f) {
   if (progress && !progress(stage, f)) throw Cancelled(std::string(stage) + ": cancelled");
-}
-
-Eigen::MatrixXd gather_rows(MatrixCRef X, const Eigen::VectorXi& rows) {
-  Eigen::MatrixXd B(rows.size(), X.cols());
-  for (Index i = 0; i < rows.size(); ++i) B.row(i) = X.row(rows(i));
-  return B;
 }
 
 Eigen::MatrixXd fitting_matrix(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
@@ -121,7 +116,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   report(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
       options.user_term ? *options.user_term : make_term(options.term, C, CF, m);
-  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.F : gather_rows(r.F, r.rows);
+  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.F : internal::gather_rows(r.F, r.rows);
   r.inverse = precompute_inverse(A, term, options.inversion);
   report(options.progress, "factorisation", 1.0);
   r.timings.factorisation = ms_since(t0);
@@ -129,7 +124,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   // 4. Inversion of every frame in one product.
   t0 = Clock::now();
   if (options.solver == Solver::lsq) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
-  else r.cages = apply_inverse(r.inverse, gather_rows(sequence.X, r.rows), r.reference_unknowns);
+  else r.cages = apply_inverse(r.inverse, internal::gather_rows(sequence.X, r.rows), r.reference_unknowns);
   r.timings.inversion = ms_since(t0);
 
   // 5. Measures.

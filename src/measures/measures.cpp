@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 
 #include "internal/panel_product.hpp"
+#include "internal/rows.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -149,8 +150,7 @@ Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::Vecto
   if (rows.size() > 0) {
     if (rows.minCoeff() < 0 || rows.maxCoeff() >= F.rows())
       throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(F.rows()) + ")");
-    FH.resize(rows.size(), F.cols());
-    for (Index i = 0; i < rows.size(); ++i) FH.row(i) = F.row(rows(i));
+    FH = internal::gather_rows(F, rows);
     if (sv_FH.size() > 0 && sv_FH.size() != std::min(FH.rows(), FH.cols()))
       throw InvalidInputError("conditioning: " + std::to_string(sv_FH.size()) +
                               " singular values given for a " + std::to_string(FH.rows()) + " by " +

@@ -18,6 +18,7 @@
 
 #include "internal/blocked_lu.hpp"
 #include "internal/panel_product.hpp"
+#include "internal/rows.hpp"
 
 #include <Eigen/LU>
 
@@ -47,14 +48,6 @@ internal::PivotedLU checked_lu(MatrixCRef F) {
                       std::to_string(lu.max_abs_pivot) +
                       "); the cage has unknowns that no point constrains");
   return lu;
-}
-
-Eigen::MatrixXd gather(MatrixCRef F, const std::vector<int>& rows) {
-  // (rows of a column-major matrix: each copy is strided, but only m by m or
-  // a few thousand rows are ever gathered)
-  Eigen::MatrixXd S(static_cast<Index>(rows.size()), F.cols());
-  for (std::size_t i = 0; i < rows.size(); ++i) S.row(static_cast<Index>(i)) = F.row(rows[i]);
-  return S;
 }
 
 struct SwapState {
@@ -141,7 +134,7 @@ void add_candidates(MatrixCRef B, Index per_column, double threshold,
 /// the candidates' rows too is cheaper than gathering the other rows of a
 /// column-major F and scattering their B back.)
 Eigen::MatrixXd coefficients_over_all_rows(MatrixCRef F, const std::vector<int>& selection) {
-  return internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(gather(F, selection)).inverse());
+  return internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(internal::gather_rows(F, selection)).inverse());
 }
 
 /// B = F F_old^{-1} becomes F F_new^{-1} for a selection that differs from the
@@ -202,7 +195,7 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
 
   // Start: the pivots of a row-pivoted LU of the candidate rows, which also
   // gives their B for free: with F_c P = L U and F_H = L_1 U, B_c = L L_1^{-1}.
-  Eigen::MatrixXd Fc = gather(F, candidates);
+  Eigen::MatrixXd Fc = internal::gather_rows(F, candidates);
   internal::PivotedLU lu = internal::pivoted_lu(Fc);
   if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot) && static_cast<Index>(candidates.size()) < n) {
     // The candidates do not span F's columns: start from all rows instead.

@@ -18,6 +18,8 @@
 #include <cager/errors.hpp>
 #include <cager/selection/rect_maxvol.hpp>
 
+#include "internal/rows.hpp"
+
 #include <Eigen/LU>
 
 #include <algorithm>
@@ -68,8 +70,7 @@ RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
   result.log_det_final = result.log_det_initial;
   if (n > m) {
     // b_j = F_j F_H^{-1}: one LU of F_H and one level-3 solve over every row.
-    Eigen::MatrixXd FH(m, m);
-    for (Index j = 0; j < m; ++j) FH.row(j) = F.row(square(j));
+    const Eigen::MatrixXd FH = internal::gather_rows(F, square);
     const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose());  // m by n, column j = b_j^T
     if (!B.allFinite()) throw SolverError("rect_maxvol: the square MaxVol submatrix is singular");
 
