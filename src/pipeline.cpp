@@ -93,6 +93,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     case Solver::maxvol: {
       MaxVolOptions mo = options.maxvol;
       if (!mo.progress) mo.progress = options.progress;
+      if (options.compute_measures) mo.keep_coefficients = true;  // for conditioning()
       r.selection = maxvol(r.F, mo);
       r.rows = r.selection.rows;
       break;
@@ -134,10 +135,14 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     r.measures = measure_sequence(r.F, r.cages, sequence.X, C, CF, P_R);
     r.timings.measures = ms_since(t0);
     t0 = Clock::now();
-    // With MaxVol the inversion has already taken the SVD of F_H.
-    const bool square = options.solver == Solver::maxvol;
-    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows,
-                                  square ? r.inverse.singular_values : Eigen::VectorXd());
+    // With MaxVol the inversion has taken the SVD of F_H and MaxVol has
+    // computed B = F F_H^{-1}: conditioning() reuses both.
+    KnownSelection known;
+    if (options.solver == Solver::maxvol) {
+      known.sv_FH = r.inverse.singular_values;
+      known.B = std::move(r.selection.coefficients);
+    }
+    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows, known);
     r.timings.conditioning = ms_since(t0);
     report(options.progress, "measures", 1.0);
   }

@@ -121,10 +121,12 @@ namespace {
 /// eps ||B||_F^2, and the cost is two level-3 products over F instead of a
 /// Householder QR of F. Empty when ||B||_F is too large for that bound to be
 /// useful or the factorisation fails: the caller falls back to QR.
-Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH) {
+Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH, const Eigen::MatrixXd& known_B) {
   const Index m = F.cols();
-  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(FH);
-  const Eigen::MatrixXd B = internal::panel_product(F, lu.inverse());
+  Eigen::MatrixXd computed;
+  if (known_B.size() == 0)
+    computed = internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(FH).inverse());
+  const Eigen::MatrixXd& B = known_B.size() ? known_B : computed;
   const double frobenius = B.norm();
   if (!std::isfinite(frobenius) || frobenius > 1e4) return {};
   Eigen::MatrixXd G = Eigen::MatrixXd::Zero(m, m);
@@ -137,10 +139,15 @@ Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH) {
 }  // namespace
 
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
-  return conditioning(F, rows, Eigen::VectorXd());
+  return conditioning(F, rows, KnownSelection{});
 }
 
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::VectorXd& sv_FH) {
+Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const KnownSelection& known) {
+  const Eigen::VectorXd& sv_FH = known.sv_FH;
+  if (known.B.size() && (known.B.rows() != F.rows() || known.B.cols() != F.cols() || rows.size() != F.cols()))
+    throw InvalidInputError("conditioning: the known coefficients are " + std::to_string(known.B.rows()) +
+                            " by " + std::to_string(known.B.cols()) + ", expected those of a square selection of F (" +
+                            std::to_string(F.rows()) + " by " + std::to_string(F.cols()) + ")");
   Conditioning c;
   auto cond = [](const Eigen::VectorXd& s) {
     return s.size() && s(s.size() - 1) > 0 ? s(0) / s(s.size() - 1)
@@ -158,7 +165,7 @@ Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::Vecto
     c.sv_FH = sv_FH.size() > 0 ? sv_FH : singular_values(FH);
     c.cond_FH = cond(c.sv_FH);
     if (FH.rows() == F.cols() && F.rows() > F.cols() && std::isfinite(c.cond_FH) && c.cond_FH < 1e12)
-      c.sv_F = singular_values_through(F, FH);
+      c.sv_F = singular_values_through(F, FH, known.B);
   }
   if (c.sv_F.size() == 0) c.sv_F = singular_values(F);
   c.cond_F = cond(c.sv_F);

@@ -78,9 +78,11 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
     Index i = 0;
     B.col(j).cwiseAbs().maxCoeff(&i);
     const double bij = B(i, j);
-    // B -= (B[:,j] - e_{I_j}) (B[i,:] - e_j^T) / B_ij.
+    // Row i replaces row I_j: F_H' = M F_H with M = I + e_j (B[i,:] - e_j^T),
+    // and Sherman-Morrison gives B' = B M^{-1} = B - B[:,j] (B[i,:] - e_j^T) / B_ij.
+    // (Row I_j, which leaves the selection, gets its true coefficients too:
+    // it may come back later.)
     u = B.col(j);
-    u(selected[static_cast<std::size_t>(j)]) -= 1.0;
     v = B.row(i).transpose() / bij;
     v(j) -= 1.0 / bij;
 #pragma omp parallel for schedule(static) if (parallel)
@@ -257,6 +259,17 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   result.max_abs_coefficient = best;
   result.log_volume_final = state.log_volume;
   result.rows = Eigen::Map<const Eigen::VectorXi>(selection.data(), m);
+  if (options.keep_coefficients) {
+    if (!certified.empty() && certified == selection) {
+      result.coefficients = std::move(B_all);
+    } else if (static_cast<Index>(candidates.size()) == n) {
+      result.coefficients.resize(n, m);
+      for (std::size_t k = 0; k < candidates.size(); ++k)
+        result.coefficients.row(candidates[k]) = B.row(static_cast<Index>(k));
+    } else {
+      result.coefficients = coefficients_over_all_rows(F, selection);  // stopped by the bound
+    }
+  }
   if (options.progress && !options.progress("maxvol", 1.0)) throw Cancelled("maxvol: cancelled");
   return result;
 }

@@ -35,6 +35,24 @@ TEST(MaxVol, StoppingRuleHoldsOnExit) {
   EXPECT_LT((rows_of(B, r.rows) - Eigen::MatrixXd::Identity(20, 20)).cwiseAbs().maxCoeff(), 1e-9);
 }
 
+// The kept coefficients are F F_H^{-1} for the returned rows, whichever way
+// MaxVol ended: all rows as candidates, candidates certified by the rank-k
+// updates, or stopped by the iteration bound.
+TEST(MaxVol, KeptCoefficientsAreTheCoefficientMatrix) {
+  struct Case { Index n, m; Index max_iterations; };
+  for (const Case c : {Case{60, 12, 0}, Case{3000, 25, 0}, Case{3000, 25, 3}}) {
+    const Eigen::MatrixXd F = random_matrix(c.n, c.m, 11);
+    const cager::MaxVolResult r =
+        cager::maxvol(F, {.max_iterations = c.max_iterations, .keep_coefficients = true});
+    ASSERT_EQ(r.coefficients.rows(), c.n);
+    ASSERT_EQ(r.coefficients.cols(), c.m);
+    const Eigen::MatrixXd B =
+        rows_of(F, r.rows).transpose().partialPivLu().solve(F.transpose()).transpose();
+    EXPECT_LT((r.coefficients - B).cwiseAbs().maxCoeff(), 1e-9) << c.n << " by " << c.m;
+  }
+  EXPECT_EQ(cager::maxvol(random_matrix(60, 12, 11)).coefficients.size(), 0);
+}
+
 TEST(MaxVol, VolumeNeverDecreasesAndIsTrackedExactly) {
   const Eigen::MatrixXd F = random_matrix(300, 15, 5);
   const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0});

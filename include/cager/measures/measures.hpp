@@ -66,8 +66,14 @@ struct Conditioning {
 /// Throws InvalidInputError on a row index out of range.
 Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows);
 
-/// The same when the singular values of F[rows, :] are already known (the
-/// inversion computes them): `sv_FH` descending, or empty to compute them.
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const Eigen::VectorXd& sv_FH);
+/// What the pipeline already knows about a square selection F_H = F[rows, :],
+/// so that conditioning() need not compute it again. Empty members are computed.
+struct KnownSelection {
+  Eigen::VectorXd sv_FH;  ///< singular values of F_H, descending (the inversion takes its SVD)
+  Eigen::MatrixXd B;      ///< F F_H^{-1}, #P by m (MaxVol's coefficients, MaxVolOptions::keep_coefficients)
+};
+
+/// The same, reusing what is known of the selection.
+Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const KnownSelection& known);
 
 }  // namespace cager

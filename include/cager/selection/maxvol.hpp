@@ -18,6 +18,9 @@ struct MaxVolOptions {
   double delta = 1e-2;
   /// Safety bound on swaps (0: 100 m). Reaching it is reported, not thrown.
   Index max_iterations = 0;
+  /// Return B = F F_H^{-1} (#P by m) in MaxVolResult::coefficients: it is
+  /// computed anyway, and conditioning() uses it to get the spectrum of F.
+  bool keep_coefficients = false;
   ProgressCallback progress = {};
 };
 
@@ -31,6 +34,8 @@ struct MaxVolResult {
   double log_volume_final = 0;    ///< log |det F[rows, :]|
   /// log|det| after each swap (starts with the initial value); non-decreasing.
   std::vector<double> log_volume_history;
+  /// B = F F_H^{-1} at exit (#P by m) when MaxVolOptions::keep_coefficients; else empty.
+  Eigen::MatrixXd coefficients;
 };
 
 /// Rows of F (#P by m, #P >= m, full column rank) chosen by partial pivoting
