@@ -1,6 +1,7 @@
 #include "inputs.hpp"
 
 #include <cager/errors.hpp>
+#include <cager/io/gltf.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/sequence_io.hpp>
@@ -26,8 +27,14 @@ Mesh read_cage(const std::string& path) {
   return cage;
 }
 
-Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path) {
-  Sequence seq = read_sequence(frames);
+Mesh read_mesh(const std::string& path) {
+  if (is_gltf_path(path)) return read_gltf(path, {.frames = 1}).mesh;
+  return read_obj(path);
+}
+
+Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path,
+                         const SequenceReadOptions& read) {
+  Sequence seq = read_sequence(frames, read);
   if (seq.points() != mesh.V.rows())
     throw InvalidInputError(frames + ": " + std::to_string(seq.points()) + " points per frame, but " +
                             mesh_path + " has " + std::to_string(mesh.V.rows()) + " vertices");

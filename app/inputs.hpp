@@ -2,6 +2,7 @@
 // Reading and checking the inputs the subcommands share.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/io/sequence_io.hpp>
 #include <cager/mesh.hpp>
 
 #include <optional>
@@ -21,8 +22,14 @@ CoordsChoice parse_coords(const std::string& spec, int hc_resolution);
 /// Reads an OBJ cage and checks it (closed, consistently outward oriented).
 Mesh read_cage(const std::string& path);
 
-/// Reads a sequence and checks it against the mesh's vertex count.
-Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path);
+/// Reads a mesh: an OBJ, or the triangles and first baked frame of a glTF
+/// file's mesh (`.gltf`/`.glb`).
+Mesh read_mesh(const std::string& path);
+
+/// Reads a sequence (glTF baked as `read` says) and checks it against the
+/// mesh's vertex count.
+Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path,
+                         const SequenceReadOptions& read = {});
 
 /// `--reference K`: the frame whose points the cage encloses.
 void check_reference(Index reference, const Sequence& seq);

@@ -3,6 +3,7 @@
 // for reading and for writing.
 
 #include <cager/errors.hpp>
+#include <cager/io/gltf.hpp>
 #include <cager/io/mdd.hpp>
 #include <cager/io/obj_sequence.hpp>
 #include <cager/io/pc2.hpp>
@@ -15,7 +16,7 @@
 namespace cager {
 namespace {
 
-enum class Container { kPc2, kMdd, kObjFrames };
+enum class Container { kPc2, kMdd, kGltf, kObjFrames };
 
 Container container_of(const std::string& path) {
   const std::size_t dot = path.find_last_of('.');
@@ -26,15 +27,22 @@ Container container_of(const std::string& path) {
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   if (ext == "pc2") return Container::kPc2;
   if (ext == "mdd") return Container::kMdd;
+  if (ext == "gltf" || ext == "glb") return Container::kGltf;
   return Container::kObjFrames;
 }
 
 }  // namespace
 
-Sequence read_sequence(const std::string& path) {
+bool is_gltf_path(const std::string& path) { return container_of(path) == Container::kGltf; }
+
+Sequence read_sequence(const std::string& path, const SequenceReadOptions& options) {
   switch (container_of(path)) {
     case Container::kPc2: return read_pc2(path);
     case Container::kMdd: return read_mdd(path);
+    case Container::kGltf:
+      if (!(std::isfinite(options.gltf_fps) && options.gltf_fps > 0.0))
+        throw InvalidInputError(path + ": the baking rate must be finite and positive");
+      return read_gltf(path, {.fps = options.gltf_fps, .animation = options.gltf_animation}).sequence;
     case Container::kObjFrames: break;
   }
   return read_obj_sequence(path);
@@ -48,6 +56,7 @@ void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRe
         throw InvalidInputError(path + ": fps must be finite and positive");
       return write_pc2(path, seq.X, seq.start_frame, kPc2SceneFps / seq.fps);
     case Container::kMdd: return write_mdd(path, seq.X, seq.fps, seq.start_frame);
+    case Container::kGltf: return write_gltf(path, seq, F);
     case Container::kObjFrames: break;
   }
   write_obj_sequence(path, seq.X, F);

@@ -1,5 +1,6 @@
 #include <cager/errors.hpp>
 #include <cager/io/gltf.hpp>
+#include <cager/io/sequence_io.hpp>
 
 #include "io/io_test_util.hpp"
 #include "support/shapes.hpp"
@@ -324,6 +325,31 @@ TEST(Gltf, PointCloudsAreWrittenAsPoints) {
   const GltfAnimation back = parse_gltf(bytes, "p.gltf", {.fps = seq.fps});
   EXPECT_EQ(back.mesh.F.rows(), 0);
   EXPECT_EQ(back.sequence.points(), seq.points());
+}
+
+TEST(Gltf, SequenceIoDispatchesGltfBothWaysWithFacesRateAndStartFrame) {
+  const Sequence seq = wobbling_sphere(9);
+  const Eigen::MatrixXi F = test::icosphere(2).F;
+  test::ScratchDir dir;
+  for (const std::string name : {"s.gltf", "s.GLB"}) {
+    const std::string path = dir.file(name);
+    EXPECT_TRUE(is_gltf_path(path));
+    write_sequence(path, seq, F);
+    // Baked at the rate it was written at: one frame per key, the same start frame.
+    const Sequence back = read_sequence(path, {.gltf_fps = seq.fps});
+    ASSERT_EQ(back.frames(), seq.frames()) << name;
+    EXPECT_DOUBLE_EQ(back.fps, seq.fps);
+    EXPECT_NEAR(back.start_frame, seq.start_frame, 1e-4);
+    EXPECT_LT((back.X - seq.X).cwiseAbs().maxCoeff(), 1e-6 * (1 + seq.X.cwiseAbs().maxCoeff())) << name;
+    EXPECT_EQ(read_gltf(path, {.fps = seq.fps}).mesh.F, F);
+    // Baked at twice the rate: a frame between every two keys, the first and last keys kept.
+    const Sequence twice = read_sequence(path, {.gltf_fps = 2 * seq.fps});
+    EXPECT_EQ(twice.frames(), 2 * seq.frames() - 1);
+    EXPECT_LT((twice.frame(2 * (seq.frames() - 1)) - seq.frame(seq.frames() - 1)).cwiseAbs().maxCoeff(), 1e-5);
+  }
+  EXPECT_FALSE(is_gltf_path(dir.file("s.pc2")));
+  EXPECT_FALSE(is_gltf_path(dir.file("frames.gltf.d/frame_*.obj")));
+  EXPECT_THROW(read_sequence(dir.file("s.gltf"), {.gltf_fps = 0.0}), InvalidInputError);
 }
 
 TEST(Gltf, MalformedFilesAreFormatErrorsNamingTheFile) {

@@ -8,14 +8,28 @@
 
 namespace cager {
 
-/// `.pc2` → PC2 (`read_pc2`); `.mdd` → MDD (`read_mdd`); anything else is a
-/// directory or a glob of OBJ frames (`read_obj_sequence`). Extensions are
-/// compared case-insensitively.
-Sequence read_sequence(const std::string& path);
+struct SequenceReadOptions {
+  /// glTF: the rate the animation is baked at (frames per second). The point
+  /// caches and OBJ frames carry their own.
+  double gltf_fps = 24.0;
+  /// glTF: the animation to bake.
+  int gltf_animation = 0;
+};
+
+/// `.pc2` → PC2 (`read_pc2`); `.mdd` → MDD (`read_mdd`); `.gltf`/`.glb` → the
+/// baked animation of the first mesh (`read_gltf`, at `options.gltf_fps`);
+/// anything else is a directory or a glob of OBJ frames
+/// (`read_obj_sequence`). Extensions are compared case-insensitively.
+Sequence read_sequence(const std::string& path, const SequenceReadOptions& options = {});
 
 /// `.pc2` → PC2 (sample rate kPc2SceneFps / fps, start frame as given); `.mdd` → MDD
-/// (times (start_frame + t) / fps); anything else is a directory of OBJ
-/// frames written with faces F (`write_obj_sequence`).
+/// (times (start_frame + t) / fps); `.gltf`/`.glb` → a morph-target animation
+/// with faces F, keys at (start_frame + t) / fps (`write_gltf`); anything else
+/// is a directory of OBJ frames written with faces F (`write_obj_sequence`).
 void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRef F);
+
+/// True when `path` names a glTF file (`.gltf` or `.glb`, any case): the
+/// containers that hold a mesh's triangles along with its animation.
+bool is_gltf_path(const std::string& path);
 
 }  // namespace cager
