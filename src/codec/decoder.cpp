@@ -1,0 +1,113 @@
+#include <cager/codec/decoder.hpp>
+
+#include <cager/errors.hpp>
+#include <cager/mesh.hpp>
+
+#include "internal/parallel.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace cager {
+namespace {
+
+// Rows of F per block. One frame: 256 rows of a few hundred float32 unknowns
+// fill a few hundred kB, so a block stays in a core's L2 cache while its
+// product runs. All frames: a product per block large enough for the GEMM
+// kernel's own cache blocking to pay off. Fixed, so that the output does not
+// depend on the thread count.
+constexpr Index kBlockRows = 256;
+constexpr Index kBatchBlockRows = 512;
+
+void check_cages(const FrameDecoder& d, MatrixCRef cages, const char* what) {
+  if (cages.rows() != d.unknowns() || cages.cols() == 0 || cages.cols() % 3 != 0)
+    throw InvalidInputError(std::string(what) + ": cage frames are " + std::to_string(cages.rows()) + " by " +
+                            std::to_string(cages.cols()) + ", expected " + std::to_string(d.unknowns()) +
+                            " (unknowns) by 3T");
+  require_finite(cages, what);
+}
+
+/// The unknowns as float32, vertex positions relative to the decoder's origin.
+Eigen::MatrixXf centred(const FrameDecoder& d, MatrixCRef cages) {
+  Eigen::MatrixXf Cf(cages.rows(), cages.cols());
+  for (Index c = 0; c < cages.cols(); ++c) {
+    const double o = d.origin(c % 3);
+    for (Index j = 0; j < cages.rows(); ++j)
+      Cf(j, c) = static_cast<float>(j < d.cage_vertices ? cages(j, c) - o : cages(j, c));
+  }
+  return Cf;
+}
+
+}  // namespace
+
+FrameDecoder make_frame_decoder(MatrixCRef F, MatrixCRef C) {
+  if (C.cols() != 3 || C.rows() < 1 || F.cols() < C.rows() || F.rows() < 1)
+    throw InvalidInputError("make_frame_decoder: F is " + std::to_string(F.rows()) + " by " +
+                            std::to_string(F.cols()) + " and the cage " + std::to_string(C.rows()) +
+                            " by " + std::to_string(C.cols()) + "; F needs a column per cage vertex");
+  require_finite(F, "make_frame_decoder: F");
+  require_finite(C, "make_frame_decoder: cage");
+  FrameDecoder d;
+  d.cage_vertices = C.rows();
+  d.origin = C.colwise().mean();
+  d.row_sums = F.leftCols(C.rows()).rowwise().sum();
+  d.abs_row_sum_max = F.cwiseAbs().rowwise().sum().maxCoeff();
+  d.tolerance = 1e-4 * bounding_box_diagonal(C);
+  d.F = F.cast<float>();
+  d.F64 = F;
+  return d;
+}
+
+FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
+                                const CoordinatesOptions& coordinates) {
+  require_valid_cage(C, CF, "make_frame_decoder: reference cage");
+  return make_frame_decoder(compute_coordinates(C, CF, P_R, coordinates), C);
+}
+
+Eigen::MatrixXd decode_frames(const FrameDecoder& d, MatrixCRef cages) {
+  check_cages(d, cages, "decode_frames");
+  const Index n = d.points(), k = cages.cols();
+  Eigen::MatrixXd P(n, k);
+  const Index blocks = (n + kBatchBlockRows - 1) / kBatchBlockRows;
+  double reach = 0;  // max |C_j - o| over every frame's unknowns
+  for (Index c = 0; c < k; ++c)
+    for (Index j = 0; j < cages.rows(); ++j)
+      reach = std::max(reach, std::abs(j < d.cage_vertices ? cages(j, c) - d.origin(c % 3) : cages(j, c)));
+  if (std::ldexp(d.abs_row_sum_max * reach, -24) > d.tolerance) {
+    internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+      const Index r0 = b * kBatchBlockRows, rows = std::min(kBatchBlockRows, n - r0);
+      P.middleRows(r0, rows).noalias() = d.F64.middleRows(r0, rows) * cages;
+    });
+    return P;
+  }
+  const Eigen::MatrixXf Cf = centred(d, cages);
+  // P = F (C - o) + s o, block of rows by block of rows.
+  internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+    const Index r0 = b * kBatchBlockRows, rows = std::min(kBatchBlockRows, n - r0);
+    Eigen::MatrixXf Pb(rows, k);
+    Pb.noalias() = d.F.middleRows(r0, rows) * Cf;
+    const auto s = d.row_sums.segment(r0, rows);
+    for (Index c = 0; c < k; ++c)
+      P.col(c).segment(r0, rows) = Pb.col(c).cast<double>() + s * d.origin(c % 3);
+  });
+  return P;
+}
+
+void decode_frame(const FrameDecoder& d, MatrixCRef cage, Eigen::MatrixXf& P) {
+  if (cage.cols() != 3) throw InvalidInputError("decode_frame: the cage unknowns must be m by 3");
+  check_cages(d, cage, "decode_frame");
+  const Eigen::MatrixXf Cf = centred(d, cage);
+  const Index n = d.points();
+  P.resize(n, 3);
+  const Index blocks = (n + kBlockRows - 1) / kBlockRows;
+  internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+    const Index r0 = b * kBlockRows, rows = std::min(kBlockRows, n - r0);
+    auto Pb = P.middleRows(r0, rows);
+    Pb.noalias() = d.F.middleRows(r0, rows) * Cf;
+    for (int c = 0; c < 3; ++c)
+      Pb.col(c) += (d.row_sums.segment(r0, rows) * d.origin(c)).cast<float>();
+  });
+}
+
+}  // namespace cager
