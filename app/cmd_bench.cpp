@@ -33,6 +33,9 @@ struct BenchCommandOptions {
   std::string coords = "mvc";
   std::string out = "bench-results";
   bool scaling = false;
+  /// Also pack every default-setting encode into a .cager file and tabulate
+  /// the compression (compression.md, compression.json).
+  bool compression = false;
 };
 
 namespace {
@@ -66,12 +69,33 @@ nlohmann::json read_json(const std::string& path) {
   return nlohmann::json::parse(in);
 }
 
+/// One row of the compression table from an encode report with a "pack" object.
+std::string compression_row(const std::string& name, const nlohmann::json& r) {
+  const nlohmann::json& p = r["pack"];
+  return fmt::format("| {} | {} | {} | {} | {} | {:.1f}:1 | {} / {} | {:.3e} | {:.3e} | {:+.2f}% | {:.3e} | {:.3e} | {:.0f} | {:.0f} | {:.0f} | {:.3f} |\n",
+                     name, r["points"].get<long>(), r["frames"].get<long>(),
+                     static_cast<long>(p["raw_float32_bytes"].get<double>()), p["bytes"].get<long>(),
+                     p["ratio"].get<double>(), p["bits"].get<int>(), p["levels"].get<long>(),
+                     r["l2_mean"].get<double>(), p["l2_mean_decoded"].get<double>(),
+                     100.0 * (p["l2_mean_decoded"].get<double>() / r["l2_mean"].get<double>() - 1.0),
+                     r["linf_max"].get<double>(), p["linf_max_decoded"].get<double>(),
+                     r["timings_ms"]["encode"].get<double>(), p["pack_ms"].get<double>(),
+                     p["decode_coordinates_ms"].get<double>(), p["decode_ms_per_frame"].get<double>());
+}
+
 }  // namespace
 
 void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   make_directory(o.out);
   nlohmann::json all = nlohmann::json::array();
   std::string md = encode_table_header();
+  std::string compression_md =
+      "| dataset | points | frames | raw float32 bytes | .cager bytes | ratio | bits / levels | L2 mean | L2 mean decoded | "
+      "quantisation adds | Linf max | Linf max decoded | encode ms | pack ms | decode: coordinates ms | decode ms a frame |\n"
+      "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  nlohmann::json compression = nlohmann::json::array();
+  const std::vector<std::string> configs =
+      o.compression && o.configs == BenchCommandOptions{}.configs ? std::vector<std::string>{"maxvol:spectral"} : o.configs;
   std::vector<std::string> names = o.datasets;
   if (names.empty()) {
     if (!fs::is_directory(o.data)) throw IoError(o.data + ": not a directory");
@@ -82,7 +106,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
     std::sort(names.begin(), names.end());
   }
   for (const std::string& name : names) {
-    for (const std::string& config : o.configs) {
+    for (const std::string& config : configs) {
       const auto colon = config.find(':');
       EncodeCommandOptions e;
       e.mesh = o.data + "/" + name + "/reference.obj";
@@ -92,6 +116,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
       e.solver = config.substr(0, colon);
       if (colon != std::string::npos) e.reg = config.substr(colon + 1);
       e.out = o.out + "/" + name + "/" + e.solver + "-" + e.reg;
+      if (o.compression) e.pack = e.out + "/" + name + ".cager";
       say(global, fmt::format("bench: {} {} ...\n", name, config));
       GlobalOptions quiet = global;
       quiet.quiet = true;
@@ -104,6 +129,12 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
       r["dataset"] = name;
       r["config"] = config;
       md += encode_table_row(name, config, r);
+      if (o.compression && r.contains("pack")) {
+        compression_md += compression_row(name, r);
+        compression.push_back({{"dataset", name}, {"config", config}, {"points", r["points"]},
+                               {"frames", r["frames"]}, {"l2_mean", r["l2_mean"]}, {"linf_max", r["linf_max"]},
+                               {"encode_ms", r["timings_ms"]["encode"]}, {"pack", r["pack"]}});
+      }
       r.erase("per_frame");
       r.erase("singular_values");
       all.push_back(r);
@@ -149,6 +180,11 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   write_json(o.out + "/bench.json", all);
   write_text(o.out + "/bench.md", md);
   say(global, md);
+  if (o.compression) {
+    write_json(o.out + "/compression.json", compression);
+    write_text(o.out + "/compression.md", compression_md);
+    say(global, "\n" + compression_md);
+  }
 }
 
 void add_bench_command(CLI::App& app, GlobalOptions& global) {
@@ -162,6 +198,9 @@ void add_bench_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-o,--out", o->out, "Output directory (bench.json, bench.md, one encode per run)")
       ->capture_default_str();
   cmd->add_flag("--scaling", o->scaling, "Also time each stage as points, cage size and frames double");
+  cmd->add_flag("--compression", o->compression,
+                "Pack every encode (default setting only, unless --configs) into a .cager file; tabulate sizes, ratios, "
+                "errors before and after quantisation and decode times (compression.md, compression.json)");
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_bench(*o, global); });
 }

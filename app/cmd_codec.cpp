@@ -3,6 +3,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 
+#include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
@@ -12,7 +13,9 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -36,35 +39,114 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
   a.fps = frames.fps;
   a.start_frame = frames.start_frame;
   // What quantisation adds: the same measures on the cages a decoder sees.
-  // bits = 0 picks the fewest bits whose quantisation adds under 1% to the mean L2.
-  auto measure = [&](int b) {
-    const Eigen::MatrixXd q = quantised_cages(result.cages, cage.V.rows(), b);
-    return measure_sequence(result.F, q, frames.X, cage.V, cage.F, frames.frame(reference_frame));
-  };
+  // bits = 0 picks the fewest bits whose quantisation adds under 1% to the
+  // mean L2, then, between that count and one bit less, the fewest levels
+  // that still do (the step need not be a power of two: each level saved
+  // narrows the residuals). Tried with row steps (each row's step scaling
+  // with 1 / its influence on the points, F's column norms) and without: row
+  // steps win on well-conditioned cages, but where cages fly far (a huge
+  // range) their coarsest steps can exceed the budget at any bit count.
   const double l2 = result.measures.l2_mean;
-  SequenceMeasures m;
-  if (bits == 0) {
-    for (bits = 6; bits < 24; ++bits) {
-      m = measure(bits);
-      if (m.l2_mean <= 1.01 * l2) break;
+  auto within_budget = [&](const SequenceMeasures& q) { return q.l2_mean <= 1.01 * l2; };
+  struct Choice {
+    PackOptions options;
+    SequenceMeasures measures;
+    std::string bytes;
+    double pack_ms = 0;
+  };
+  auto choose = [&](const Eigen::VectorXd& influence) {
+    Choice c;
+    c.options.influence = influence;
+    auto measure = [&](int b, std::int64_t levels) {
+      c.options.bits = b;
+      c.options.levels = levels;
+      const Eigen::MatrixXd q = quantised_cages(result.cages, cage.V.rows(), c.options);
+      return measure_sequence(result.F, q, frames.X, cage.V, cage.F, frames.frame(reference_frame));
+    };
+    std::int64_t levels = 0;
+    int b = bits;
+    if (b == 0) {
+      for (b = 6; b <= 24; ++b) {
+        c.measures = measure(b, 0);
+        if (within_budget(c.measures) || b == 24) break;
+      }
+      if (within_budget(c.measures)) {
+        // Bisection on [lo, hi]: lo = 2^(b-1) - 1 misses the budget, hi meets it.
+        std::int64_t lo = (std::int64_t{1} << (b - 1)) - 1, hi = (std::int64_t{1} << b) - 1;
+        for (int step = 0; step < 6 && hi - lo > 1; ++step) {
+          const std::int64_t mid = lo + (hi - lo) / 2;
+          const SequenceMeasures q = measure(b, mid);
+          if (within_budget(q)) {
+            hi = mid;
+            c.measures = q;
+          } else {
+            lo = mid;
+          }
+        }
+        levels = hi;
+      }
+    } else {
+      c.measures = measure(b, 0);
     }
-  } else {
-    m = measure(bits);
+    c.options.bits = b;
+    c.options.levels = levels;
+    const auto t0 = std::chrono::steady_clock::now();
+    c.bytes = pack_cager(a, c.options);
+    c.pack_ms = ms_since(t0);
+    return c;
+  };
+  Choice best = choose(result.F.colwise().norm().transpose());
+  {
+    Choice uniform = choose(Eigen::VectorXd());
+    const bool a_ok = within_budget(best.measures), b_ok = within_budget(uniform.measures);
+    if ((b_ok && !a_ok) || (a_ok == b_ok && (a_ok ? uniform.bytes.size() < best.bytes.size()
+                                                  : uniform.measures.l2_mean < best.measures.l2_mean)))
+      best = std::move(uniform);
   }
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::string bytes = pack_cager(a, {.bits = bits});
-  const double pack_ms = ms_since(t0);
+  const SequenceMeasures& m = best.measures;
+  bits = best.options.bits;
+  const std::int64_t levels = best.options.levels;
+  const std::string& bytes = best.bytes;
+  const double pack_ms = best.pack_ms;
   write_text(path, bytes);
+  // What a player does with the file alone: parse it, compute the
+  // coordinates, rebuild every frame; and the error of what it rebuilds.
+  auto t1 = std::chrono::steady_clock::now();
+  const CagerArchive back = unpack_cager(bytes, path);
+  const double unpack_ms = ms_since(t1);
+  t1 = std::chrono::steady_clock::now();
+  const FrameDecoder decoder = make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces,
+                                                  {.system = back.coordinates, .hc_resolution = back.hc_resolution});
+  const double coordinates_ms = ms_since(t1);
+  t1 = std::chrono::steady_clock::now();
+  const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);
+  const double decode_ms = ms_since(t1);
+  const double diag = bounding_box_diagonal(frames.frame(reference_frame));
+  double l2_decoded = 0, linf_decoded = 0;
+  for (Index t = 0; t < frames.frames(); ++t) {
+    const Eigen::VectorXd e = (decoded.middleCols(3 * t, 3) - frames.frame(t)).rowwise().norm();
+    l2_decoded += std::sqrt(e.squaredNorm() / static_cast<double>(e.size())) / diag;
+    linf_decoded = std::max(linf_decoded, e.maxCoeff() / diag);
+  }
+  l2_decoded /= static_cast<double>(frames.frames());
   const double raw = static_cast<double>(frames.X.size()) * 4.0;  // float32 x, y, z
   return {{"path", path},
           {"bits", bits},
+          {"levels", levels > 0 ? levels : (std::int64_t{1} << bits) - 1},
+          {"row_steps", best.options.influence.size() > 0},
           {"bytes", bytes.size()},
           {"raw_float32_bytes", raw},
           {"ratio", raw / static_cast<double>(bytes.size())},
           {"l2_mean_quantised", m.l2_mean},
           {"linf_max_quantised", m.linf_max},
           {"l2_mean_increase", l2 > 0 ? m.l2_mean / l2 - 1.0 : 0.0},
-          {"pack_ms", pack_ms}};
+          {"pack_ms", pack_ms},
+          {"l2_mean_decoded", l2_decoded},
+          {"linf_max_decoded", linf_decoded},
+          {"unpack_ms", unpack_ms},
+          {"decode_coordinates_ms", coordinates_ms},
+          {"decode_frames_ms", decode_ms},
+          {"decode_ms_per_frame", decode_ms / static_cast<double>(frames.frames())}};
 }
 
 CageAnimation load_cage_animation(const std::string& anim) {
@@ -115,17 +197,22 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const CagerArchive a = read_cager_file(o.in);
   CoordinatesOptions coords{.system = a.coordinates, .hc_resolution = a.hc_resolution,
                             .progress = make_progress(global)};
+  // The coordinates once, then every frame in one product.
+  const auto t_coords = std::chrono::steady_clock::now();
+  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coords);
+  const double coords_ms = ms_since(t_coords);
   const auto t_decode = std::chrono::steady_clock::now();
   Sequence seq;
-  seq.X = decode(a.reference_points, a.cage_vertices, a.cage_faces, a.cages, coords);
+  seq.X = decode_frames(decoder, a.cages);
   seq.fps = a.fps;
   seq.start_frame = a.start_frame;
   const double decode_ms = ms_since(t_decode);
   write_sequence(o.out, seq, a.reference_faces);
   if (!o.mesh_out.empty()) write_obj(o.mesh_out, a.reference_points, a.reference_faces, "cager unpack: reference mesh");
-  say(global, fmt::format("cager unpack\n  {} frames of {} points from {} ({} bytes); decode {:.0f} ms, total {:.0f} ms\n  wrote {}\n",
-                          seq.frames(), seq.points(), o.in, fs::file_size(o.in), decode_ms,
-                          ms_since(start), o.out));
+  say(global, fmt::format("cager unpack\n  {} frames of {} points from {} ({} bytes); coordinates {:.0f} ms, "
+                          "decode {:.1f} ms ({:.3f} ms a frame), total {:.0f} ms\n  wrote {}\n",
+                          seq.frames(), seq.points(), o.in, fs::file_size(o.in), coords_ms, decode_ms,
+                          decode_ms / static_cast<double>(seq.frames()), ms_since(start), o.out));
 }
 
 struct InfoCommandOptions {
@@ -180,11 +267,11 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   const auto start = std::chrono::steady_clock::now();
   CageAnimation a = load_cage_animation(o.anim);
   a.coords.progress = make_progress(global);
-  const Mesh other = read_obj(o.mesh);
+  const Mesh other = read_mesh(o.mesh);
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
   Sequence out;
-  out.X = decode(other.V, a.cage.V, a.cage.F, a.cages, a.coords);
+  out.X = decode_frames(make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords), a.cages);
   out.fps = a.fps;
   out.start_frame = a.start_frame;
   write_sequence(o.out, out, other.F);
@@ -200,7 +287,7 @@ void add_codec_commands(CLI::App& app, GlobalOptions& global) {
     auto o = std::make_shared<UnpackCommandOptions>();
     CLI::App* cmd = app.add_subcommand("unpack", "Rebuild every frame of a .cager file (needs nothing but the file)");
     cmd->add_option("in", o->in, "The .cager file")->required();
-    cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, or a directory of OBJ frames")->required();
+    cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, .gltf/.glb (morph targets), or a directory of OBJ frames")->required();
     cmd->add_option("--mesh-out", o->mesh_out, "Also write the reference mesh (OBJ)");
     add_global_flags(*cmd, global);
     cmd->callback([o, &global] { run_unpack(*o, global); });
@@ -217,8 +304,8 @@ void add_codec_commands(CLI::App& app, GlobalOptions& global) {
     auto o = std::make_shared<TransferCommandOptions>();
     CLI::App* cmd = app.add_subcommand("transfer", "Drive another model, placed inside the reference cage, with a cage animation");
     cmd->add_option("--anim", o->anim, "A `cager encode` output folder or a .cager file")->required();
-    cmd->add_option("--mesh", o->mesh, "The other model (OBJ), inside the reference cage")->required();
-    cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, or a directory of OBJ frames")->required();
+    cmd->add_option("--mesh", o->mesh, "The other model (OBJ or glTF), inside the reference cage")->required();
+    cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, .gltf/.glb (morph targets), or a directory of OBJ frames")->required();
     add_global_flags(*cmd, global);
     cmd->callback([o, &global] { run_transfer(*o, global); });
   }

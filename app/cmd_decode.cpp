@@ -1,6 +1,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 
+#include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
@@ -24,7 +25,7 @@ struct DecodeCommandOptions {
 void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
-  const Mesh mesh = read_obj(o.mesh);
+  const Mesh mesh = read_mesh(o.mesh);
   const Mesh cage = read_cage(o.cage);
   CoordsChoice coords = parse_coords(o.coords, o.hc_resolution);
   coords.options.progress = make_progress(global);
@@ -40,7 +41,13 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                             o.cage + " with " + o.coords + " coordinates has " + std::to_string(m) +
                             " unknowns" + (m > cage.V.rows() ? " (pass unknowns.npy)" : ""));
   Sequence out;
-  out.X = decode(mesh.V, cage.V, cage.F, cages.X, coords.options, coords.weights);
+  const FrameDecoder decoder = coords.weights
+                                   ? make_frame_decoder(*coords.weights, cage.V)
+                                   : make_frame_decoder(mesh.V, cage.V, cage.F, coords.options);
+  if (decoder.points() != mesh.V.rows())
+    throw InvalidInputError(o.coords + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
+                            o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
+  out.X = decode_frames(decoder, cages.X);
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
   write_sequence(o.out, out, mesh.F);
@@ -51,12 +58,12 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
 void add_decode_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<DecodeCommandOptions>();
   CLI::App* cmd = app.add_subcommand("decode", "Rebuild the animation from a cage animation");
-  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ) the cage animation was encoded against")
+  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ or glTF) the cage animation was encoded against")
       ->required();
   cmd->add_option("--cage", o->cage, "Reference cage (OBJ)")->required();
   cmd->add_option("--cages", o->cages, "Cage of every frame: cages.pc2, or unknowns.npy (Green coordinates)")
       ->required();
-  cmd->add_option("-o,--out", o->out, "Output: a .pc2 or .mdd file, or a directory of OBJ frames")
+  cmd->add_option("-o,--out", o->out, "Output: a .pc2, .mdd or .gltf/.glb (morph targets) file, or a directory of OBJ frames")
       ->required();
   cmd->add_option("--coords", o->coords, "Coordinates used to encode: mvc, green, harmonic or W.npy")
       ->capture_default_str();

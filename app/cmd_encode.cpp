@@ -10,6 +10,7 @@
 
 #include <cager/errors.hpp>
 #include <cager/noise.hpp>
+#include <cager/io/gltf.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
@@ -77,8 +78,15 @@ nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, c
 nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto t_read = std::chrono::steady_clock::now();
-  const Mesh mesh = read_obj(o.mesh);
-  const Sequence seq = read_frames_for(o.frames, mesh, o.mesh);
+  if (!o.gltf.empty() && !is_gltf_path(o.gltf))
+    throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
+  // A glTF animation carries its triangles: --mesh may then be left out.
+  const SequenceReadOptions read{.gltf_fps = o.fps};
+  if (o.mesh.empty() && !is_gltf_path(o.frames))
+    throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
+  const std::string mesh_path = o.mesh.empty() ? o.frames : o.mesh;
+  const Mesh mesh = read_mesh(mesh_path);
+  const Sequence seq = read_frames_for(o.frames, mesh, mesh_path, read);
   check_reference(o.reference, seq);
   // `--cage auto`: build the reference cage from the reference frame.
   Mesh cage;
@@ -97,7 +105,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   } else {
     cage = read_cage(o.cage);
   }
-  EncodeSettings settings{.mesh = o.mesh, .frames = o.frames, .cage = o.cage, .coords = o.coords,
+  EncodeSettings settings{.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
                           .term = o.term, .cage_vertices = cage.V.rows(),
                           .cage_faces = cage.F.rows()};
   settings.read_ms = ms_since(t_read);
@@ -120,6 +128,12 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   vertices = result.cages.topRows(nv);
   write_pc2(o.out + "/cages.pc2", vertices, seq.start_frame, 1.0);
   if (result.cages.rows() > nv) write_npy(o.out + "/unknowns.npy", result.cages);
+  if (!o.gltf.empty()) {
+    // The cage vertices as a morph-target animation (Green face vectors are
+    // not positions: a viewer plays the cage they span).
+    Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
+    write_gltf(o.gltf, cages, cage.F);
+  }
   settings.write_ms = ms_since(t_write);
 
   nlohmann::json report = encode_report(result, options, settings);
@@ -128,9 +142,10 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (!o.pack.empty()) {
     report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
                                         options.coordinates, o.reference, o.bits);
-    say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits add {:.2f}% to the mean L2)\n",
+    say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
+                            report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
   write_json(o.out + "/report.json", report);
@@ -147,10 +162,13 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<EncodeCommandOptions>();
   CLI::App* cmd = app.add_subcommand(
       "encode", "Reverse engineer a cage animation from an animated mesh and a reference cage");
-  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ); its vertices are the sequence's points")
+  cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ, or glTF); its vertices are the sequence's points. "
+                  "Optional when --frames is a glTF file");
+  cmd->add_option("--frames", o->frames, "Animation: a .pc2 or .mdd point cache, a .gltf/.glb animation (baked at --fps), "
+                  "a directory or a glob of OBJ frames")
       ->required();
-  cmd->add_option("--frames", o->frames, "Animation: a .pc2 or .mdd point cache, a directory or a glob of OBJ frames")
-      ->required();
+  cmd->add_option("--fps", o->fps, "Frames per second a glTF --frames animation is baked at")
+      ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory")->required();
@@ -178,7 +196,8 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
   cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file");
-  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest that add under 1% to the mean L2)")
+  cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
+  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2)")
       ->capture_default_str()->check(CLI::Range(0, 24));
   cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();

@@ -3,6 +3,7 @@
 #include "cli_common.hpp"
 
 #include <cager/codec/cager_file.hpp>
+#include <cager/io/sequence_io.hpp>
 #include <cager/pipeline.hpp>
 
 #include <nlohmann/json.hpp>
@@ -27,6 +28,8 @@ struct EncodeCommandOptions {
   std::string target;              ///< d.npy for a user term
   double delta = MaxVolOptions{}.delta;
   std::string pack;  ///< also write a .cager file here
+  std::string gltf;  ///< also write the cage animation as a morph-target glTF here
+  double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames
   Index cage_vertices = 400;  ///< with cage = "auto": target vertices of the generated cage
   /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
   int bits = 0;

@@ -8,11 +8,13 @@
 // not what a fitted cage sequence costs.
 
 #include <cager/codec/cager_file.hpp>
+#include <cager/codec/decoder.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
 #include <cager/mesh.hpp>
 
 #include <benchmark/benchmark.h>
+#include <omp.h>
 
 #include <Eigen/Core>
 
@@ -135,6 +137,69 @@ void BM_unpack_cager(benchmark::State& state) {
 }
 BENCHMARK(BM_unpack_cager)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Samba's coordinates (9,971 points against its 348-vertex cage.obj, mean
+// value coordinates) as a FrameDecoder, and its cage frames from archive().
+// Without the data: a synthetic F of the same size whose rows sum to one.
+const cager::FrameDecoder& samba_decoder() {
+  static const cager::FrameDecoder d = [] {
+    const cager::CagerArchive& a = archive();
+    if (!samba_dir().empty())
+      return cager::make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces);
+    Eigen::MatrixXd F = Eigen::MatrixXd::Random(a.reference_points.rows(), a.cage_vertices.rows()).cwiseAbs();
+    F = F.array().colwise() / F.rowwise().sum().array();
+    return cager::make_frame_decoder(F, a.cage_vertices);
+  }();
+  return d;
+}
+
+// Threads: range(0), 0 for OpenMP's default (all cores). Only the benchmark
+// sets it; the library never does.
+void set_threads(benchmark::State& state) {
+  static const int all = omp_get_max_threads();
+  omp_set_num_threads(state.range(0) > 0 ? static_cast<int>(state.range(0)) : all);
+  state.counters["threads"] = state.range(0) > 0 ? static_cast<double>(state.range(0)) : all;
+}
+
+// The goal "decoding a frame under 1 ms", first definition: one frame alone,
+// as a player seeking to any frame does (FrameDecoder, float32 F streamed
+// once per frame). time_per_frame is the real time of one call.
+void BM_decoder_one_frame(benchmark::State& state) {
+  set_threads(state);
+  const cager::FrameDecoder& d = samba_decoder();
+  const cager::CagerArchive& a = archive();
+  const cager::Index T = a.cages.cols() / 3;
+  Eigen::MatrixXf P;
+  cager::Index t = 0;
+  for (auto _ : state) {
+    cager::decode_frame(d, a.cages.middleCols(3 * t, 3), P);
+    benchmark::DoNotOptimize(P.data());
+    t = (t + 1) % T;
+  }
+  state.SetItemsProcessed(state.iterations() * d.points());
+  state.counters["time_per_frame"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_decoder_one_frame)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond)->UseRealTime();
+
+// Second definition: every frame of the sequence in one blocked product
+// (F read once for all 175 frames), the time divided by the frames, as
+// `cager unpack` decodes. time_per_frame = real time / frames.
+void BM_decoder_all_frames(benchmark::State& state) {
+  set_threads(state);
+  const cager::FrameDecoder& d = samba_decoder();
+  const cager::CagerArchive& a = archive();
+  const cager::Index T = a.cages.cols() / 3;
+  for (auto _ : state) {
+    Eigen::MatrixXd P = cager::decode_frames(d, a.cages);
+    benchmark::DoNotOptimize(P.data());
+  }
+  state.SetItemsProcessed(state.iterations() * T);
+  state.counters["time_per_frame"] = benchmark::Counter(static_cast<double>(state.iterations() * T),
+                                                        benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_decoder_all_frames)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Baselines: the float64 products the pipeline's decode() computes.
 // One frame's points from its cage: P_t = F C_t with F #P by m (samba's sizes).
 // Rows of F sum to one, as cage coordinates do.
 void BM_decode_frame(benchmark::State& state) {

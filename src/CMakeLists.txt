@@ -17,6 +17,7 @@ add_library(cager
   io/gltf.cpp
   # codec
   codec/cager_file.cpp
+  codec/decoder.cpp
   # coordinates
   coordinates/coordinates.cpp
   coordinates/green.cpp

@@ -18,6 +18,8 @@ add_executable(cager_tests
   io/test_mdd.cpp
   io/test_gltf.cpp
   codec/test_cager_file.cpp
+  codec/test_decoder.cpp
+  codec/test_transfer.cpp
   test_mesh.cpp
   coordinates/test_coordinates.cpp
   coordinates/test_green.cpp
@@ -40,6 +42,7 @@ gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 # Regression tests on ../shared/data (skip when it is absent).
 add_executable(cager_regression_tests
   regression/test_datasets.cpp
+  regression/test_transfer_data.cpp
 )
 target_link_libraries(cager_regression_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
 gtest_discover_tests(cager_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "regression;data")

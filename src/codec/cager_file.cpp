@@ -1,6 +1,7 @@
 #include <cager/codec/cager_file.hpp>
 
 #include <cager/errors.hpp>
+#include <cager/mesh.hpp>
 
 #include "internal/atomic_file.hpp"
 
@@ -24,18 +25,22 @@ namespace {
 
 constexpr std::array<char, 8> kMagic = {'\x89', 'C', 'A', 'G', 'E', 'R', '\r', '\n'};
 constexpr std::uint16_t kVersionMajor = 1;
-constexpr std::uint16_t kVersionMinor = 0;
+constexpr std::uint16_t kVersionMinor = 1;  // 1.1: FRAM row steps, PNTS decimal ranks
 constexpr std::size_t kHeaderSize = 32;
 constexpr std::size_t kTableEntrySize = 24;
 constexpr std::uint32_t kMaxSections = 64;
 
 constexpr std::uint8_t kPointsMeshopt = 1;  // meshopt vertex codec, then zstd
+constexpr std::uint8_t kPointsDecimal = 2;  // decimal ranks predicted from mesh neighbours (1.1), then zstd
+constexpr int kExponentBias = 46;           // decimal exponents of ranks: [-46, 38] (float32 spans [-45, 38])
 constexpr std::uint8_t kFacesZstd = 0;      // int32 LE indices, then zstd
 constexpr std::uint8_t kFacesMeshopt = 1;   // meshopt index codec + rotations, then zstd
 
 constexpr std::uint8_t kPredictSecondOrder = 1;
 constexpr std::uint8_t kPredictNeighbours = 2;
-constexpr std::uint8_t kPredictorCount = 4;
+constexpr std::uint8_t kRowSteps = 4;  // per-row step shifts follow the block parameters
+constexpr std::uint8_t kPredictorCount = 8;
+constexpr int kMaxRowShift = 16;  // a row's step is at most 2^16 times its block's
 
 using Tag = std::array<char, 4>;
 constexpr Tag kMeta = {'M', 'E', 'T', 'A'};
@@ -204,8 +209,8 @@ double float_as_decimal(float f, int digits) {
   return value;
 }
 
-/// 0 if every value is a float32, the digits d (9, 8, 7 or 6) if every value
-/// is a float32 printed with d significant digits, -1 otherwise.
+/// 0 if every value is a float32, the fewest digits d (1 to 9) such that every
+/// value is a float32 printed with d significant digits, -1 otherwise.
 int float32_digits(const Eigen::MatrixXd& V) {
   auto all = [&](auto&& same) {
     for (Index i = 0; i < V.size(); ++i)
@@ -213,7 +218,9 @@ int float32_digits(const Eigen::MatrixXd& V) {
     return true;
   };
   if (all([](double v) { return static_cast<double>(static_cast<float>(v)) == v; })) return 0;
-  for (int digits : {9, 8, 7, 6})
+  // The fewest digits that print every value: the decimal-rank codec's
+  // ranks then step by one unit of the last digit actually used.
+  for (int digits = 1; digits <= 9; ++digits)
     if (all([&](double v) {
           return std::bit_cast<std::uint64_t>(float_as_decimal(static_cast<float>(v), digits)) ==
                  std::bit_cast<std::uint64_t>(v);
@@ -222,7 +229,158 @@ int float32_digits(const Eigen::MatrixXd& V) {
   return -1;
 }
 
-std::string encode_points(const Eigen::MatrixXd& V, int level) {
+// Decimal ranks (points codec 2). A float32 printed with d significant
+// digits is +-m 10^(e-d+1) with m in [10^(d-1), 10^d): its rank counts the
+// d-digit decimals from 0 up to it, 1 + (e + bias) 9 10^(d-1) + m - 10^(d-1),
+// signed (0 for +0). Neighbouring points have nearby ranks, so residuals of a
+// prediction from mesh neighbours are small integers, about one unit of the
+// last printed digit per unit of distance, where float32 bits would spend
+// ten to a hundred.
+
+std::int64_t pow10(int k) {
+  std::int64_t p = 1;
+  while (k-- > 0) p *= 10;
+  return p;
+}
+
+/// The value of a rank (digits d in [1, 9]): the double nearest the decimal,
+/// or with `as_float` the float32 nearest it; nullopt if out of range.
+std::optional<double> rank_value(std::int64_t rank, int d, bool as_float) {
+  if (rank == 0) return 0.0;
+  const std::int64_t per = 9 * pow10(d - 1);
+  const std::uint64_t a = (rank < 0 ? 0 - static_cast<std::uint64_t>(rank) : static_cast<std::uint64_t>(rank)) - 1;
+  const std::uint64_t decade = a / static_cast<std::uint64_t>(per);
+  if (decade > static_cast<std::uint64_t>(kExponentBias + 38)) return std::nullopt;
+  const int e = static_cast<int>(decade) - kExponentBias;
+  const std::int64_t m = static_cast<std::int64_t>(a % static_cast<std::uint64_t>(per)) + pow10(d - 1);
+  std::array<char, 48> text{};
+  char* end = std::to_chars(text.data(), text.data() + 24, m).ptr;
+  *end++ = 'e';
+  end = std::to_chars(end, text.data() + text.size(), e - d + 1).ptr;
+  double v = 0;
+  if (as_float) {
+    float f = 0;
+    const auto parsed = std::from_chars(text.data(), end, f);
+    if (parsed.ec != std::errc() || !std::isfinite(f)) return std::nullopt;
+    v = static_cast<double>(f);
+  } else {
+    const auto parsed = std::from_chars(text.data(), end, v);
+    if (parsed.ec != std::errc() || !std::isfinite(v)) return std::nullopt;
+  }
+  return rank < 0 ? -v : v;
+}
+
+/// The rank of v printed with d significant digits, if v is exactly the
+/// double that rank decodes to (nullopt otherwise, e.g. for -0).
+std::optional<std::int64_t> decimal_rank(double v, int d, bool as_float) {
+  if (v == 0) return std::signbit(v) ? std::nullopt : std::optional<std::int64_t>(0);
+  std::array<char, 64> text{};
+  const auto printed = std::to_chars(text.data(), text.data() + text.size(), std::fabs(v),
+                                     std::chars_format::scientific, d - 1);
+  const std::string_view t(text.data(), static_cast<std::size_t>(printed.ptr - text.data()));
+  const std::size_t epos = t.find('e');
+  std::int64_t m = 0;
+  for (std::size_t i = 0; i < epos; ++i)
+    if (t[i] != '.') m = 10 * m + (t[i] - '0');
+  int e = 0;
+  std::string_view exponent = t.substr(epos + 1);
+  if (!exponent.empty() && exponent[0] == '+') exponent.remove_prefix(1);
+  std::from_chars(exponent.data(), exponent.data() + exponent.size(), e);
+  if (e < -kExponentBias || e > 38 || m < pow10(d - 1) || m >= pow10(d)) return std::nullopt;
+  const std::int64_t rank = 1 + (e + kExponentBias) * 9 * pow10(d - 1) + m - pow10(d - 1);
+  const std::int64_t signed_rank = v < 0 ? -rank : rank;
+  const std::optional<double> back = rank_value(signed_rank, d, as_float);
+  if (!back || std::bit_cast<std::uint64_t>(*back) != std::bit_cast<std::uint64_t>(v)) return std::nullopt;
+  return signed_rank;
+}
+
+/// For each point, its mesh neighbours with a smaller index (CSR: offsets n + 1).
+struct EarlierNeighbours {
+  std::vector<std::uint32_t> offsets, list;
+};
+EarlierNeighbours earlier_mesh_neighbours(Index n, const Eigen::MatrixXi& F) {
+  const Eigen::MatrixXi E = F.rows() > 0 ? edges(F) : Eigen::MatrixXi(0, 2);
+  EarlierNeighbours nb;
+  nb.offsets.assign(static_cast<std::size_t>(n) + 1, 0);
+  for (Index e = 0; e < E.rows(); ++e) ++nb.offsets[static_cast<std::size_t>(E(e, 1)) + 1];
+  for (std::size_t i = 1; i < nb.offsets.size(); ++i) nb.offsets[i] += nb.offsets[i - 1];
+  nb.list.resize(static_cast<std::size_t>(E.rows()));
+  std::vector<std::uint32_t> fill(nb.offsets.begin(), nb.offsets.end() - 1);
+  for (Index e = 0; e < E.rows(); ++e)
+    nb.list[fill[static_cast<std::size_t>(E(e, 1))]++] = static_cast<std::uint32_t>(E(e, 0));
+  return nb;
+}
+
+/// Prediction of point i's rank on one axis (`axis` holds the ranks of the
+/// points before i): the rounded mean of its earlier neighbours, else the
+/// previous point, else 0. In 128 bits: a point may have any number of neighbours.
+// Exact sums of any number of 64-bit ranks (GCC and Clang).
+__extension__ typedef __int128 Int128;
+
+std::int64_t predict_rank(const std::int64_t* axis, const EarlierNeighbours& nb, std::size_t i) {
+  const std::uint32_t begin = nb.offsets[i], end = nb.offsets[i + 1];
+  if (begin == end) return i > 0 ? axis[i - 1] : 0;
+  Int128 sum = 0;
+  for (std::uint32_t k = begin; k < end; ++k) sum += axis[nb.list[k]];
+  const Int128 c = end - begin;
+  const Int128 r = sum >= 0 ? (2 * sum + c) / (2 * c) : -((-2 * sum + c) / (2 * c));
+  return static_cast<std::int64_t>(r);
+}
+
+std::uint64_t zigzag64(std::int64_t r) {
+  return (static_cast<std::uint64_t>(r) << 1) ^ static_cast<std::uint64_t>(r >> 63);
+}
+std::int64_t unzigzag64(std::uint64_t z) {
+  return static_cast<std::int64_t>(z >> 1) ^ -static_cast<std::int64_t>(z & 1u);
+}
+
+/// Codec 2 payload (after the block header): u8 planes, then a zstd frame of
+/// the byte planes of 3n zigzagged residuals, axis by axis. Empty if some
+/// value has no rank.
+std::string encode_points_decimal(const Eigen::MatrixXd& V, int digits, const Eigen::MatrixXi& F, int level) {
+  const auto n = static_cast<std::size_t>(V.rows());
+  std::vector<std::int64_t> ranks(3 * n);
+  // float32 values (digits 0): the float32 nearest a decimal of the fewest
+  // digits that give every value back (float32 data rounded from text).
+  const bool as_float = digits == 0;
+  auto rank_all = [&](int d) {
+    for (int k = 0; k < 3; ++k)
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::optional<std::int64_t> r = decimal_rank(V(static_cast<Index>(i), k), d, as_float);
+        if (!r) return false;
+        ranks[k * n + i] = *r;
+      }
+    return true;
+  };
+  if (as_float) {
+    for (digits = 1; digits <= 9 && !rank_all(digits);) ++digits;
+    if (digits > 9) return {};
+  } else if (!rank_all(digits)) {
+    return {};
+  }
+  const EarlierNeighbours nb = earlier_mesh_neighbours(V.rows(), F);
+  std::vector<std::uint64_t> z(3 * n);
+  std::uint64_t top = 0;
+  for (int k = 0; k < 3; ++k)
+    for (std::size_t i = 0; i < n; ++i) {
+      z[k * n + i] = zigzag64(ranks[k * n + i] - predict_rank(ranks.data() + k * n, nb, i));
+      top = std::max(top, z[k * n + i]);
+    }
+  int planes = 1;
+  while (planes < 8 && (top >> (8 * planes)) != 0) ++planes;
+  std::string raw(static_cast<std::size_t>(planes) * z.size(), '\0');
+  for (int b = 0; b < planes; ++b)
+    for (std::size_t i = 0; i < z.size(); ++i) raw[b * z.size() + i] = static_cast<char>((z[i] >> (8 * b)) & 0xFF);
+  std::string out;
+  out += static_cast<char>(as_float ? 1 : 0);
+  out += static_cast<char>(digits);
+  out += static_cast<char>(planes);
+  out += zstd_compress(raw, level);
+  return out;
+}
+
+/// `F`: the mesh's triangles, for the decimal codec (null: the meshopt codec only).
+std::string encode_points(const Eigen::MatrixXd& V, int level, const Eigen::MatrixXi* F = nullptr) {
   const int digits = float32_digits(V);
   const bool single = digits >= 0;
   const std::size_t record = single ? 12 : 24;
@@ -243,10 +401,19 @@ std::string encode_points(const Eigen::MatrixXd& V, int level) {
   ByteWriter out;
   out.u32(static_cast<std::uint32_t>(count));
   out.u8(static_cast<std::uint8_t>(single ? 4 : 8));
-  out.u8(kPointsMeshopt);
+  std::string payload = zstd_compress(coded, level);
+  std::uint8_t codec = kPointsMeshopt;
+  if (F != nullptr && digits >= 0 && F->rows() > 0) {
+    std::string decimal = encode_points_decimal(V, digits, *F, level);
+    if (!decimal.empty() && decimal.size() < payload.size()) {
+      payload = std::move(decimal);
+      codec = kPointsDecimal;
+    }
+  }
+  out.u8(codec);
   out.u8(static_cast<std::uint8_t>(std::max(digits, 0)));
   out.u8(0);
-  out.bytes(zstd_compress(coded, level));
+  out.bytes(payload);
   return std::move(out.str());
 }
 
@@ -254,10 +421,12 @@ struct DecodedPoints {
   Eigen::MatrixXd V;
   int precision = 0;
   int digits = 0;
+  std::uint8_t codec = 0;
 };
 
+/// `F`: the mesh's (decoded, checked) triangles where the decimal codec is allowed.
 DecodedPoints decode_points(std::string_view bytes, const std::string& name, const std::string& what,
-                            DecodeBudget& budget) {
+                            DecodeBudget& budget, const Eigen::MatrixXi* F = nullptr) {
   ByteReader in(bytes, name, what);
   const std::uint32_t count = in.u32();
   const std::uint8_t precision = in.u8();
@@ -265,8 +434,45 @@ DecodedPoints decode_points(std::string_view bytes, const std::string& name, con
   const std::uint8_t digits = in.u8();
   if (in.u8() != 0) in.fail("reserved field is not zero");
   if (precision != 4 && precision != 8) in.fail("unknown precision " + std::to_string(precision));
-  if (codec != kPointsMeshopt) in.fail("unknown point codec " + std::to_string(codec));
+  if (codec != kPointsMeshopt && !(codec == kPointsDecimal && F != nullptr))
+    in.fail("unknown point codec " + std::to_string(codec));
   if (digits > 9 || (precision == 8 && digits != 0)) in.fail("bad decimal digits " + std::to_string(digits));
+  if (codec == kPointsDecimal) {
+    if (precision != 4) in.fail("decimal point codec needs precision 4");
+    const std::uint8_t mode = in.u8();
+    const int rank_digits = in.u8();
+    if (mode > 1) in.fail("unknown decimal mode " + std::to_string(mode));
+    if (rank_digits < 1 || rank_digits > 9) in.fail("bad decimal digits " + std::to_string(rank_digits));
+    if ((mode == 1) != (digits == 0)) in.fail("decimal mode and digits disagree");
+    const int planes = in.u8();
+    if (planes < 1 || planes > 8) in.fail("bad byte-plane count " + std::to_string(planes));
+    const std::size_t values = budget.take(count, 3, what);
+    const std::size_t raw_size = budget.take(values, static_cast<std::size_t>(planes), what);
+    budget.take(values, sizeof(std::int64_t) + sizeof(double), what);
+    const std::string raw = zstd_decompress(in.rest(), raw_size, true, in);
+    const auto* z = reinterpret_cast<const unsigned char*>(raw.data());
+    const EarlierNeighbours nb = earlier_mesh_neighbours(count, *F);
+    std::vector<std::int64_t> ranks(values);
+    DecodedPoints result;
+    result.precision = precision;
+    result.digits = digits;
+    result.codec = codec;
+    result.V.resize(count, 3);
+    for (int k = 0; k < 3; ++k)
+      for (std::size_t i = 0; i < count; ++i) {
+        std::uint64_t r = 0;
+        const std::size_t at = k * static_cast<std::size_t>(count) + i;
+        for (int b = 0; b < planes; ++b) r |= static_cast<std::uint64_t>(z[b * values + at]) << (8 * b);
+        const Int128 rank = static_cast<Int128>(predict_rank(ranks.data() + k * count, nb, i)) + unzigzag64(r);
+        if (rank > std::numeric_limits<std::int64_t>::max() || rank < std::numeric_limits<std::int64_t>::min())
+          in.fail("decimal rank out of range at point " + std::to_string(i));
+        ranks[at] = static_cast<std::int64_t>(rank);
+        const std::optional<double> v = rank_value(ranks[at], rank_digits, mode == 1);
+        if (!v) in.fail("decimal rank out of range at point " + std::to_string(i));
+        result.V(static_cast<Index>(i), k) = *v;
+      }
+    return result;
+  }
   const std::size_t record = 3u * precision;
   const std::size_t raw_size = budget.take(count, record, what);
   budget.take(count, 3 * sizeof(double), what);
@@ -468,7 +674,7 @@ struct QuantBlock {
 
 std::int64_t max_level(int bits) { return (std::int64_t{1} << bits) - 1; }
 
-QuantBlock make_block(const Eigen::MatrixXd& cages, Index begin, Index end, int bits) {
+QuantBlock make_block(const Eigen::MatrixXd& cages, Index begin, Index end, std::int64_t levels) {
   QuantBlock b;
   b.begin = begin;
   b.end = end;
@@ -484,27 +690,36 @@ QuantBlock make_block(const Eigen::MatrixXd& cages, Index begin, Index end, int 
     b.lo[k] = lo;
     range = std::max(range, hi - lo);
   }
-  b.step = range > 0 ? range / static_cast<double>(max_level(bits)) : 1.0;
+  b.step = range > 0 ? range / static_cast<double>(levels) : 1.0;
   if (!std::isfinite(b.step) || b.step <= 0)
     throw InvalidInputError("cages: range too large to quantise");
   return b;
 }
 
-std::vector<QuantBlock> make_blocks(const Eigen::MatrixXd& cages, Index split, int bits) {
-  return {make_block(cages, 0, std::min(split, cages.rows()), bits),
-          make_block(cages, std::min(split, cages.rows()), cages.rows(), bits)};
+/// `levels` intervals per block: at most max_level(bits), 0 for that many.
+std::int64_t interval_count(int bits, std::int64_t levels) { return levels > 0 ? levels : max_level(bits); }
+
+std::vector<QuantBlock> make_blocks(const Eigen::MatrixXd& cages, Index split, int bits, std::int64_t levels) {
+  const std::int64_t n = interval_count(bits, levels);
+  return {make_block(cages, 0, std::min(split, cages.rows()), n),
+          make_block(cages, std::min(split, cages.rows()), cages.rows(), n)};
 }
 
 /// Quantised levels, laid out [axis][frame][row].
+/// Step of row j: its block's step times 2^shift(j) (shifts empty: all 0).
+double row_step(const QuantBlock& b, const std::vector<int>& shifts, Index j) {
+  return shifts.empty() ? b.step : std::ldexp(b.step, shifts[static_cast<std::size_t>(j)]);
+}
+
 std::vector<std::int32_t> quantise(const Eigen::MatrixXd& cages, const std::vector<QuantBlock>& blocks,
-                                   int bits) {
+                                   int bits, const std::vector<int>& shifts) {
   const Index m = cages.rows(), T = cages.cols() / 3;
   std::vector<std::int32_t> q(static_cast<std::size_t>(m * T * 3));
   for (const QuantBlock& b : blocks)
     for (int k = 0; k < 3; ++k)
       for (Index t = 0; t < T; ++t)
         for (Index j = b.begin; j < b.end; ++j) {
-          const double level = std::round((cages(j, 3 * t + k) - b.lo[k]) / b.step);
+          const double level = std::round((cages(j, 3 * t + k) - b.lo[k]) / row_step(b, shifts, j));
           q[static_cast<std::size_t>((k * T + t) * m + j)] =
               static_cast<std::int32_t>(std::clamp(level, 0.0, static_cast<double>(max_level(bits))));
         }
@@ -512,13 +727,14 @@ std::vector<std::int32_t> quantise(const Eigen::MatrixXd& cages, const std::vect
 }
 
 Eigen::MatrixXd dequantise(const std::vector<std::int32_t>& q, Index m, Index T,
-                           const std::vector<QuantBlock>& blocks) {
+                           const std::vector<QuantBlock>& blocks, const std::vector<int>& shifts) {
   Eigen::MatrixXd cages(m, 3 * T);
   for (const QuantBlock& b : blocks)
     for (int k = 0; k < 3; ++k)
       for (Index t = 0; t < T; ++t)
         for (Index j = b.begin; j < b.end; ++j)
-          cages(j, 3 * t + k) = b.lo[k] + static_cast<double>(q[static_cast<std::size_t>((k * T + t) * m + j)]) * b.step;
+          cages(j, 3 * t + k) =
+              b.lo[k] + static_cast<double>(q[static_cast<std::size_t>((k * T + t) * m + j)]) * row_step(b, shifts, j);
   return cages;
 }
 
@@ -545,11 +761,14 @@ std::int64_t round_div(std::int64_t s, std::int64_t c) {
 }
 
 /// The prediction shared by encoder and decoder. `q` holds every level of
-/// frames before t and of rows before j in frame t (same axis).
+/// frames before t and of rows before j in frame t (same axis). With row
+/// steps, a level of row u counts 2^(shift(u) - shift(j)) levels of row j.
 class Predictor {
  public:
-  Predictor(std::uint8_t kind, Index m, const std::vector<std::vector<Index>>& nbrs)
-      : second_(kind & kPredictSecondOrder), spatial_(kind & kPredictNeighbours), m_(m), nbrs_(nbrs) {}
+  Predictor(std::uint8_t kind, Index m, const std::vector<std::vector<Index>>& nbrs,
+            const std::vector<int>& shifts)
+      : second_(kind & kPredictSecondOrder), spatial_(kind & kPredictNeighbours), m_(m), nbrs_(nbrs),
+        shifts_(shifts) {}
 
   /// `axis` points at the [frame][row] levels of one axis.
   std::int64_t operator()(const std::int32_t* axis, Index t, Index j) const {
@@ -558,16 +777,16 @@ class Predictor {
     if (t == 0) {
       if (spatial) {
         std::int64_t s = 0;
-        for (Index u : list) s += axis[u];
-        return round_div(s, static_cast<std::int64_t>(list.size()));
+        for (Index u : list) s += axis[u] * scale(u);
+        return round_div(s, static_cast<std::int64_t>(list.size()) * scale(j));
       }
-      return j > 0 ? axis[j - 1] : 0;
+      return j > 0 ? round_div(axis[j - 1] * scale(j - 1), scale(j)) : 0;
     }
     std::int64_t p = temporal(axis, t, j);
     if (spatial) {
       std::int64_t s = 0;
-      for (Index u : list) s += axis[t * m_ + u] - temporal(axis, t, u);
-      p += round_div(s, static_cast<std::int64_t>(list.size()));
+      for (Index u : list) s += (axis[t * m_ + u] - temporal(axis, t, u)) * scale(u);
+      p += round_div(s, static_cast<std::int64_t>(list.size()) * scale(j));
     }
     return p;
   }
@@ -578,22 +797,28 @@ class Predictor {
     if (!second_ || t == 1) return a;
     return 2 * a - axis[(t - 2) * m_ + j];
   }
+  std::int64_t scale(Index j) const {
+    return shifts_.empty() ? 1 : std::int64_t{1} << shifts_[static_cast<std::size_t>(j)];
+  }
   bool second_, spatial_;
   Index m_;
   const std::vector<std::vector<Index>>& nbrs_;
+  const std::vector<int>& shifts_;
 };
 
 std::string predictor_name(std::uint8_t kind) {
   std::string name = (kind & kPredictSecondOrder) ? "second-order temporal" : "first-order temporal";
   if (kind & kPredictNeighbours) name += " + cage neighbours";
+  if (kind & kRowSteps) name += ", row steps";
   return name;
 }
 
 /// Residuals as `planes` byte planes (least significant first), so zstd sees
 /// the mostly-zero high bytes as long runs.
 std::string residual_planes(const std::vector<std::int32_t>& q, Index m, Index T, std::uint8_t kind,
-                            const std::vector<std::vector<Index>>& nbrs, std::uint8_t& planes) {
-  const Predictor predict(kind, m, nbrs);
+                            const std::vector<std::vector<Index>>& nbrs, const std::vector<int>& shifts,
+                            std::uint8_t& planes) {
+  const Predictor predict(kind, m, nbrs, shifts);
   std::vector<std::uint32_t> z(q.size());
   for (int k = 0; k < 3; ++k) {
     const std::int32_t* axis = q.data() + static_cast<std::size_t>(k * T * m);
@@ -653,6 +878,11 @@ void check_archive(const CagerArchive& a, const PackOptions& options) {
   if (!std::isfinite(a.start_frame)) throw InvalidInputError("start frame must be finite");
   if (a.hc_resolution < 1) throw InvalidInputError("hc_resolution must be >= 1");
   if (options.bits < 2 || options.bits > 24) throw InvalidInputError("bits must be in [2, 24]");
+  if (options.levels < 0 || options.levels > max_level(options.bits))
+    throw InvalidInputError("levels must be in [1, 2^bits - 1], or 0 for 2^bits - 1");
+  if (options.influence.size() != 0 &&
+      (options.influence.size() != m || !options.influence.allFinite() || options.influence.minCoeff() < 0))
+    throw InvalidInputError("influence: one finite, non-negative value per row of the cages expected");
   if (options.zstd_level < 1 || options.zstd_level > 22)
     throw InvalidInputError("zstd level must be in [1, 22]");
 }
@@ -669,21 +899,50 @@ std::uint32_t system_code(CoordinateSystem s) {
 // ---------------------------------------------------------------------------
 // Sections.
 
-std::string encode_frames(const CagerArchive& a, int bits, int level) {
+/// Row steps from the influence of each row (PackOptions::influence): the
+/// mean squared error a row's quantisation adds to the points grows as its
+/// influence squared times its step squared, so for the fewest bits at a
+/// given error the step goes as 1 / influence (rounded to a power of two,
+/// relative to the most influential row of its block). Empty: no row steps.
+std::vector<int> row_shifts(const Eigen::VectorXd& influence, Index split) {
+  if (influence.size() == 0) return {};
+  const Index m = influence.size();
+  std::vector<int> shifts(static_cast<std::size_t>(m), 0);
+  bool any = false;
+  for (const auto& [begin, end] : {std::pair<Index, Index>{0, std::min(split, m)}, {std::min(split, m), m}}) {
+    if (end <= begin) continue;
+    const double top = influence.segment(begin, end - begin).maxCoeff();
+    if (!(top > 0)) continue;
+    for (Index j = begin; j < end; ++j) {
+      const double w = influence(j);
+      const int s = w > 0 ? static_cast<int>(std::lround(std::log2(top / w))) : kMaxRowShift;
+      shifts[static_cast<std::size_t>(j)] = std::clamp(s, 0, kMaxRowShift);
+      any = any || shifts[static_cast<std::size_t>(j)] > 0;
+    }
+  }
+  if (!any) return {};
+  return shifts;
+}
+
+std::string encode_frames(const CagerArchive& a, const PackOptions& options) {
   const Index m = a.cages.rows(), T = a.cages.cols() / 3;
   const Index split = a.cage_vertices.rows();
-  const std::vector<QuantBlock> blocks = make_blocks(a.cages, split, bits);
-  const std::vector<std::int32_t> q = quantise(a.cages, blocks, bits);
+  const int bits = options.bits;
+  const std::vector<QuantBlock> blocks = make_blocks(a.cages, split, bits, options.levels);
+  const std::vector<int> shifts = row_shifts(options.influence, split);
+  const std::vector<std::int32_t> q = quantise(a.cages, blocks, bits, shifts);
   const auto nbrs = earlier_neighbours(m, a.cage_faces);
 
   std::string best;
   std::uint8_t best_kind = 0, best_planes = 1;
-  for (std::uint8_t kind = 0; kind < kPredictorCount; ++kind) {
+  const std::uint8_t steps = shifts.empty() ? 0 : kRowSteps;
+  for (std::uint8_t kind = 0; kind < kRowSteps; ++kind) {
     std::uint8_t planes = 1;
-    std::string coded = zstd_compress(residual_planes(q, m, T, kind, nbrs, planes), level);
+    std::string coded =
+        zstd_compress(residual_planes(q, m, T, kind | steps, nbrs, shifts, planes), options.zstd_level);
     if (best.empty() || coded.size() < best.size()) {
       best = std::move(coded);
-      best_kind = kind;
+      best_kind = kind | steps;
       best_planes = planes;
     }
   }
@@ -698,6 +957,7 @@ std::string encode_frames(const CagerArchive& a, int bits, int level) {
     for (double lo : b.lo) out.f64(lo);
     out.f64(b.step);
   }
+  for (int shift : shifts) out.u8(static_cast<std::uint8_t>(shift));
   out.bytes(best);
   return std::move(out.str());
 }
@@ -707,6 +967,7 @@ struct DecodedFrames {
   int bits = 0;
   std::uint8_t predictor = 0;
   std::vector<QuantBlock> blocks;
+  std::vector<int> shifts;  ///< per row, empty without row steps
 };
 
 DecodedFrames decode_frames(std::string_view bytes, Index split, Index max_rows, Index frames,
@@ -737,13 +998,22 @@ DecodedFrames decode_frames(std::string_view bytes, Index split, Index max_rows,
       if (!std::isfinite(lo)) in.fail("non-finite quantisation offset");
     if (!std::isfinite(b.step) || b.step <= 0) in.fail("quantisation step must be positive and finite");
   }
+  if (out.predictor & kRowSteps) {
+    const std::string_view bytes_of_shifts = in.bytes(m);
+    out.shifts.resize(m);
+    for (std::uint32_t j = 0; j < m; ++j) {
+      out.shifts[j] = static_cast<unsigned char>(bytes_of_shifts[j]);
+      if (out.shifts[j] > kMaxRowShift)
+        in.fail("row step shift " + std::to_string(out.shifts[j]) + " above " + std::to_string(kMaxRowShift));
+    }
+  }
   const std::uint64_t values = std::uint64_t{m} * T * 3;
   const std::size_t plane_bytes = budget.take(values, planes, "section FRAM");
   budget.take(values, sizeof(std::int32_t) + sizeof(double), "section FRAM");
   const std::string residuals = zstd_decompress(in.rest(), plane_bytes, true, in);
 
   const auto nbrs = earlier_neighbours(m, CF);
-  const Predictor predict(out.predictor, m, nbrs);
+  const Predictor predict(out.predictor, m, nbrs, out.shifts);
   std::vector<std::int32_t> q(static_cast<std::size_t>(values));
   const std::int64_t top = max_level(out.bits);
   const auto* z = reinterpret_cast<const unsigned char*>(residuals.data());
@@ -760,7 +1030,7 @@ DecodedFrames decode_frames(std::string_view bytes, Index split, Index max_rows,
         axis[t * m + j] = static_cast<std::int32_t>(level);
       }
   }
-  out.cages = dequantise(q, m, T, out.blocks);
+  out.cages = dequantise(q, m, T, out.blocks, out.shifts);
   if (!out.cages.allFinite()) in.fail("quantisation parameters overflow");
   return out;
 }
@@ -862,10 +1132,17 @@ Parsed parse(std::string_view bytes, const std::string& name, const UnpackOption
                                      std::to_string(frames) + ")");
   a.reference_frame = reference;
 
-  DecodedPoints points = decode_points(find(kPoints), name, "section PNTS", budget);
+  // The faces first: the decimal point codec predicts from mesh neighbours.
+  const std::string_view pnts = find(kPoints);
+  ByteReader pnts_head(pnts, name, "section PNTS");
+  const std::uint32_t point_count = pnts_head.u32();
+  a.reference_faces = decode_faces(find(kFaces), point_count, name, "section FACE", budget);
+  DecodedPoints points = decode_points(pnts, name, "section PNTS", budget, &a.reference_faces);
+  const std::uint8_t points_codec = points.codec;
   if (points.V.rows() == 0) throw FormatError(name, "section PNTS: no points");
   a.reference_points = std::move(points.V);
-  a.reference_faces = decode_faces(find(kFaces), a.reference_points.rows(), name, "section FACE", budget);
+
+  info.point_codec = points_codec == kPointsDecimal ? "decimal ranks" : "meshopt";
   info.face_codec = find(kFaces)[4] == static_cast<char>(kFacesMeshopt) ? "meshopt" : "corner deltas";
 
   ByteReader cage(find(kCage), name, "section CAGE");
@@ -925,10 +1202,10 @@ std::string pack_cager(const CagerArchive& a, const PackOptions& options) {
   const std::vector<std::pair<Tag, std::string>> sections = {
       {kMeta, std::move(meta.str())},
       {kCoor, std::move(coor.str())},
-      {kPoints, encode_points(a.reference_points, level)},
+      {kPoints, encode_points(a.reference_points, level, &a.reference_faces)},
       {kFaces, encode_faces(a.reference_faces, level, a.reference_points.rows())},
       {kCage, std::move(cage.str())},
-      {kFrames, encode_frames(a, options.bits, level)},
+      {kFrames, encode_frames(a, options)},
   };
 
   ByteWriter table;
@@ -969,13 +1246,26 @@ CagerInfo describe_cager(std::string_view bytes, const std::string& name, const 
   return parse(bytes, name, options).info;
 }
 
-Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, int bits) {
+Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, int bits, std::int64_t levels) {
+  PackOptions options;
+  options.bits = bits;
+  options.levels = levels;
+  return quantised_cages(cages, cage_vertex_count, options);
+}
+
+Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, const PackOptions& options) {
+  const int bits = options.bits;
   if (bits < 2 || bits > 24) throw InvalidInputError("bits must be in [2, 24]");
+  if (options.levels < 0 || options.levels > max_level(bits))
+    throw InvalidInputError("levels must be in [1, 2^bits - 1], or 0 for 2^bits - 1");
+  if (options.influence.size() != 0 && options.influence.size() != cages.rows())
+    throw InvalidInputError("influence: one value per row of the cages expected");
   if (cages.cols() % 3 != 0) throw InvalidInputError("cages must be m by 3T");
   if (!cages.allFinite()) throw InvalidInputError("cages: non-finite value");
   const Eigen::MatrixXd C = cages;
-  const std::vector<QuantBlock> blocks = make_blocks(C, cage_vertex_count, bits);
-  return dequantise(quantise(C, blocks, bits), C.rows(), C.cols() / 3, blocks);
+  const std::vector<QuantBlock> blocks = make_blocks(C, cage_vertex_count, bits, options.levels);
+  const std::vector<int> shifts = row_shifts(options.influence, cage_vertex_count);
+  return dequantise(quantise(C, blocks, bits, shifts), C.rows(), C.cols() / 3, blocks, shifts);
 }
 
 }  // namespace cager

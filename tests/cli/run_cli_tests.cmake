@@ -64,6 +64,54 @@ run_ok(encode-objdir encode --mesh ${IN}/bar.obj --frames ${WORK}/decoded_objs -
 run_ok(encode-glob encode --mesh ${IN}/bar.obj --frames "${WORK}/decoded_objs/frame_000*.obj" --cage ${IN}/cage.obj
        -o ${WORK}/from_glob --quiet)
 
+# glTF: the cage animation and the rebuilt mesh animation written as morph
+# targets, and a glTF animation read back (baked at --fps) as encode's input.
+run_ok(encode-gltf encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+       -o ${WORK}/enc --gltf ${WORK}/cages.glb --pack ${WORK}/bar.cager --quiet)
+run_ok(decode-glb decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2
+       -o ${WORK}/decoded.glb --quiet)
+run_ok(unpack-gltf unpack ${WORK}/bar.cager -o ${WORK}/unpacked.gltf --quiet)
+run_ok(transfer-glb transfer --anim ${WORK}/bar.cager --mesh ${IN}/bar.obj -o ${WORK}/transfer.glb --quiet)
+foreach(f cages.glb decoded.glb transfer.glb)
+  file(READ ${WORK}/${f} magic LIMIT 4 HEX)
+  if(NOT magic STREQUAL "676c5446")  # "glTF"
+    message(SEND_ERROR "[gltf] ${f} is not a .glb file")
+  endif()
+endforeach()
+file(READ ${WORK}/unpacked.gltf gltf_text)
+string(JSON targets ERROR_VARIABLE jerr LENGTH "${gltf_text}" meshes 0 primitives 0 targets)
+if(jerr OR NOT targets EQUAL 12)
+  message(SEND_ERROR "[gltf] unpacked.gltf: expected 12 morph targets (one per frame), got '${targets}' ${jerr}")
+endif()
+# The mesh comes with a glTF animation: --mesh is not needed.
+run_ok(encode-from-glb encode --frames ${WORK}/decoded.glb --cage ${IN}/cage.obj -o ${WORK}/from_glb --quiet)
+run_ok(encode-from-gltf-48fps encode --frames ${WORK}/unpacked.gltf --fps 48 --mesh ${IN}/bar.obj
+       --cage ${IN}/cage.obj -o ${WORK}/from_gltf_48 --quiet)
+foreach(pair "from_glb;12" "from_gltf_48;23")
+  list(GET pair 0 dir)
+  list(GET pair 1 expected)
+  file(READ ${WORK}/${dir}/report.json r)
+  string(JSON frames GET "${r}" frames)
+  if(NOT frames EQUAL expected)
+    message(SEND_ERROR "[gltf] ${dir}: baked ${frames} frames, expected ${expected}")
+  endif()
+endforeach()
+
+# Transfer of the reference mesh itself is decoding: the same bytes.
+run_ok(unpack-pc2 unpack ${WORK}/bar.cager -o ${WORK}/unpacked.pc2 --mesh-out ${WORK}/bar_ref.obj --quiet)
+run_ok(transfer-self transfer --anim ${WORK}/bar.cager --mesh ${WORK}/bar_ref.obj -o ${WORK}/transfer_self.pc2 --quiet)
+run_ok(transfer-self-dir transfer --anim ${WORK}/enc --mesh ${IN}/bar.obj -o ${WORK}/transfer_dir.pc2 --quiet)
+run_ok(decode-enc decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2
+       -o ${WORK}/decoded_enc.pc2 --quiet)
+foreach(pair "unpacked.pc2;transfer_self.pc2" "decoded_enc.pc2;transfer_dir.pc2")
+  list(GET pair 0 a)
+  list(GET pair 1 b)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/${a} ${WORK}/${b} RESULT_VARIABLE differ)
+  if(differ)
+    message(SEND_ERROR "[transfer] ${b} differs from ${a}")
+  endif()
+endforeach()
+
 # Bad inputs: each names the file and fails cleanly.
 run_fail(missing-mesh "nope.obj" encode --mesh ${WORK}/nope.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
 file(WRITE ${WORK}/bad_number.obj "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n")
@@ -82,6 +130,11 @@ run_fail(bad-reference "reference" encode --mesh ${IN}/bar.obj --frames ${IN}/ba
 run_fail(bad-solver "solver" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --solver qr -o ${WORK}/x)
 run_fail(no-frames "none_.*no file|nothing.*match|not found" encode --mesh ${IN}/bar.obj --frames "${WORK}/none_*.obj" --cage ${IN}/cage.obj -o ${WORK}/x)
 run_fail(decode-wrong-cages "rows per frame|unknowns" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${IN}/bar.pc2 -o ${WORK}/x.pc2)
+
+run_fail(gltf-bad-name "gltf.*x.obj|x.obj.*gltf" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --gltf ${WORK}/x.obj -o ${WORK}/x)
+run_fail(mesh-needed "--mesh" encode --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+file(WRITE ${WORK}/bad.gltf "{\"asset\": {\"version\": \"2.0\"}, \"meshes\": 3}")
+run_fail(bad-gltf "bad.gltf" encode --frames ${WORK}/bad.gltf --cage ${IN}/cage.obj -o ${WORK}/x)
 
 # Nothing half-written is left behind by the failures above.
 file(GLOB leftovers ${WORK}/x* ${WORK}/*.tmp.*)

@@ -107,6 +107,73 @@ TEST(CagerFile, QuantisedCagesAreExactlyWhatTheDecoderReproduces) {
   }
 }
 
+TEST(CagerFile, LevelsBetweenPowersOfTwoSetTheStepAndShrinkTheStream) {
+  const CagerArchive a = make_archive(30);
+  const CagerInfo full = describe_cager(pack_cager(a, {.bits = 10}), "memory");
+  std::size_t previous = 0;
+  for (std::int64_t levels : {1023, 800, 600}) {
+    const std::string bytes = pack_cager(a, {.bits = 10, .levels = levels});
+    const CagerInfo info = describe_cager(bytes, "memory");
+    EXPECT_NEAR(info.vertex_step, full.vertex_step * 1023.0 / static_cast<double>(levels), 1e-12) << levels;
+    const CagerArchive b = unpack_cager(bytes, "memory");
+    EXPECT_TRUE(bit_equal(b.cages, quantised_cages(a.cages, a.cage_vertices.rows(), 10, levels))) << levels;
+    EXPECT_LE((b.cages - a.cages).cwiseAbs().maxCoeff(), tolerance(info.vertex_step, a.cages)) << levels;
+    const auto frames = std::find_if(info.sections.begin(), info.sections.end(),
+                                     [](const CagerSectionInfo& s) { return s.tag == "FRAM"; });
+    ASSERT_NE(frames, info.sections.end());
+    if (previous > 0) {
+      EXPECT_LT(frames->size, previous) << levels;
+    }
+    previous = frames->size;
+  }
+  EXPECT_THROW(pack_cager(a, {.bits = 10, .levels = 1024}), InvalidInputError);
+  EXPECT_THROW(pack_cager(a, {.bits = 10, .levels = -1}), InvalidInputError);
+  EXPECT_THROW(quantised_cages(a.cages, a.cage_vertices.rows(), 10, 4096), InvalidInputError);
+}
+
+TEST(CagerFile, RowsOfLessInfluenceGetCoarserStepsByPowersOfTwo) {
+  // Fitted cages jitter: residuals of many levels, which coarser rows shrink.
+  CagerArchive a = make_archive(60);
+  a.cages += 0.01 * test::random_points(a.cages.rows(), -1, 1, 9).replicate(1, a.cages.cols() / 3).cwiseProduct(
+                        Eigen::MatrixXd::Random(a.cages.rows(), a.cages.cols()));
+  const Index m = a.cages.rows();
+  // Influence 1 for even rows, 1/8 for odd ones (shift 3), 0 for row 1 (the largest shift, 16).
+  Eigen::VectorXd influence(m);
+  for (Index j = 0; j < m; ++j) influence(j) = j % 2 == 0 ? 1.0 : 0.125;
+  influence(1) = 0.0;
+  const PackOptions uniform{.bits = 12};
+  const PackOptions weighted{.bits = 12, .influence = influence};
+  const std::string plain_bytes = pack_cager(a, uniform), bytes = pack_cager(a, weighted);
+  const CagerInfo info = describe_cager(bytes, "memory");
+  EXPECT_NE(info.predictor.find("row steps"), std::string::npos);
+  EXPECT_EQ(describe_cager(plain_bytes, "memory").predictor.find("row steps"), std::string::npos);
+  EXPECT_EQ(info.version_major, 1);
+  EXPECT_EQ(info.version_minor, 1);
+  const CagerArchive b = unpack_cager(bytes, "memory");
+  expect_same_mesh_and_metadata(a, b);
+  EXPECT_TRUE(bit_equal(b.cages, quantised_cages(a.cages, a.cage_vertices.rows(), weighted)));
+  double coarse_error = 0;
+  for (Index j = 0; j < m; ++j) {
+    const int shift = j == 1 ? 16 : (j % 2 == 0 ? 0 : 3);
+    const double step = std::ldexp(info.vertex_step, shift);
+    const double error = (b.cages.row(j) - a.cages.row(j)).cwiseAbs().maxCoeff();
+    EXPECT_LE(error, tolerance(step, a.cages)) << j;
+    if (shift == 3) coarse_error = std::max(coarse_error, error);
+  }
+  // The odd rows really are coarser (the test can fail), and the stream is smaller.
+  EXPECT_GT(coarse_error, 0.6 * info.vertex_step);
+  auto frames_size = [](const std::string& file) {
+    for (const CagerSectionInfo& s : describe_cager(file, "memory").sections)
+      if (s.tag == "FRAM") return s.size;
+    return std::uint64_t{0};
+  };
+  EXPECT_LT(frames_size(bytes), frames_size(plain_bytes));
+  // Uniform influence is no row steps at all: the same bytes as without.
+  EXPECT_EQ(pack_cager(a, {.bits = 12, .influence = Eigen::VectorXd::Constant(m, 2.0)}), plain_bytes);
+  EXPECT_THROW(pack_cager(a, {.influence = Eigen::VectorXd::Ones(m - 1)}), InvalidInputError);
+  EXPECT_THROW(pack_cager(a, {.influence = -Eigen::VectorXd::Ones(m)}), InvalidInputError);
+}
+
 TEST(CagerFile, GreenFaceVectorsAreAQuantisationBlockOfTheirOwn) {
   CagerArchive a = make_archive(8, CoordinateSystem::green);
   Eigen::MatrixXd normals = 1e-3 * Eigen::MatrixXd::Random(a.cage_faces.rows(), a.cages.cols());
@@ -157,6 +224,46 @@ TEST(CagerFile, Float32PointsAreStoredAsFloat32AndStillBitExact) {
   // negative zero keeps its sign bit
   a.reference_points(0, 0) = -0.0;
   expect_same_mesh_and_metadata(a, unpack_cager(pack_cager(a), "memory"));
+}
+
+TEST(CagerFile, PrintedPointsOnAMeshAreCodedAsDecimalRanksBitExactly) {
+  // A finely tessellated sphere printed with 6 digits, as OBJ exports are:
+  // values of both signs, zeros, and every decade from 1e-7 to 100.
+  CagerArchive a = make_archive();
+  const Mesh sphere = test::icosphere(4);
+  a.reference_faces = sphere.F;
+  a.reference_points = 50.0 * sphere.V;
+  a.reference_points.row(0).setZero();
+  a.reference_points(1, 0) = 3.7e-7;
+  a.reference_points(2, 1) = -0.00123;
+  for (Index i = 0; i < a.reference_points.size(); ++i) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.6g", static_cast<double>(static_cast<float>(a.reference_points.data()[i])));
+    a.reference_points.data()[i] = std::strtod(text, nullptr);
+  }
+  const std::string bytes = pack_cager(a);
+  const CagerInfo info = describe_cager(bytes, "memory");
+  EXPECT_EQ(info.point_codec, "decimal ranks");
+  EXPECT_EQ(info.point_decimal_digits, 6);
+  expect_same_mesh_and_metadata(a, unpack_cager(bytes, "memory"));
+  // Far smaller than the float32 bits would be (12 bytes a point raw).
+  const auto pnts = std::find_if(info.sections.begin(), info.sections.end(),
+                                 [](const CagerSectionInfo& s) { return s.tag == "PNTS"; });
+  ASSERT_NE(pnts, info.sections.end());
+  EXPECT_LT(static_cast<double>(pnts->size), 6.0 * static_cast<double>(a.reference_points.rows()));
+  // float32 data rounded from such text (the float32 nearest each decimal):
+  // still decimal ranks, decoded to the same float32 values.
+  CagerArchive f = a;
+  f.reference_points = a.reference_points.cast<float>().cast<double>();
+  const std::string floats = pack_cager(f);
+  EXPECT_EQ(describe_cager(floats, "memory").point_codec, "decimal ranks");
+  EXPECT_EQ(describe_cager(floats, "memory").point_decimal_digits, 0);
+  expect_same_mesh_and_metadata(f, unpack_cager(floats, "memory"));
+  // -0 has no rank: the meshopt codec keeps its sign bit.
+  a.reference_points(0, 0) = -0.0;
+  const std::string signed_zero = pack_cager(a);
+  EXPECT_EQ(describe_cager(signed_zero, "memory").point_codec, "meshopt");
+  expect_same_mesh_and_metadata(a, unpack_cager(signed_zero, "memory"));
 }
 
 TEST(CagerFile, FacesKeepTheirOrderAndCornerRotationWhateverTheOrder) {
@@ -278,24 +385,38 @@ TEST(CagerFile, CuttingAtAnyLengthIsRejectedWithAFormatError) {
 }
 
 TEST(CagerFile, WithoutChecksumsCorruptionStillNeverEscapesAsAnythingButAnError) {
-  // the parsers behind the checksums must stand on their own
-  const std::string bytes = pack_cager(make_archive(3));
+  // the parsers behind the checksums must stand on their own; the second
+  // file has float32 points (decimal ranks) and row steps
+  CagerArchive f = make_archive(3);
+  const Mesh sphere = test::icosphere(3);
+  f.reference_faces = sphere.F;
+  f.reference_points = 0.7 * sphere.V;
+  for (Index i = 0; i < f.reference_points.size(); ++i) {  // float32 rounded from 6-digit text
+    char text[64];
+    std::snprintf(text, sizeof text, "%.6g", f.reference_points.data()[i]);
+    f.reference_points.data()[i] = static_cast<double>(std::strtof(text, nullptr));
+  }
+  const std::string floats =
+      pack_cager(f, {.influence = Eigen::VectorXd::LinSpaced(f.cages.rows(), 0.01, 1.0)});
+  ASSERT_EQ(describe_cager(floats, "memory").point_codec, "decimal ranks");
   const UnpackOptions unchecked{.verify_checksums = false, .max_decoded_bytes = 1u << 26};
   std::mt19937 rng(5);
   int rejected = 0;
-  for (std::size_t i = 0; i < bytes.size(); ++i) {
-    std::string bad = bytes;
-    bad[i] = static_cast<char>(rng() & 0xFF);
-    try {
-      const CagerArchive a = unpack_cager(bad, "bad.cager", unchecked);
-      EXPECT_TRUE(a.cages.allFinite());
-      EXPECT_TRUE(a.reference_points.allFinite());
-      if (a.reference_faces.size() > 0) {
-        EXPECT_GE(a.reference_faces.minCoeff(), 0);
-        EXPECT_LT(a.reference_faces.maxCoeff(), a.reference_points.rows());
+  for (const std::string& bytes : {pack_cager(make_archive(3)), floats}) {
+    for (std::size_t i = 0; i < bytes.size(); ++i) {
+      std::string bad = bytes;
+      bad[i] = static_cast<char>(rng() & 0xFF);
+      try {
+        const CagerArchive a = unpack_cager(bad, "bad.cager", unchecked);
+        EXPECT_TRUE(a.cages.allFinite());
+        EXPECT_TRUE(a.reference_points.allFinite());
+        if (a.reference_faces.size() > 0) {
+          EXPECT_GE(a.reference_faces.minCoeff(), 0);
+          EXPECT_LT(a.reference_faces.maxCoeff(), a.reference_points.rows());
+        }
+      } catch (const Error&) {
+        ++rejected;
       }
-    } catch (const Error&) {
-      ++rejected;
     }
   }
   EXPECT_GT(rejected, 0);

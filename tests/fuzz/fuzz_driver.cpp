@@ -108,7 +108,11 @@ std::vector<Bytes> cager_seeds() {
   a.reference_faces.resize(0, 3);
   a.cages = values(8, 2, 8);
   const std::string green = pack_cager(a, {.bits = 16});
-  return {Bytes(mvc.begin(), mvc.end()), Bytes(green.begin(), green.end())};
+  // row steps (FRAM predictor bit 2): a shift per row
+  Eigen::VectorXd influence(8);
+  influence << 1, 0.5, 0.25, 1, 1, 0.1, 1, 0;
+  const std::string steps = pack_cager(a, {.bits = 10, .influence = influence});
+  return {Bytes(mvc.begin(), mvc.end()), Bytes(green.begin(), green.end()), Bytes(steps.begin(), steps.end())};
 }
 
 std::vector<Bytes> gltf_seeds() {

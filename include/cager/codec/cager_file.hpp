@@ -66,6 +66,17 @@ struct PackOptions {
   /// (quantisation noise adds in quadrature to it); measure the increase of
   /// the mean L2 with quantised_cages() to choose fewer bits.
   int bits = 12;
+  /// Quantisation intervals per block (the step is the block's range over
+  /// `levels`), in [1, 2^bits - 1]; 0: 2^bits - 1. Steps between those of two
+  /// bit counts: the error budget is met with fewer levels than the next
+  /// power of two, and every level saved narrows the residuals zstd codes.
+  std::int64_t levels = 0;
+  /// Optional, m values: how much each row of the cages moves the points (the
+  /// column norms of the fitting matrix F). Rows of less influence then get
+  /// coarser steps, by powers of two (step ~ 1 / influence, which minimises
+  /// the bits for a given mean squared error of the decoded points); each row
+  /// still round-trips within half its own step. Empty: one step per block.
+  Eigen::VectorXd influence = Eigen::VectorXd();
   /// zstd level, in [1, 22].
   int zstd_level = 19;
 };
@@ -124,6 +135,10 @@ struct CagerInfo {
   int point_precision_bytes = 0;  ///< 4 (float32) or 8 (float64) per stored coordinate
   /// float32 points read back from text: the significant digits they were printed with (0: none).
   int point_decimal_digits = 0;
+  /// How the reference points are coded: "meshopt" (meshoptimizer's vertex
+  /// codec over float32/float64) or "decimal ranks" (float32 printed with
+  /// `point_decimal_digits` digits, predicted from earlier mesh neighbours).
+  std::string point_codec;
   /// How the mesh triangles are coded: "meshopt" (meshoptimizer's index
   /// codec) or "corner deltas", whichever was smaller.
   std::string face_codec;
@@ -142,9 +157,12 @@ CagerInfo describe_cager(std::string_view bytes, const std::string& name,
                          const UnpackOptions& options = {});
 
 /// The cages exactly as a decoder will see them after packing with `bits`
-/// (`cages` m by 3T; rows from `cage_vertex_count` on form the second
+/// and `levels` (as in PackOptions; `cages` m by 3T; rows from `cage_vertex_count` on form the second
 /// quantisation block, as Green face vectors do). Lets a caller measure what
 /// quantisation adds to the reconstruction error before choosing `bits`.
-Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, int bits);
+Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, int bits,
+                                std::int64_t levels = 0);
+/// The same with every quantisation option of `options` (bits, levels, influence).
+Eigen::MatrixXd quantised_cages(MatrixCRef cages, Index cage_vertex_count, const PackOptions& options);
 
 }  // namespace cager
