@@ -90,6 +90,11 @@ def check_mesh_cache(obj_path, cache_path, cache_format, expected):
 
 def check_gltf(path, frames):
     fresh_scene()
+    # Blender 3.4's glTF importer still uses numpy.bool, an alias that NumPy
+    # 1.24 (Debian 12) removed; restore it for that importer.
+    import numpy
+    if not hasattr(numpy, "bool"):
+        numpy.bool = bool
     bpy.ops.import_scene.gltf(filepath=path)
     meshes = [o for o in bpy.context.scene.objects if o.type == "MESH"]
     assert meshes, f"{path}: no mesh imported"
