@@ -18,8 +18,10 @@ mkdir -p "$work"
 in=$work/demo/input
 "$cager" decode --mesh "$in/bar.obj" --cage "$in/cage.obj" --cages "$work/demo/encoded/cages.pc2" \
   -o "$work/decoded.mdd" --quiet
-# glTF outputs, where this build writes them.
+# glTF: the rebuilt mesh animation and the cage animation as morph targets.
 "$cager" decode --mesh "$in/bar.obj" --cage "$in/cage.obj" --cages "$work/demo/encoded/cages.pc2" \
-  -o "$work/decoded.glb" --quiet 2>/dev/null || rm -f "$work/decoded.glb"
+  -o "$work/decoded.glb" --quiet
+"$cager" encode --mesh "$in/bar.obj" --frames "$in/bar.pc2" --cage "$in/cage.obj" -o "$work/encoded" \
+  --gltf "$work/cages.glb" --quiet
 "$blender" --background --factory-startup --python-exit-code 1 \
   --python "$here/check_in_blender.py" -- "$work"
