@@ -45,7 +45,11 @@ add_executable(cager_regression_tests
   regression/test_transfer_data.cpp
 )
 target_link_libraries(cager_regression_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
-gtest_discover_tests(cager_regression_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "regression;data")
+# (a PROPERTIES list would be flattened to its first label: see cagegen below)
+gtest_discover_tests(cager_regression_tests DISCOVERY_TIMEOUT 60 TEST_LIST regression_tests)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake
+  "set_tests_properties(\${regression_tests} PROPERTIES LABELS \"regression;data\")\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake)
 
 # CLI tests drive the real binary.
 add_test(NAME cli COMMAND ${CMAKE_COMMAND}
