@@ -6,11 +6,11 @@
 
 namespace cager::internal {
 
-PivotedLU pivoted_lu(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Index block) {
+PivotedLU pivoted_lu(Eigen::MatrixXd A, Eigen::Index block) {
   using Eigen::Index;
   const Index n = A.rows(), m = A.cols();
   PivotedLU r;
-  r.LU = A;
+  r.LU = std::move(A);
   r.perm = Eigen::VectorXi::LinSpaced(static_cast<int>(n), 0, static_cast<int>(n) - 1);
   Eigen::MatrixXd& M = r.LU;
   r.min_abs_pivot = std::numeric_limits<double>::infinity();

@@ -21,6 +21,7 @@ struct PivotedLU {
 
 /// Factorises A (n by m, n >= m: the caller checks). Never throws; a zero
 /// pivot shows as min_abs_pivot == 0.
-PivotedLU pivoted_lu(const Eigen::Ref<const Eigen::MatrixXd>& A, Eigen::Index block = 48);
+/// A is taken by value and factorised in place: move it in to save a copy.
+PivotedLU pivoted_lu(Eigen::MatrixXd A, Eigen::Index block = 48);
 
 }  // namespace cager::internal

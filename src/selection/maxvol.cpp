@@ -64,9 +64,10 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
   // Column maxima without their argument vectorise; the row of the winner is
   // found afterwards by one more pass over its column only.
   Eigen::VectorXd col_max(m);
-  // Threads pay off once B outgrows a core's cache; below that the barrier
-  // per swap costs more than the update itself.
-  const bool parallel = n * m > (Index{1} << 17);
+  // Threads pay off only once B is far larger than the caches: below that,
+  // waking the threads and the barrier of every swap cost more than the
+  // update itself (measured on horse-gallop's 2,676 candidate rows).
+  const bool parallel = n * m > (Index{1} << 22);
 #pragma omp parallel for schedule(static) if (parallel)
   for (Index c = 0; c < m; ++c) col_max(c) = B.col(c).cwiseAbs().maxCoeff();
   Eigen::VectorXd u(n), v(m);
@@ -196,34 +197,35 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   }
 
   // Start: the pivots of a row-pivoted LU of the candidate rows, which also
-  // gives their B for free: with F_c P = L U and F_H = L_1 U, B_c = L L_1^{-1}.
-  Eigen::MatrixXd Fc = internal::gather_rows(F, candidates);
-  internal::PivotedLU lu = internal::pivoted_lu(Fc);
+  // gives their B for free: with P F_c = L U and F_H = L_1 U, B_c = L L_1^{-1},
+  // computed in place of the factors, the candidates taken in pivot order.
+  internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(F, candidates));
   if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot) && static_cast<Index>(candidates.size()) < n) {
     // The candidates do not span F's columns: start from all rows instead.
     candidates.resize(static_cast<std::size_t>(n));
     std::iota(candidates.begin(), candidates.end(), 0);
     std::fill(in_set.begin(), in_set.end(), 1);
-    Fc = F;
-    lu = internal::pivoted_lu(Fc);
+    lu = internal::pivoted_lu(F);
   }
-  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot)) lu = checked_lu(Fc);  // throws: rank deficient
-  const Index nc = Fc.rows();
-  Eigen::MatrixXd B(nc, m);
+  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot)) checked_lu(F);  // throws: rank deficient
+  const Index nc = lu.LU.rows();
   {
-    Eigen::MatrixXd B_perm(nc, m);
-    B_perm.topRows(m).setIdentity();
-    B_perm.bottomRows(nc - m) = lu.LU.topRows(m)
-                                    .triangularView<Eigen::UnitLower>()
-                                    .solve<Eigen::OnTheRight>(lu.LU.bottomRows(nc - m));
-    for (Index r = 0; r < nc; ++r) B.row(lu.perm(r)) = B_perm.row(r);
+    std::vector<int> in_pivot_order(candidates.size());
+    for (Index r = 0; r < nc; ++r) in_pivot_order[static_cast<std::size_t>(r)] = candidates[static_cast<std::size_t>(lu.perm(r))];
+    candidates = std::move(in_pivot_order);
+  }
+  Eigen::MatrixXd B = std::move(lu.LU);
+  {
+    const Eigen::MatrixXd L1 = B.topRows(m).triangularView<Eigen::UnitLower>();
+    L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(B.bottomRows(nc - m));
+    B.topRows(m).setIdentity();
   }
   std::vector<int> selected(static_cast<std::size_t>(m));  // positions into `candidates`
-  for (Index j = 0; j < m; ++j) selected[static_cast<std::size_t>(j)] = lu.perm(j);
+  std::iota(selected.begin(), selected.end(), 0);
 
   MaxVolResult result;
   result.initial_rows.resize(m);
-  for (Index j = 0; j < m; ++j) result.initial_rows(j) = candidates[static_cast<std::size_t>(lu.perm(j))];
+  for (Index j = 0; j < m; ++j) result.initial_rows(j) = candidates[static_cast<std::size_t>(j)];
   result.log_volume_initial = lu.log_abs_det;
   result.log_volume_history.push_back(lu.log_abs_det);
   SwapState state{.iterations = 0, .log_volume = lu.log_abs_det, .history = &result.log_volume_history};
