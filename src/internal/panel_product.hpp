@@ -13,6 +13,7 @@
 #include "internal/parallel.hpp"
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include <algorithm>
 
@@ -40,6 +41,14 @@ Eigen::MatrixXd panel_product(const Eigen::MatrixBase<DerivedA>& A, const Eigen:
   Eigen::MatrixXd dst(A.rows(), X.cols());
   panel_product(A, X, dst);
   return dst;
+}
+
+/// A S^{-1} (S square and invertible) by row panels: MaxVol's coefficient
+/// matrix B = F F_H^{-1}. The inverse is formed explicitly because it is m by
+/// m and then multiplies n >> m rows.
+template <typename DerivedA>
+Eigen::MatrixXd times_inverse(const Eigen::MatrixBase<DerivedA>& A, const Eigen::Ref<const Eigen::MatrixXd>& S) {
+  return panel_product(A, Eigen::PartialPivLU<Eigen::MatrixXd>(S).inverse());
 }
 
 }  // namespace cager::internal

@@ -5,7 +5,6 @@
 #include <cager/mesh.hpp>
 
 #include <Eigen/Cholesky>
-#include <Eigen/LU>
 
 #include "internal/panel_product.hpp"
 #include "internal/rows.hpp"
@@ -125,7 +124,7 @@ Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH, const Eigen
   const Index m = F.cols();
   Eigen::MatrixXd computed;
   if (known_B.size() == 0)
-    computed = internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(FH).inverse());
+    computed = internal::times_inverse(F, FH);
   const Eigen::MatrixXd& B = known_B.size() ? known_B : computed;
   const double frobenius = B.norm();
   if (!std::isfinite(frobenius) || frobenius > 1e4) return {};

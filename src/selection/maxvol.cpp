@@ -40,14 +40,14 @@ void check_input(MatrixCRef F) {
   if (!F.allFinite()) throw InvalidInputError("maxvol: F contains NaN or infinite values");
 }
 
-internal::PivotedLU checked_lu(MatrixCRef F) {
-  internal::PivotedLU lu = internal::pivoted_lu(F);
-  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot))
+bool full_rank(const internal::PivotedLU& lu) { return lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot; }
+
+void require_full_rank(const internal::PivotedLU& lu) {
+  if (!full_rank(lu))
     throw SolverError("maxvol: F is rank deficient (smallest LU pivot " +
                       std::to_string(lu.min_abs_pivot) + ", largest " +
                       std::to_string(lu.max_abs_pivot) +
                       "); the cage has unknowns that no point constrains");
-  return lu;
 }
 
 struct SwapState {
@@ -137,7 +137,7 @@ void add_candidates(MatrixCRef B, Index per_column, double threshold,
 /// the candidates' rows too is cheaper than gathering the other rows of a
 /// column-major F and scattering their B back.)
 Eigen::MatrixXd coefficients_over_all_rows(MatrixCRef F, const std::vector<int>& selection) {
-  return internal::panel_product(F, Eigen::PartialPivLU<Eigen::MatrixXd>(internal::gather_rows(F, selection)).inverse());
+  return internal::times_inverse(F, internal::gather_rows(F, selection));
 }
 
 /// B = F F_old^{-1} becomes F F_new^{-1} for a selection that differs from the
@@ -168,7 +168,9 @@ void update_for_new_handles(Eigen::MatrixXd& B, const std::vector<int>& old_sele
 
 Eigen::VectorXi lu_pivot_rows(MatrixCRef F) {
   check_input(F);
-  return checked_lu(F).perm.head(F.cols());
+  const internal::PivotedLU lu = internal::pivoted_lu(F);
+  require_full_rank(lu);
+  return lu.perm.head(F.cols());
 }
 
 MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
@@ -200,14 +202,14 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   // gives their B for free: with P F_c = L U and F_H = L_1 U, B_c = L L_1^{-1},
   // computed in place of the factors, the candidates taken in pivot order.
   internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(F, candidates));
-  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot) && static_cast<Index>(candidates.size()) < n) {
+  if (!full_rank(lu) && static_cast<Index>(candidates.size()) < n) {
     // The candidates do not span F's columns: start from all rows instead.
     candidates.resize(static_cast<std::size_t>(n));
     std::iota(candidates.begin(), candidates.end(), 0);
     std::fill(in_set.begin(), in_set.end(), 1);
     lu = internal::pivoted_lu(F);
   }
-  if (!(lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot)) checked_lu(F);  // throws: rank deficient
+  require_full_rank(lu);  // of F itself by now
   const Index nc = lu.LU.rows();
   {
     std::vector<int> in_pivot_order(candidates.size());
