@@ -3,6 +3,7 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
+#include "internal/panel_product.hpp"
 #include "internal/parallel.hpp"
 
 #include <algorithm>
@@ -75,10 +76,7 @@ Eigen::MatrixXd decode_frames(const FrameDecoder& d, MatrixCRef cages) {
     for (Index j = 0; j < cages.rows(); ++j)
       reach = std::max(reach, std::abs(j < d.cage_vertices ? cages(j, c) - d.origin(c % 3) : cages(j, c)));
   if (std::ldexp(d.abs_row_sum_max * reach, -24) > d.tolerance) {
-    internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
-      const Index r0 = b * kBatchBlockRows, rows = std::min(kBatchBlockRows, n - r0);
-      P.middleRows(r0, rows).noalias() = d.F64.middleRows(r0, rows) * cages;
-    });
+    internal::panel_product(d.F64, cages, P);
     return P;
   }
   const Eigen::MatrixXf Cf = centred(d, cages);
