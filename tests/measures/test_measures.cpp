@@ -12,7 +12,6 @@
 #include <Eigen/QR>
 
 #include <cmath>
-#include <random>
 
 namespace {
 
@@ -104,13 +103,7 @@ TEST(Measures, ConditioningOfAKnownSpectrum) {
 // for an ill-conditioned F and for a poor selection.
 TEST(Measures, SpectrumThroughTheSelectionMatchesHouseholder) {
   const Index n = 400, m = 30;
-  std::mt19937 rng(7);
-  std::normal_distribution<double> g;
-  Eigen::MatrixXd U(n, m), V(m, m);
-  for (Index i = 0; i < n; ++i)
-    for (Index j = 0; j < m; ++j) U(i, j) = g(rng);
-  for (Index i = 0; i < m; ++i)
-    for (Index j = 0; j < m; ++j) V(i, j) = g(rng);
+  const Eigen::MatrixXd U = cager::test::random_matrix(n, m, 7), V = cager::test::random_matrix(m, m, 8);
   Eigen::VectorXd s(m);
   for (Index j = 0; j < m; ++j) s(j) = std::pow(10.0, -7.0 * static_cast<double>(j) / (m - 1));
   const Eigen::MatrixXd QU = Eigen::HouseholderQR<Eigen::MatrixXd>(U).householderQ() *
