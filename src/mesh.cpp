@@ -28,6 +28,25 @@ Sequence make_sequence(const std::vector<Eigen::MatrixXd>& frames, double fps) {
   return s;
 }
 
+Mesh concatenate(const std::vector<Mesh>& meshes) {
+  Index nv = 0, nf = 0;
+  for (const Mesh& m : meshes) {
+    nv += m.V.rows();
+    nf += m.F.rows();
+  }
+  Mesh out;
+  out.V.resize(nv, 3);
+  out.F.resize(nf, 3);
+  Index v = 0, f = 0;
+  for (const Mesh& m : meshes) {
+    out.V.middleRows(v, m.V.rows()) = m.V;
+    out.F.middleRows(f, m.F.rows()) = m.F.array() + static_cast<int>(v);
+    v += m.V.rows();
+    f += m.F.rows();
+  }
+  return out;
+}
+
 double bounding_box_diagonal(MatrixCRef P) {
   if (P.rows() == 0) return 0.0;
   return (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();

@@ -65,6 +65,21 @@ TEST(Mesh, MakeSequenceChecksFrameShapes) {
   EXPECT_THROW(cager::make_sequence({a, Eigen::MatrixXd::Random(4, 3)}), cager::InvalidInputError);
 }
 
+TEST(Mesh, ConcatenateKeepsVertexOrderAndShiftsFaces) {
+  const cager::Mesh a = cager::test::tetrahedron(), b = cager::test::cube();
+  const cager::Mesh both = cager::concatenate({a, b, a});
+  const Eigen::Index na = a.V.rows(), nb = b.V.rows();
+  ASSERT_EQ(both.V.rows(), 2 * na + nb);
+  ASSERT_EQ(both.F.rows(), 2 * a.F.rows() + b.F.rows());
+  EXPECT_EQ(both.V.topRows(na), a.V);
+  EXPECT_EQ(both.V.middleRows(na, nb), b.V);
+  EXPECT_EQ(both.F.middleRows(a.F.rows(), b.F.rows()), (b.F.array() + static_cast<int>(na)).matrix());
+  EXPECT_EQ(both.F.bottomRows(a.F.rows()), (a.F.array() + static_cast<int>(na + nb)).matrix());
+  // Each part stays a closed, consistently oriented surface, so the union is a valid cage.
+  EXPECT_TRUE(cager::check_cage(both.V, both.F).ok());
+  EXPECT_EQ(cager::concatenate({}).V.rows(), 0);
+}
+
 TEST(Demo, SceneIsConsistent) {
   const cager::DemoScene d = cager::make_demo_scene({.frames = 10, .resolution = 16});
   EXPECT_TRUE(cager::check_cage(d.cage.V, d.cage.F).ok());

@@ -36,6 +36,10 @@ struct Sequence {
 /// Builds a sequence from a list of `n by 3` frames (all the same size).
 Sequence make_sequence(const std::vector<Eigen::MatrixXd>& frames, double fps = 24.0);
 
+/// The disjoint union of `meshes`: their vertices one after the other, in
+/// order, and their faces re-indexed accordingly.
+Mesh concatenate(const std::vector<Mesh>& meshes);
+
 /// Length of the bounding-box diagonal of the points `P` (#P by 3).
 double bounding_box_diagonal(MatrixCRef P);
 

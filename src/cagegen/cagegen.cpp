@@ -131,25 +131,6 @@ struct WrapInput {
   bool cloud = false;
 };
 
-Mesh concatenate(const std::vector<Mesh>& meshes) {
-  Index nv = 0, nf = 0;
-  for (const Mesh& m : meshes) {
-    nv += m.V.rows();
-    nf += m.F.rows();
-  }
-  Mesh out;
-  out.V.resize(nv, 3);
-  out.F.resize(nf, 3);
-  Index v = 0, f = 0;
-  for (const Mesh& m : meshes) {
-    out.V.middleRows(v, m.V.rows()) = m.V;
-    out.F.middleRows(f, m.F.rows()) = m.F.array() + static_cast<int>(v);
-    v += m.V.rows();
-    f += m.F.rows();
-  }
-  return out;
-}
-
 /// The sub-soup of the parts in `members` (faces whose first corner is in one).
 Mesh select_parts(const WrapInput& in, const std::vector<Index>& members, Eigen::MatrixXd& loose) {
   std::vector<char> wanted(static_cast<std::size_t>(in.parts), 0);

@@ -28,25 +28,6 @@ Mesh translated(Mesh m, const Eigen::RowVector3d& t) {
   return m;
 }
 
-Mesh merged(const std::vector<Mesh>& parts) {
-  Mesh out;
-  Index nv = 0, nf = 0;
-  for (const Mesh& p : parts) {
-    nv += p.V.rows();
-    nf += p.F.rows();
-  }
-  out.V.resize(nv, 3);
-  out.F.resize(nf, 3);
-  Index v = 0, f = 0;
-  for (const Mesh& p : parts) {
-    out.V.middleRows(v, p.V.rows()) = p.V;
-    out.F.middleRows(f, p.F.rows()) = p.F.array() + static_cast<int>(v);
-    v += p.V.rows();
-    f += p.F.rows();
-  }
-  return out;
-}
-
 /// Torus with major radius R and minor radius r around the z axis, outward.
 Mesh torus(double R, double r, int nu, int nv) {
   Mesh m;
@@ -75,7 +56,7 @@ Mesh torus(double R, double r, int nu, int nv) {
 Mesh thin_legs() {
   const Mesh leg = test::box(0.05, 0.05, 1.0, 1, 1, 12);
   const Mesh top = test::box(0.2, 0.05, 0.05, 4, 1, 1);
-  return merged({translated(leg, {-0.125, 0, 0}), translated(leg, {0.125, 0, 0}),
+  return concatenate({translated(leg, {-0.125, 0, 0}), translated(leg, {0.125, 0, 0}),
                  translated(top, {0, 0, 1.05})});
 }
 
@@ -154,7 +135,7 @@ TEST(CheckGeneratedCage, RejectsInwardOpenAndSelfIntersectingCages) {
   EXPECT_FALSE(vo.ok());
 
   // Two overlapping cubes in one mesh: each closed, together intersecting.
-  const Mesh two = merged({c, translated(c, {1, 0.5, 0.25})});
+  const Mesh two = concatenate({c, translated(c, {1, 0.5, 0.25})});
   const CageValidity vi = check_generated_cage(two.V, two.F, Eigen::MatrixXd(0, 3));
   EXPECT_TRUE(vi.closed);
   EXPECT_FALSE(vi.self_intersection_free);
@@ -167,7 +148,7 @@ TEST(CheckGeneratedCage, RejectsANonManifoldVertex) {
   // Two cubes touching at one corner, as one mesh with the corner shared.
   Mesh a = test::cube();
   Mesh b = translated(test::cube(), {2, 2, 2});
-  Mesh two = merged({a, b});
+  Mesh two = concatenate({a, b});
   Index ca = -1, cb = -1;
   for (Index i = 0; i < a.V.rows(); ++i)
     if ((a.V.row(i) - Eigen::RowVector3d(1, 1, 1)).norm() < 1e-12) ca = i;
@@ -309,7 +290,7 @@ TEST(BuildCage, NonManifoldAndDegenerateBitsAreEnclosed) {
 
 TEST(BuildCage, SeveralPartsFarApartGiveSeveralShells) {
   const Mesh b = test::box(0.5, 0.5, 0.5, 3, 3, 3);
-  const Mesh parts = merged({b, translated(b, {3, 0, 0}), translated(test::icosphere(2), {0, 3, 0})});
+  const Mesh parts = concatenate({b, translated(b, {3, 0, 0}), translated(test::icosphere(2), {0, 3, 0})});
   CageGenOptions o;
   o.target_vertices = 90;
   const CageGenResult r = build_cage(parts.V, parts.F, o);
@@ -323,7 +304,7 @@ TEST(BuildCage, SeparatePartsKeepsCloseNeighboursApart) {
   // Two boxes with a gap of 0.02: far more than twice the offset but below
   // alpha, so one wrap bridges them and separate parts does not.
   const Mesh b = test::box(0.5, 0.5, 0.5, 3, 3, 3);
-  const Mesh two = merged({b, translated(b, {1.02, 0, 0})});
+  const Mesh two = concatenate({b, translated(b, {1.02, 0, 0})});
   CageGenOptions o;
   o.target_vertices = 60;
   o.resolution = 40;  // alpha = diagonal / 40, about 0.06
@@ -345,7 +326,7 @@ TEST(BuildCage, SeparatePartsMergesNestedParts) {
   // A small box inside a big one: their wraps nest, so they become one shell.
   const Mesh outer = test::box(1, 1, 1, 3, 3, 3);
   const Mesh inner = test::box(0.3, 0.3, 0.3, 2, 2, 2);
-  const Mesh both = merged({outer, inner});
+  const Mesh both = concatenate({outer, inner});
   CageGenOptions o;
   o.target_vertices = 40;
   o.resolution = 40;
@@ -438,7 +419,7 @@ TEST(MeasureCage, CubeAroundABall) {
 TEST(MeasureCage, TwoPartsCountTheirUnionOnce) {
   // Two overlapping boxes as separate parts: union volume, not the sum.
   const Mesh a = test::box(0.5, 0.5, 0.5, 4, 4, 4);
-  const Mesh both = merged({a, translated(a, {0.5, 0, 0})});
+  const Mesh both = concatenate({a, translated(a, {0.5, 0, 0})});
   const Mesh cage = test::box(1.2, 0.7, 0.7, 1, 1, 1);
   const Mesh placed = translated(cage, {0.25, 0, 0});
   const CageMeasures m = measure_cage(placed.V, placed.F, both.V, both.F);
@@ -465,7 +446,7 @@ TEST(BuildCageForSequence, EnclosesEveryFrameAlignedToTheReference) {
   // An "arm" that swings about the body's end while the whole moves rigidly.
   const Mesh body = test::box(0.5, 0.2, 0.2, 5, 2, 2);
   const Mesh arm = translated(test::box(0.4, 0.05, 0.05, 4, 1, 1), {0.95, 0, 0});
-  const Mesh shape = merged({body, arm});
+  const Mesh shape = concatenate({body, arm});
   const Index T = 6, n = shape.V.rows();
   Sequence seq;
   seq.X.resize(n, 3 * T);
