@@ -159,7 +159,7 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
   // deformation, face vectors from each deformed cage.
   if (coordinates.system == CoordinateSystem::green && cages.rows() == C.rows() &&
       F.cols() == C.rows() + CF.rows())
-    return F * green_unknowns(C, CF, cages);
+    return internal::panel_product(F, green_unknowns(C, CF, cages));
   if (cages.rows() != F.cols() || cages.cols() % 3 != 0)
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +
