@@ -39,8 +39,8 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   const double row_sum = (F.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
   const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
-  const MaxVolResult mv = maxvol(F);
-  const Conditioning cond = conditioning(F, mv.rows);
+  MaxVolResult mv = maxvol(F, {.keep_coefficients = true});
+  const Conditioning cond = conditioning(F, mv.rows, {.B = std::move(mv.coefficients)});  // reuses MaxVol's B
   nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
                       {"time_ms", ms}, {"row_sum_error", row_sum},
                       {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},

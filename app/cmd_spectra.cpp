@@ -125,10 +125,10 @@ nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& 
     const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
 
     t0 = std::chrono::steady_clock::now();
-    const MaxVolResult mv = maxvol(F, {.delta = o.delta, .progress = c.options.progress});
+    MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
     const double maxvol_ms = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
-    const Conditioning k = conditioning(F, mv.rows);
+    const Conditioning k = conditioning(F, mv.rows, {.B = std::move(mv.coefficients)});  // reuses MaxVol's B
     const double svd_ms = ms_since(t0);
 
     const Index m = F.cols();
