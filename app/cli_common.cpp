@@ -22,7 +22,18 @@ void add_global_flags(CLI::App& app, GlobalOptions& global) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", global.quiet, "No progress and no summary on the terminal");
+  app.add_flag("--strict", global.strict,
+               "Treat every warning as an error: exit 1 and write no output");
 }
+
+void Warnings::warn(const std::string& text) {
+  if (global_->strict) throw InvalidInputError("--strict: " + text);
+  list_.push_back(text);
+  std::fprintf(stderr, "cager: warning: %s\n", text.c_str());
+  std::fflush(stderr);
+}
+
+nlohmann::json Warnings::json() const { return nlohmann::json(list_); }
 
 void apply_threads(const GlobalOptions& global) {
   if (global.threads > 0) {

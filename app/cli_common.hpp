@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <string>
+#include <vector>
 
 namespace cager::cli {
 
@@ -16,6 +17,27 @@ namespace cager::cli {
 struct GlobalOptions {
   int threads = 0;     ///< 0: all cores
   bool quiet = false;  ///< no progress, no summary
+  bool strict = false; ///< every warning is an error (exit 1, no output written)
+};
+
+/// The warnings of one run. A warning is a usable result with a caveat a user
+/// must see (a cage that does not enclose the mesh, an ill-conditioned fit, a
+/// missed error budget): printed on stderr as `cager: warning: ...` when it is
+/// raised, kept for the run's JSON report (`warnings`). Under --strict, warn()
+/// throws instead, before any output is written.
+class Warnings {
+ public:
+  explicit Warnings(const GlobalOptions& global) : global_(&global) {}
+  /// Raises one warning (throws StrictError under --strict).
+  void warn(const std::string& text);
+  const std::vector<std::string>& list() const { return list_; }
+  bool empty() const { return list_.empty(); }
+  /// The list as a JSON array of strings.
+  nlohmann::json json() const;
+
+ private:
+  const GlobalOptions* global_;
+  std::vector<std::string> list_;
 };
 
 /// Adds --threads and --quiet to a (sub)command.
