@@ -51,12 +51,16 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake
   "set_tests_properties(\${regression_tests} PROPERTIES LABELS \"regression;data\")\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake)
 
-# CLI tests drive the real binary.
-add_test(NAME cli COMMAND ${CMAKE_COMMAND}
-  -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_work
-  -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
-  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_cli_tests.cmake)
-set_tests_properties(cli PROPERTIES LABELS "cli")
+# CLI tests drive the real binary: one CMake script per area, each with its
+# own scratch folder, all labelled "cli".
+function(cager_cli_test name script)
+  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND}
+    -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/${name}_work
+    -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script})
+  set_tests_properties(${name} PROPERTIES LABELS "cli")
+endfunction()
+cager_cli_test(cli run_cli_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)

@@ -1,0 +1,26 @@
+# run_ok / run_fail for the CLI test scripts: each runs the real binary
+# (${CAGER}) and checks its exit code and, on failure, its message.
+
+function(run_ok name)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
+  else()
+    message(STATUS "[${name}] ok")
+  endif()
+  set(LAST_OUT "${out}" PARENT_SCOPE)
+endfunction()
+
+# run_fail(name expected-substring args...)
+function(run_fail name expect)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected failure, got success\n${out}")
+  elseif(NOT err MATCHES "${expect}")
+    message(SEND_ERROR "[${name}] error does not mention '${expect}':\n${err}")
+  elseif(err MATCHES "internal error|terminate|Segmentation")
+    message(SEND_ERROR "[${name}] crashed instead of a clean error:\n${err}")
+  else()
+    message(STATUS "[${name}] rejected: ${err}")
+  endif()
+endfunction()
