@@ -8,6 +8,8 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <condition_variable>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -42,33 +44,201 @@ void apply_threads(const GlobalOptions& global) {
   }
 }
 
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+/// What is on stderr's progress line: shared by the library's progress
+/// callbacks and a RunClock's ticker, under one mutex.
+struct ProgressLine {
+  bool quiet = false;
+  bool tty = false;
+  std::mutex mutex;
+  std::string stage;                 // the library stage reporting fractions
+  Clock::time_point stage_start{};
+  Clock::time_point last_report{};   // when the library last reported
+  int last_percent = -1;
+  int last_quarter = -1;
+  bool drawn = false;                // a partial line is on the terminal
+
+  void draw(const std::string& text, bool done) {
+    std::fprintf(stderr, "\r  %-60s%s", text.c_str(), done ? "\n" : "");
+    drawn = !done;
+    std::fflush(stderr);
+  }
+  void finish_line() {
+    if (drawn) std::fputc('\n', stderr);
+    drawn = false;
+  }
+
+  bool report(std::string_view name, double fraction) {
+    std::lock_guard lock(mutex);
+    if (quiet) return true;
+    const auto now = Clock::now();
+    if (name != stage) {
+      if (tty) finish_line();
+      stage = std::string(name);
+      stage_start = now;
+      last_percent = -1;
+      last_quarter = -1;
+    }
+    last_report = now;
+    const double f = std::clamp(fraction, 0.0, 1.0);
+    const int percent = static_cast<int>(f * 100.0);
+    const double elapsed = seconds_since(stage_start);
+    if (tty) {
+      if (percent == last_percent) return true;
+      last_percent = percent;
+      constexpr int width = 24;
+      const int filled = static_cast<int>(f * width);
+      draw(fmt::format("{:<28} [{}{}] {:3d}% {:6.1f} s", stage, std::string(filled, '#'),
+                       std::string(width - filled, '.'), percent, elapsed),
+           percent >= 100);
+    } else {
+      const int quarter = static_cast<int>(f * 4.0);
+      if (quarter == last_quarter) return true;
+      last_quarter = quarter;
+      if (percent >= 100)
+        std::fprintf(stderr, "  %s done in %.1f s\n", stage.c_str(), elapsed);
+      else if (elapsed > 1.0)
+        std::fprintf(stderr, "  %s %d%% (%.1f s)\n", stage.c_str(), percent, elapsed);
+      std::fflush(stderr);
+    }
+    return true;
+  }
+};
+
+}  // namespace
+
 ProgressCallback make_progress(const GlobalOptions& global) {
   if (global.quiet) return {};
-  const bool tty = ::isatty(STDERR_FILENO) != 0;
-  struct State {
-    std::string stage;
-    int last_percent = -1;
-    std::mutex mutex;
-  };
-  auto state = std::make_shared<State>();
-  return [state, tty](std::string_view stage, double fraction) {
-    std::lock_guard lock(state->mutex);
-    const int percent = static_cast<int>(fraction * 100.0);
-    if (stage != state->stage) {
-      state->stage = std::string(stage);
-      state->last_percent = -1;
+  auto line = std::make_shared<ProgressLine>();
+  line->tty = ::isatty(STDERR_FILENO) != 0;
+  return [line](std::string_view stage, double fraction) { return line->report(stage, fraction); };
+}
+
+struct RunClock::State {
+  ProgressLine line;
+  Clock::time_point start = Clock::now();
+  std::vector<std::pair<std::string, double>> stages;  // name, ms (in first-run order)
+  std::string current;                                 // the running stage ("" between stages)
+  Clock::time_point current_start{};
+  bool stop = false;
+  std::condition_variable wake;
+
+  double& slot(const std::string& name) {
+    for (auto& [n, ms] : stages)
+      if (n == name) return ms;
+    stages.emplace_back(name, 0.0);
+    return stages.back().second;
+  }
+};
+
+RunClock::RunClock(const GlobalOptions& global) : state_(std::make_shared<State>()) {
+  state_->line.quiet = global.quiet;
+  state_->line.tty = ::isatty(STDERR_FILENO) != 0;
+  if (global.quiet) return;
+  // A stage with no progress of its own shows its elapsed time: a ticking line
+  // on a terminal; otherwise a line after its first second, then every ten.
+  ticker_ = std::thread([s = state_] {
+    std::unique_lock lock(s->line.mutex);
+    double next_line = 1.0;
+    std::string last_stage;
+    while (!s->stop) {
+      s->wake.wait_for(lock, std::chrono::milliseconds(250));
+      if (s->stop || s->current.empty()) continue;
+      if (s->current != last_stage) {
+        last_stage = s->current;
+        next_line = 1.0;
+      }
+      const double elapsed = seconds_since(s->current_start);
+      const bool library_busy = s->line.last_report > s->current_start &&
+                                seconds_since(s->line.last_report) < 1.0;
+      if (elapsed <= 1.0 || library_busy) continue;
+      if (s->line.tty) {
+        s->line.draw(fmt::format("{:<28} {:6.1f} s", s->current, elapsed), false);
+      } else if (elapsed >= next_line) {
+        std::fprintf(stderr, "  %s running (%.0f s)\n", s->current.c_str(), elapsed);
+        std::fflush(stderr);
+        next_line = next_line < 10.0 ? 10.0 : next_line + 10.0;
+      }
     }
-    if (percent == state->last_percent) return true;
-    state->last_percent = percent;
-    if (tty) {
-      std::fprintf(stderr, "\r  %-28s %3d%%%s", state->stage.c_str(), percent,
-                   percent >= 100 ? "\n" : "");
-    } else if (percent >= 100) {
-      std::fprintf(stderr, "  %s done\n", state->stage.c_str());
-    }
-    std::fflush(stderr);
-    return true;
+  });
+}
+
+RunClock::~RunClock() {
+  {
+    std::lock_guard lock(state_->line.mutex);
+    state_->stop = true;
+    if (state_->line.tty) state_->line.finish_line();
+  }
+  state_->wake.notify_all();
+  if (ticker_.joinable()) ticker_.join();
+}
+
+ProgressCallback RunClock::progress() {
+  if (state_->line.quiet) return {};
+  return [s = state_](std::string_view stage, double fraction) {
+    return s->line.report(stage, fraction);
   };
+}
+
+void RunClock::begin(const std::string& name) {
+  std::lock_guard lock(state_->line.mutex);
+  state_->current = name;
+  state_->current_start = Clock::now();
+  state_->slot(name);
+}
+
+void RunClock::end() {
+  std::lock_guard lock(state_->line.mutex);
+  const double seconds = seconds_since(state_->current_start);
+  state_->slot(state_->current) += 1000.0 * seconds;
+  if (!state_->line.quiet && seconds > 1.0) {
+    if (state_->line.tty) {
+      state_->line.draw(fmt::format("{:<28} {:6.1f} s", state_->current, seconds), true);
+    } else {
+      std::fprintf(stderr, "  %s took %.1f s\n", state_->current.c_str(), seconds);
+      std::fflush(stderr);
+    }
+  }
+  state_->current.clear();
+}
+
+double RunClock::ms(const std::string& name) const {
+  std::lock_guard lock(state_->line.mutex);
+  for (const auto& [n, ms] : state_->stages)
+    if (n == name) return ms;
+  return 0.0;
+}
+
+double RunClock::total_ms() const { return 1000.0 * seconds_since(state_->start); }
+
+nlohmann::json RunClock::json() const {
+  std::lock_guard lock(state_->line.mutex);
+  nlohmann::json j = nlohmann::json::object();
+  double sum = 0;
+  for (const auto& [n, ms] : state_->stages) {
+    j[n] = ms;
+    sum += ms;
+  }
+  const double total = 1000.0 * seconds_since(state_->start);
+  j["other"] = std::max(0.0, total - sum);
+  j["total"] = total;
+  return j;
+}
+
+std::string RunClock::line() const {
+  const nlohmann::json j = json();
+  std::string out;
+  std::lock_guard lock(state_->line.mutex);
+  for (const auto& [n, ms] : state_->stages) out += fmt::format("{} {:.0f} ms, ", n, ms);
+  return out + fmt::format("other {:.0f} ms, total {:.0f} ms", j["other"].get<double>(),
+                           j["total"].get<double>());
 }
 
 double peak_rss_mb() {

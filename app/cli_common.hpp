@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace cager::cli {
@@ -45,9 +47,53 @@ void add_global_flags(CLI::App& app, GlobalOptions& global);
 /// Applies --threads (OpenMP and Eigen); the only place that sets threads.
 void apply_threads(const GlobalOptions& global);
 
-/// A progress callback drawing one line per stage on stderr (nothing when quiet
-/// or when stderr is not a terminal, except a line per finished stage).
+/// A progress callback for the library's long stages, on stderr (nothing when
+/// quiet): a bar with the percentage and the elapsed time on a terminal; on
+/// anything else, plain lines at each quarter of a stage that has run for over
+/// a second, and one line when it ends.
 ProgressCallback make_progress(const GlobalOptions& global);
+
+/// The wall clock of one command run, split into named stages. Each stage is
+/// timed; one that runs past a second without progress of its own shows its
+/// elapsed time on stderr (a ticking line on a terminal, a line when it ends
+/// otherwise), so no long phase is silent. The stages and "other" (what ran
+/// between them) add up to "total", the wall time since the clock started.
+class RunClock {
+ public:
+  explicit RunClock(const GlobalOptions& global);
+  ~RunClock();
+  RunClock(const RunClock&) = delete;
+  RunClock& operator=(const RunClock&) = delete;
+
+  /// Runs `f()` as stage `name` (a name used twice adds up) and returns its result.
+  template <class Fn>
+  decltype(auto) stage(const std::string& name, Fn&& f) {
+    begin(name);
+    struct End {
+      RunClock* clock;
+      ~End() { clock->end(); }
+    } end_guard{this};
+    return std::forward<Fn>(f)();
+  }
+  /// The library's progress callback (as make_progress), sharing the terminal
+  /// line with the stage display.
+  ProgressCallback progress();
+  /// Milliseconds of stage `name` so far (0 if it never ran).
+  double ms(const std::string& name) const;
+  /// Wall time since the clock started, milliseconds.
+  double total_ms() const;
+  /// {"<stage>": ms, ..., "other": ms, "total": ms}, stages in the order they first ran.
+  nlohmann::json json() const;
+  /// One line: "read 23 ms, encode 380 ms, ..., total 512 ms".
+  std::string line() const;
+
+ private:
+  void begin(const std::string& name);
+  void end();
+  struct State;
+  std::shared_ptr<State> state_;
+  std::thread ticker_;
+};
 
 /// Peak resident set size of this process, MiB.
 double peak_rss_mb();

@@ -80,45 +80,49 @@ nlohmann::json cage_measures_json(const CageMeasures& m) {
           {"far_volume_fraction", m.far_volume_fraction}};
 }
 
+namespace {
+
+/// The run's other stages, when the report has them (cager cage; not encode --cage auto).
+std::string cage_time_tail(const nlohmann::json& t) {
+  if (!t.contains("read")) return "";
+  std::string s = fmt::format(" (read {:.0f} ms", t["read"].get<double>());
+  if (t.contains("compare")) s += fmt::format(", compare {:.0f}", t["compare"].get<double>());
+  if (t.contains("write")) s += fmt::format(", write {:.0f}", t["write"].get<double>());
+  return s + ")";
+}
+
+}  // namespace
+
 std::string cage_summary(const nlohmann::json& j) {
   return fmt::format(
       "  cage: {} vertices, {} faces, {} component(s), genus {}\n"
       "  offset {:.4g} of the diagonal ({} attempt(s)), farthest vertex {:.4g} of the diagonal\n"
       "  volume ratio {:.4g} ({}); all {} points inside (min winding number {:.4f})\n"
-      "  time: wrap {:.0f} ms, simplify {:.0f} ms, check {:.0f} ms, total {:.0f} ms\n",
+      "  time: wrap {:.0f} ms, simplify {:.0f} ms, check {:.0f} ms; total {:.0f} ms{}\n",
       j["vertices"].get<Index>(), j["faces"].get<Index>(), j["components"].get<Index>(),
       j["genus"].get<Index>(), j["offset"].get<double>(), j["attempts"].get<int>(),
       j["max_vertex_distance"].get<double>(), j["volume_ratio"].get<double>(),
       j["volume_ratio_of"].get<std::string>(), j["enclosed_points"].get<Index>(),
       j["min_winding_number"].get<double>(), j["timings_ms"]["wrap"].get<double>(),
       j["timings_ms"]["simplify"].get<double>(), j["timings_ms"]["check"].get<double>(),
-      j["timings_ms"]["total"].get<double>());
+      j["timings_ms"]["total"].get<double>(), cage_time_tail(j["timings_ms"]));
 }
 
 nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
-  const auto t_read = std::chrono::steady_clock::now();
-  const Mesh mesh = read_obj(o.mesh);
+  RunClock clock(global);
+  if (o.all_frames && o.frames.empty()) throw InvalidInputError("--all-frames needs --frames");
+  if (o.frames.empty() && o.reference != 0) throw InvalidInputError("--reference needs --frames");
+  const Mesh mesh = clock.stage("read", [&] { return read_obj(o.mesh); });
   Sequence seq;
-  if (o.all_frames) {
-    if (o.frames.empty()) throw InvalidInputError("--all-frames needs --frames");
-    seq = read_frames_for(o.frames, mesh, o.mesh);
+  if (!o.frames.empty()) {
+    seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, o.mesh); });
     check_reference(o.reference, seq);
-  } else if (!o.frames.empty()) {
-    seq = read_frames_for(o.frames, mesh, o.mesh);
-    check_reference(o.reference, seq);
-  } else if (o.reference != 0) {
-    throw InvalidInputError("--reference needs --frames");
   }
-  const double read_ms = ms_since(t_read);
 
-  const CageGenOptions options = make_cage_options(o, make_progress(global));
-  const CageGenResult result = build_auto_cage(mesh, seq, o.reference, o.all_frames, options);
-
-  const auto t_write = std::chrono::steady_clock::now();
-  write_obj(o.out, result.C, result.CF,
-            fmt::format("cager automatic cage of {}: {} vertices, offset {:.4g} of the diagonal",
-                        o.mesh, result.C.rows(), result.offset));
+  const CageGenOptions options = make_cage_options(o, clock.progress());
+  const CageGenResult result = clock.stage(
+      "build", [&] { return build_auto_cage(mesh, seq, o.reference, o.all_frames, options); });
   nlohmann::json report = cage_report(result, options);
   report["mesh"] = o.mesh;
   report["points"] = mesh.V.rows();
@@ -136,14 +140,23 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   }
   if (!o.compare.empty()) {
     // Both cages measured the same way, against the same points.
-    const Mesh other = read_obj(o.compare);
+    const Mesh other = clock.stage("read", [&] { return read_obj(o.compare); });
     const Eigen::MatrixXd P = seq.frames() > 0 ? Eigen::MatrixXd(seq.frame(o.reference)) : mesh.V;
-    report["measures"] = cage_measures_json(measure_cage(result.C, result.CF, P, mesh.F));
-    report["compare"] = cage_measures_json(measure_cage(other.V, other.F, P, mesh.F));
+    clock.stage("compare", [&] {
+      report["measures"] = cage_measures_json(measure_cage(result.C, result.CF, P, mesh.F));
+      report["compare"] = cage_measures_json(measure_cage(other.V, other.F, P, mesh.F));
+    });
     report["compare"]["cage"] = o.compare;
   }
-  report["timings_ms"]["read"] = read_ms;
-  report["timings_ms"]["write"] = ms_since(t_write);
+  clock.stage("write", [&] {
+    write_obj(o.out, result.C, result.CF,
+              fmt::format("cager automatic cage of {}: {} vertices, offset {:.4g} of the diagonal",
+                          o.mesh, result.C.rows(), result.offset));
+  });
+  // The builder's own stages (wrap, simplify, check) beside the run's, whose
+  // stages and "other" add up to the wall time.
+  report["timings_ms"]["build"] = report["timings_ms"]["total"];
+  report["timings_ms"].update(clock.json());
   write_json(report_path, report);
   std::string text = "cager cage\n" + cage_summary(report);
   if (report.contains("compare")) {

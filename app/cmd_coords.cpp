@@ -12,7 +12,6 @@
 
 #include <fmt/core.h>
 
-#include <chrono>
 #include <memory>
 
 namespace cager::cli {
@@ -25,33 +24,40 @@ struct CoordsCommandOptions {
 
 void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
-  const Mesh mesh = read_obj(o.mesh);
-  const Mesh cage = read_cage(o.cage);
+  RunClock clock(global);
+  const auto [mesh, cage] = clock.stage("read", [&] {
+    return std::pair{read_obj(o.mesh), read_cage(o.cage)};
+  });
   CoordsChoice c = parse_coords(o.coords, o.hc_resolution);
   if (c.weights) throw InvalidInputError("--coords: give a coordinate system (mvc, green, harmonic), not a weights file");
-  c.options.progress = make_progress(global);
-  const auto start = std::chrono::steady_clock::now();
-  const Eigen::MatrixXd F = compute_coordinates(cage.V, cage.F, mesh.V, c.options);
-  const double ms = ms_since(start);
-  write_npy(o.out, F);
+  c.options.progress = clock.progress();
+  const Eigen::MatrixXd F =
+      clock.stage("coordinates", [&] { return compute_coordinates(cage.V, cage.F, mesh.V, c.options); });
   const Index nv = cage.V.rows();
   const double diag = bounding_box_diagonal(mesh.V);
   const double row_sum = (F.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
   const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
-  MaxVolResult mv = maxvol(F, {.keep_coefficients = true});
-  const Conditioning cond = conditioning(F, mv.rows, {.B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  MaxVolResult mv = clock.stage("maxvol selection", [&] {
+    return maxvol(F, {.delta = MaxVolOptions{}.delta, .max_iterations = 0, .keep_coefficients = true, .progress = clock.progress()});
+  });
+  const Conditioning cond = clock.stage("conditioning", [&] {
+    return conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  });
+  clock.stage("write", [&] { write_npy(o.out, F); });
   nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
-                      {"time_ms", ms}, {"row_sum_error", row_sum},
+                      {"time_ms", clock.ms("coordinates")}, {"row_sum_error", row_sum},
                       {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},
                       {"cond_F", cond.cond_F}, {"cond_FtF", cond.cond_FtF}, {"cond_FH", cond.cond_FH},
-                      {"maxvol_iterations", mv.iterations}};
+                      {"maxvol_iterations", mv.iterations}, {"timings_ms", clock.json()}};
   if (!o.json.empty()) write_json(o.json, j);
   say(global, fmt::format("cager coords ({})\n  F is {} by {} ({} unknowns), computed in {:.0f} ms, written to {}\n"
                           "  row-sum error {:.2e} (vertex part), linear precision error {:.2e} of the diagonal, min entry {:.3g}\n"
-                          "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n",
-                          o.coords, F.rows(), F.cols(), F.cols(), ms, o.out, row_sum, precision,
-                          F.minCoeff(), cond.cond_F, cond.cond_FtF, cond.cond_FH, mv.iterations));
+                          "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n"
+                          "  time: {}\n",
+                          o.coords, F.rows(), F.cols(), F.cols(), clock.ms("coordinates"), o.out, row_sum,
+                          precision, F.minCoeff(), cond.cond_F, cond.cond_FtF, cond.cond_FH, mv.iterations,
+                          clock.line()));
 }
 
 void add_coords_command(CLI::App& app, GlobalOptions& global) {

@@ -77,7 +77,7 @@ nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, c
 
 nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
-  const auto t_read = std::chrono::steady_clock::now();
+  RunClock clock(global);
   if (!o.gltf.empty() && !is_gltf_path(o.gltf))
     throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
   // A glTF animation carries its triangles: --mesh may then be left out.
@@ -85,8 +85,8 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (o.mesh.empty() && !is_gltf_path(o.frames))
     throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
   const std::string mesh_path = o.mesh.empty() ? o.frames : o.mesh;
-  const Mesh mesh = read_mesh(mesh_path);
-  const Sequence seq = read_frames_for(o.frames, mesh, mesh_path, read);
+  const Mesh mesh = clock.stage("read", [&] { return read_mesh(mesh_path); });
+  const Sequence seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, mesh_path, read); });
   check_reference(o.reference, seq);
   // `--cage auto`: build the reference cage from the reference frame.
   Mesh cage;
@@ -95,32 +95,34 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 #ifdef CAGER_WITH_CAGEGEN
     CageCommandOptions c;
     c.vertices = o.cage_vertices;
-    const CageGenOptions copt = make_cage_options(c, make_progress(global));
-    const CageGenResult built = build_auto_cage(mesh, seq, o.reference, false, copt);
+    const CageGenOptions copt = make_cage_options(c, clock.progress());
+    const CageGenResult built =
+        clock.stage("cage", [&] { return build_auto_cage(mesh, seq, o.reference, false, copt); });
     cage = {built.C, built.CF};
     auto_cage = cage_report(built, copt);
 #else
     throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
 #endif
   } else {
-    cage = read_cage(o.cage);
+    cage = clock.stage("read", [&] { return read_cage(o.cage); });
   }
   EncodeSettings settings{.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
                           .term = o.term, .cage_vertices = cage.V.rows(),
                           .cage_faces = cage.F.rows()};
-  settings.read_ms = ms_since(t_read);
+  settings.read_ms = clock.ms("read");
 
   const EncodeOptions options =
-      make_encode_options(o, cage.V.rows(), cage.F.rows(), make_progress(global));
+      make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
-  const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
+  const EncodeResult result =
+      clock.stage("encode", [&] { return encode(noisy ? input : seq, cage.V, cage.F, options); });
 
-  const auto t_write = std::chrono::steady_clock::now();
+  clock.stage("write", [&] {
   make_directory(o.out);
   write_obj(o.out + "/cage.obj", cage.V, cage.F, "cager reference cage");
   const Index nv = cage.V.rows();
@@ -134,20 +136,26 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
     write_gltf(o.gltf, cages, cage.F);
   }
-  settings.write_ms = ms_since(t_write);
+  });
+  settings.write_ms = clock.ms("write");
 
   nlohmann::json report = encode_report(result, options, settings);
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
-    report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
-                                        options.coordinates, o.reference, o.bits);
+    report["pack"] = clock.stage("pack", [&] {
+      return pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
+                                options.coordinates, o.reference, o.bits);
+    });
     say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
                             report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
+  // The run's own clock: its stages (read, cage, encode, write, pack) and the
+  // wall time, beside the library's sub-stages of the encode.
+  report["timings_ms"].update(clock.json());
   write_json(o.out + "/report.json", report);
   say(global, "cager encode\n" + encode_summary(report) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",

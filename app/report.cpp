@@ -139,10 +139,19 @@ std::string encode_summary(const nlohmann::json& j) {
                      num(j["cond_gain_normal"]));
   s += "\n";
   const auto& t = j["timings_ms"];
-  s += fmt::format("  time: read {:.0f} ms, coordinates {:.0f}, selection {:.0f}, factorisation {:.0f}, "
-                   "inversion {:.1f}, measures {:.0f}, total {:.0f} ms; peak memory {:.0f} MiB\n",
-                   num(t["read"]), num(t["coordinates"]), num(t["selection"]), num(t["factorisation"]),
-                   num(t["inversion"]), num(t["measures"]) + num(t["conditioning"]), num(t["total"]),
+  // The run's stages add up to the wall time: read, [cage], encode (split into
+  // the library's stages), write, [pack], other.
+  std::string stages = fmt::format("read {:.0f} ms", num(t["read"]));
+  if (t.contains("cage")) stages += fmt::format(", automatic cage {:.0f}", num(t["cage"]));
+  stages += fmt::format(", encode {:.0f} (coordinates {:.0f}, selection {:.0f}, factorisation {:.0f}, "
+                        "inversion {:.1f}, measures {:.0f})",
+                        num(t["encode"]), num(t["coordinates"]), num(t["selection"]),
+                        num(t["factorisation"]), num(t["inversion"]),
+                        num(t["measures"]) + num(t["conditioning"]));
+  stages += fmt::format(", write {:.0f}", num(t["write"]));
+  if (t.contains("pack")) stages += fmt::format(", pack {:.0f}", num(t["pack"]));
+  if (t.contains("other")) stages += fmt::format(", other {:.0f}", num(t["other"]));
+  s += fmt::format("  time: {}; total {:.0f} ms; peak memory {:.0f} MiB\n", stages, num(t["total"]),
                    num(j["peak_rss_mb"]));
   return s;
 }
