@@ -36,10 +36,13 @@ void Warnings::warn(const std::string& text) {
 nlohmann::json Warnings::json() const { return nlohmann::json(list_); }
 
 void apply_threads(const GlobalOptions& global) {
-  if (global.threads > 0) {
-    omp_set_num_threads(global.threads);
-    Eigen::setNbThreads(global.threads);
-  }
+  if (global.threads > 0) omp_set_num_threads(global.threads);
+  // Eigen's own GEMM threading sizes its cache blocks by the thread count, so
+  // the same product sums in another order with 1 and with 2 threads (the
+  // inverse map of a fit, the QR and SVD behind it): outputs would differ in
+  // their last bits. The library's parallel loops split the work into fixed
+  // blocks instead; Eigen runs each block on one thread.
+  Eigen::setNbThreads(1);
 }
 
 ProgressCallback make_progress(const GlobalOptions& global) {
