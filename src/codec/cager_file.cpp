@@ -300,14 +300,19 @@ struct EarlierNeighbours {
 };
 EarlierNeighbours earlier_mesh_neighbours(Index n, const Eigen::MatrixXi& F) {
   const Eigen::MatrixXi E = F.rows() > 0 ? edges(F) : Eigen::MatrixXi(0, 2);
+  // A triangle with a repeated vertex (f 1 1 2) yields the edge (i, i): a
+  // point is not its own earlier neighbour (the decoder has not decoded it
+  // when it predicts it), so such edges are dropped.
+  auto earlier = [&](Index e) { return E(e, 0) < E(e, 1); };
   EarlierNeighbours nb;
   nb.offsets.assign(static_cast<std::size_t>(n) + 1, 0);
-  for (Index e = 0; e < E.rows(); ++e) ++nb.offsets[static_cast<std::size_t>(E(e, 1)) + 1];
+  for (Index e = 0; e < E.rows(); ++e)
+    if (earlier(e)) ++nb.offsets[static_cast<std::size_t>(E(e, 1)) + 1];
   for (std::size_t i = 1; i < nb.offsets.size(); ++i) nb.offsets[i] += nb.offsets[i - 1];
-  nb.list.resize(static_cast<std::size_t>(E.rows()));
+  nb.list.resize(nb.offsets.back());
   std::vector<std::uint32_t> fill(nb.offsets.begin(), nb.offsets.end() - 1);
   for (Index e = 0; e < E.rows(); ++e)
-    nb.list[fill[static_cast<std::size_t>(E(e, 1))]++] = static_cast<std::uint32_t>(E(e, 0));
+    if (earlier(e)) nb.list[fill[static_cast<std::size_t>(E(e, 1))]++] = static_cast<std::uint32_t>(E(e, 0));
   return nb;
 }
 

@@ -266,6 +266,88 @@ TEST(CagerFile, PrintedPointsOnAMeshAreCodedAsDecimalRanksBitExactly) {
   expect_same_mesh_and_metadata(a, unpack_cager(signed_zero, "memory"));
 }
 
+/// A random mesh of the kinds the OBJ reader accepts: repeated-vertex and
+/// fully degenerate triangles, unreferenced vertices, duplicate positions,
+/// several components, a single triangle; values printed as text with 6 or 9
+/// digits, float32 or float64, with zeros and a wide spread of magnitudes.
+CagerArchive random_mesh_archive(std::mt19937& rng) {
+  CagerArchive a = make_archive(2);
+  auto pick = [&](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  const Index n = pick(0, 3) == 0 ? 3 : pick(3, 60);
+  Eigen::MatrixXd V(n, 3);
+  const int kind = pick(0, 3);  // 0: 6 digits, 1: 9 digits, 2: float32, 3: float64
+  const double scale = std::pow(10.0, pick(-8, 6));
+  for (Index i = 0; i < V.size(); ++i) {
+    double v = scale * std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
+    if (pick(0, 9) == 0) v = 0.0;
+    if (pick(0, 19) == 0) v *= 1e4;
+    V.data()[i] = v;
+  }
+  for (Index i = 0; i < n; ++i)
+    if (pick(0, 6) == 0) V.row(i) = V.row(pick(0, static_cast<int>(n) - 1));  // duplicate position
+  for (Index i = 0; i < V.size(); ++i) {
+    double& v = V.data()[i];
+    if (kind == 3) continue;
+    v = static_cast<double>(static_cast<float>(v));
+    if (kind < 2) {
+      char text[64];
+      std::snprintf(text, sizeof text, "%.*g", kind == 0 ? 6 : 9, v);
+      v = std::strtod(text, nullptr);
+    }
+  }
+  const Index faces = n == 3 ? 1 : pick(1, 3 * static_cast<int>(n));
+  // Faces use the first `used` vertices, in up to three disjoint components;
+  // the rest are unreferenced.
+  const int used = std::max(3, static_cast<int>(n) - pick(0, 5));
+  const int components = std::min(pick(1, 3), used / 3);
+  Eigen::MatrixXi F(faces, 3);
+  for (Index f = 0; f < faces; ++f) {
+    const int c = pick(0, components - 1);
+    const int lo = c * used / components, hi = (c + 1) * used / components - 1;
+    for (int k = 0; k < 3; ++k) F(f, k) = pick(lo, hi);
+    const int degenerate = pick(0, 5);
+    if (degenerate == 0) F(f, 1) = F(f, 0);                  // f i i j
+    if (degenerate == 1) F(f, 2) = F(f, 1) = F(f, 0);        // f i i i
+    if (degenerate == 2) F(f, 0) = F(f, 2);                  // f j i j
+  }
+  if (n == 3) F << 0, 1, 2;
+  a.reference_points = V;
+  a.reference_faces = F;
+  return a;
+}
+
+TEST(CagerFile, EveryMeshTheObjReaderAcceptsRoundTripsBitExactly) {
+  std::mt19937 rng(11);
+  int decimal = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const CagerArchive a = random_mesh_archive(rng);
+    const std::string bytes = pack_cager(a);
+    CagerArchive b;
+    ASSERT_NO_THROW(b = unpack_cager(bytes, "memory")) << "trial " << trial;
+    ASSERT_TRUE(bit_equal(a.reference_points, b.reference_points)) << "trial " << trial;
+    ASSERT_EQ(a.reference_faces, b.reference_faces) << "trial " << trial;
+    decimal += describe_cager(bytes, "memory").point_codec == "decimal ranks";
+  }
+  EXPECT_GT(decimal, 50);  // the neighbour-predicted codec is exercised
+}
+
+TEST(CagerFile, ARepeatedVertexTriangleDoesNotCorruptPredictedPoints) {
+  // `f 1 1 2`: point 0 is its own mesh neighbour; it must not predict itself.
+  CagerArchive a = make_archive(2);
+  const Mesh sphere = test::icosphere(3);
+  a.reference_points = sphere.V;
+  for (Index i = 0; i < a.reference_points.size(); ++i) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.6g", a.reference_points.data()[i]);
+    a.reference_points.data()[i] = std::strtod(text, nullptr);
+  }
+  a.reference_faces.resize(sphere.F.rows() + 1, 3);
+  a.reference_faces << sphere.F, Eigen::RowVector3i(0, 0, 1);
+  const std::string bytes = pack_cager(a);
+  ASSERT_EQ(describe_cager(bytes, "memory").point_codec, "decimal ranks");
+  expect_same_mesh_and_metadata(a, unpack_cager(bytes, "memory"));
+}
+
 TEST(CagerFile, FacesKeepTheirOrderAndCornerRotationWhateverTheOrder) {
   CagerArchive a = make_archive(3);
   std::mt19937 rng(11);
