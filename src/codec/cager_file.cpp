@@ -1,5 +1,6 @@
 #include <cager/codec/cager_file.hpp>
 
+#include <cager/coordinates/harmonic.hpp>
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
@@ -14,6 +15,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <optional>
 
@@ -155,6 +157,24 @@ class DecodeBudget {
                                    std::to_string(unit) + " bytes, more than the decoder allows");
     left_ -= static_cast<std::size_t>(count * unit);
     return static_cast<std::size_t>(count * unit);
+  }
+  /// The product of `counts` times unit bytes, each partial product checked
+  /// against the budget (so the product never overflows).
+  std::size_t take(std::initializer_list<std::uint64_t> counts, std::uint64_t unit, const std::string& what) {
+    std::string claim;
+    for (std::uint64_t c : counts) claim += (claim.empty() ? "" : " x ") + std::to_string(c);
+    std::uint64_t total = unit;
+    for (std::uint64_t c : counts) {
+      if (c != 0 && total > left_ / c)
+        throw FormatError(name_, what + ": claims " + claim + " elements of " + std::to_string(unit) +
+                                     " bytes, more than the decoder allows");
+      total *= c;
+    }
+    if (total > left_)
+      throw FormatError(name_, what + ": claims " + claim + " elements of " + std::to_string(unit) +
+                                   " bytes, more than the decoder allows");
+    left_ -= static_cast<std::size_t>(total);
+    return static_cast<std::size_t>(total);
   }
 
  private:
@@ -454,6 +474,9 @@ DecodedPoints decode_points(std::string_view bytes, const std::string& name, con
     const std::size_t values = budget.take(count, 3, what);
     const std::size_t raw_size = budget.take(values, static_cast<std::size_t>(planes), what);
     budget.take(values, sizeof(std::int64_t) + sizeof(double), what);
+    // the mesh's edges and the neighbour lists built from them
+    budget.take(static_cast<std::uint64_t>(F->rows()), 3 * 2 * (sizeof(std::pair<int, int>) + sizeof(int)), what);
+    budget.take(count, sizeof(std::uint32_t), what);
     const std::string raw = zstd_decompress(in.rest(), raw_size, true, in);
     const auto* z = reinterpret_cast<const unsigned char*>(raw.data());
     const EarlierNeighbours nb = earlier_mesh_neighbours(count, *F);
@@ -882,6 +905,14 @@ void check_archive(const CagerArchive& a, const PackOptions& options) {
   if (!std::isfinite(a.fps) || a.fps <= 0) throw InvalidInputError("fps must be positive and finite");
   if (!std::isfinite(a.start_frame)) throw InvalidInputError("start frame must be finite");
   if (a.hc_resolution < 1) throw InvalidInputError("hc_resolution must be >= 1");
+  if (a.coordinates == CoordinateSystem::harmonic) {
+    const Eigen::Vector3i grid = harmonic_grid_size(a.cage_vertices, a.hc_resolution);
+    const std::uint64_t nodes = std::uint64_t(grid(0)) * std::uint64_t(grid(1)) * std::uint64_t(grid(2));
+    if (nodes > UnpackOptions{}.max_hc_grid_nodes)
+      throw InvalidInputError("harmonic coordinates at resolution " + std::to_string(a.hc_resolution) +
+                              " need a grid of " + std::to_string(nodes) + " nodes for this cage, more than a "
+                              "decoder allows (" + std::to_string(UnpackOptions{}.max_hc_grid_nodes) + ")");
+  }
   if (options.bits < 2 || options.bits > 24) throw InvalidInputError("bits must be in [2, 24]");
   if (options.levels < 0 || options.levels > max_level(options.bits))
     throw InvalidInputError("levels must be in [1, 2^bits - 1], or 0 for 2^bits - 1");
@@ -1133,6 +1164,8 @@ Parsed parse(std::string_view bytes, const std::string& name, const UnpackOption
   a.coordinates = system == 0 ? CoordinateSystem::mvc : system == 1 ? CoordinateSystem::green
                                                                      : CoordinateSystem::harmonic;
   if (a.hc_resolution < 1) coor.fail("hc resolution must be >= 1");
+  if (a.coordinates == CoordinateSystem::harmonic && (a.hc_resolution < 4 || a.hc_resolution > 4096))
+    coor.fail("harmonic coordinates at resolution " + std::to_string(a.hc_resolution) + ", outside [4, 4096]");
   if (reference >= frames) coor.fail("reference frame " + std::to_string(reference) + " outside [0, " +
                                      std::to_string(frames) + ")");
   a.reference_frame = reference;
@@ -1158,8 +1191,30 @@ Parsed parse(std::string_view bytes, const std::string& name, const UnpackOption
     cage.fail("a cage needs at least 4 vertices and 4 faces");
 
   const Index nv = a.cage_vertices.rows();
+  if (a.coordinates == CoordinateSystem::harmonic) {
+    // The grid the decoder will solve, from the cage's box: bounded before
+    // anything is computed on it.
+    const Eigen::MatrixXd& C = a.cage_vertices;
+    if (!((C.colwise().maxCoeff() - C.colwise().minCoeff()).maxCoeff() > 0)) cage.fail("the cage has no extent");
+    const Eigen::Vector3i grid = harmonic_grid_size(C, a.hc_resolution);
+    const std::uint64_t nodes = std::uint64_t(grid(0)) * std::uint64_t(grid(1)) * std::uint64_t(grid(2));
+    if (nodes > options.max_hc_grid_nodes)
+      coor.fail("harmonic coordinates at resolution " + std::to_string(a.hc_resolution) + " need a grid of " +
+                std::to_string(grid(0)) + " x " + std::to_string(grid(1)) + " x " + std::to_string(grid(2)) +
+                " = " + std::to_string(nodes) + " nodes for this cage, more than the decoder allows (" +
+                std::to_string(options.max_hc_grid_nodes) + ")");
+  }
   const Index max_rows = a.coordinates == CoordinateSystem::green ? nv + a.cage_faces.rows() : nv;
-  DecodedFrames decoded = decode_frames(find(kFrames), nv, max_rows, frames, a.cage_faces, name, budget);
+  // What a player allocates to decode the frames, bounded before the frames
+  // are: the points of every frame (#P by 3T doubles) and the coordinates
+  // (#P by m, float32 and float64).
+  const std::string_view fram = find(kFrames);
+  const std::uint64_t fram_rows = std::min<std::uint64_t>(ByteReader(fram, name, "section FRAM").u32(),
+                                                     static_cast<std::uint64_t>(max_rows));
+  const std::uint64_t n = a.reference_points.rows();
+  budget.take({n, 3, frames}, sizeof(double), "decoding the frames (points x 3 x frames)");
+  budget.take({n, fram_rows}, sizeof(double) + sizeof(float), "decoding the frames (points x unknowns)");
+  DecodedFrames decoded = decode_frames(fram, nv, max_rows, frames, a.cage_faces, name, budget);
   a.cages = std::move(decoded.cages);
 
   info.points = a.reference_points.rows();

@@ -503,6 +503,16 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   return result;
 }
 
+Eigen::Vector3i harmonic_grid_size(MatrixCRef C, int resolution) {
+  if (C.cols() != 3 || C.rows() < 1 || !C.allFinite())
+    throw InvalidInputError("harmonic_grid_size: C must be a finite #V by 3 matrix");
+  if (resolution < 4 || resolution > 4096)
+    throw InvalidInputError("harmonic_grid_size: resolution must be in [4, 4096], got " +
+                            std::to_string(resolution));
+  const Grid grid = make_grid(C, resolution);
+  return {static_cast<int>(grid.n[0]), static_cast<int>(grid.n[1]), static_cast<int>(grid.n[2])};
+}
+
 Eigen::MatrixXd harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                      const HarmonicOptions& options) {
   return compute_harmonic_coordinates(C, CF, P, options).W;

@@ -532,6 +532,133 @@ TEST(CagerFile, TheDecoderRefusesToAllocateBeyondItsBudget) {
   EXPECT_NO_THROW(unpack_cager(bytes, "memory", {.max_decoded_bytes = 1u << 24}));
 }
 
+// Crafted files: the fields of a valid file changed, every checksum then
+// recomputed, so only the decoder's own bounds stand in the way.
+
+std::uint32_t crc32_of(std::string_view bytes, std::uint32_t crc = 0) {
+  crc = ~crc;
+  for (unsigned char b : bytes) {
+    crc ^= b;
+    for (int k = 0; k < 8; ++k) crc = (crc & 1u) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+  }
+  return ~crc;
+}
+
+std::uint64_t read_le(const std::string& bytes, std::size_t at, int n) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < n; ++i) v |= std::uint64_t(static_cast<unsigned char>(bytes[at + i])) << (8 * i);
+  return v;
+}
+
+void write_le(std::string& bytes, std::size_t at, std::uint64_t v, int n) {
+  for (int i = 0; i < n; ++i) bytes[at + i] = static_cast<char>((v >> (8 * i)) & 0xFFu);
+}
+
+/// Offset of the payload of section `tag`.
+std::size_t section_offset(const std::string& bytes, const std::string& tag) {
+  const auto count = static_cast<std::size_t>(read_le(bytes, 12, 4));
+  for (std::size_t e = 0; e < count; ++e)
+    if (bytes.compare(32 + 24 * e, 4, tag) == 0) return static_cast<std::size_t>(read_le(bytes, 32 + 24 * e + 8, 8));
+  ADD_FAILURE() << "no section " << tag;
+  return 0;
+}
+
+/// Recomputes every section's CRC and the header's.
+void reseal(std::string& bytes) {
+  const auto count = static_cast<std::size_t>(read_le(bytes, 12, 4));
+  for (std::size_t e = 0; e < count; ++e) {
+    const std::size_t entry = 32 + 24 * e;
+    const auto offset = static_cast<std::size_t>(read_le(bytes, entry + 8, 8));
+    const auto size = static_cast<std::size_t>(read_le(bytes, entry + 16, 8));
+    write_le(bytes, entry + 4, crc32_of(std::string_view(bytes).substr(offset, size)), 4);
+  }
+  const std::uint32_t head = crc32_of(std::string_view(bytes).substr(0, 28));
+  write_le(bytes, 28, crc32_of(std::string_view(bytes).substr(32, 24 * count), head), 4);
+}
+
+/// The FormatError message unpacking `bytes` gives ("" if none).
+std::string rejection(const std::string& bytes, const UnpackOptions& options = {}) {
+  try {
+    unpack_cager(bytes, "crafted.cager", options);
+  } catch (const FormatError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(CagerFile, ResealedFilesStillDecode) {
+  std::string bytes = pack_cager(make_archive(3));
+  reseal(bytes);
+  EXPECT_EQ(rejection(bytes), "");
+}
+
+TEST(CagerFile, AHarmonicGridTooLargeToSolveIsRejectedBeforeItIsBuilt) {
+  std::string bytes = pack_cager(make_archive(3, CoordinateSystem::harmonic));
+  const std::size_t coor = section_offset(bytes, "COOR");
+  for (std::uint32_t resolution : {1024u, 4096u}) {
+    write_le(bytes, coor + 4, resolution, 4);
+    reseal(bytes);
+    const std::string why = rejection(bytes);
+    EXPECT_NE(why.find("crafted.cager: section COOR: harmonic coordinates at resolution " +
+                       std::to_string(resolution)), std::string::npos) << why;
+    EXPECT_NE(why.find("nodes"), std::string::npos) << why;
+    EXPECT_THROW(describe_cager(bytes, "crafted.cager"), FormatError);
+  }
+  for (std::uint32_t resolution : {2u, 5000u, 0x7FFFFFFFu}) {
+    write_le(bytes, coor + 4, resolution, 4);
+    reseal(bytes);
+    EXPECT_NE(rejection(bytes).find("outside [4, 4096]"), std::string::npos) << resolution;
+  }
+  // The bound is on the grid, not on the resolution: a caller may raise it.
+  write_le(bytes, coor + 4, 200, 4);
+  reseal(bytes);
+  EXPECT_NE(rejection(bytes).find("nodes"), std::string::npos);
+  EXPECT_EQ(rejection(bytes, {.max_hc_grid_nodes = std::uint64_t{1} << 24}), "");
+  // and the writer refuses what a decoder would.
+  CagerArchive a = make_archive(3, CoordinateSystem::harmonic);
+  a.hc_resolution = 1024;
+  EXPECT_THROW(pack_cager(a), InvalidInputError);
+}
+
+TEST(CagerFile, FramesTooLargeToDecodeAreRejectedBeforeTheirCountsAreUsed) {
+  // A small file (one point repeated, a still cage) whose frames would take
+  // 2^18 x 3 x 2^14 doubles (103 GB) to decode.
+  CagerArchive a = make_archive(1);
+  a.reference_points = Eigen::MatrixXd::Zero(Index{1} << 18, 3);
+  a.reference_faces.resize(0, 3);
+  a.cages = a.cage_vertices.replicate(1, Index{1} << 14);
+  a.reference_frame = 0;
+  const std::string bytes = pack_cager(a, {.zstd_level = 1});
+  EXPECT_LT(bytes.size(), std::size_t{1} << 20);
+  const std::string why = rejection(bytes);
+  EXPECT_NE(why.find("crafted.cager: decoding the frames (points x 3 x frames): claims 262144 x 3 x 16384"),
+            std::string::npos) << why;
+  // Within the budget it decodes.
+  a.cages = a.cage_vertices.replicate(1, 4);
+  EXPECT_EQ(rejection(pack_cager(a, {.zstd_level = 1})), "");
+}
+
+TEST(CagerFile, HugeCountsInAResealedFileAreFormatErrors) {
+  const std::string good = pack_cager(make_archive(3, CoordinateSystem::green));
+  struct Field {
+    const char* tag;
+    std::size_t at;
+  };
+  // The counts of points, faces, frames, cage vertices, cage faces and
+  // unknowns, and the frames' count in FRAM.
+  for (const Field f : {Field{"PNTS", 0}, Field{"FACE", 0}, Field{"META", 0}, Field{"CAGE", 4},
+                        Field{"FRAM", 0}, Field{"FRAM", 4}}) {
+    for (std::uint32_t value : {0xFFFFFFFFu, 0x80000000u, 0x01000000u}) {
+      std::string bytes = good;
+      write_le(bytes, section_offset(bytes, f.tag) + f.at, value, 4);
+      reseal(bytes);
+      std::string why;
+      EXPECT_NO_THROW(why = rejection(bytes)) << f.tag << " " << value;
+      EXPECT_NE(why.find("crafted.cager"), std::string::npos) << f.tag << "+" << f.at << " = " << value;
+    }
+  }
+}
+
 TEST(CagerFile, PackRejectsInconsistentInput) {
   const CagerArchive good = make_archive(4);
   auto rejects = [](CagerArchive a, PackOptions o = {}) { EXPECT_THROW(pack_cager(a, o), InvalidInputError); };

@@ -166,6 +166,11 @@ TEST(HarmonicCoordinates, DiagnosticsDescribeTheGrid) {
   EXPECT_DOUBLE_EQ(r.cell_size, 4.0 / 21);
   // Cells: ceil(side / h) + 3 (the margin), centred on the box; nodes one more.
   EXPECT_EQ(r.grid_size, Eigen::Vector3i(25, 15, 10));
+  // The same grid from the cage's box alone, before any work (as decoders bound it).
+  EXPECT_EQ(harmonic_grid_size(cage.V, 21), r.grid_size);
+  EXPECT_EQ(harmonic_grid_size(cage.V, 4096), Eigen::Vector3i(4100, 2052, 1028));
+  EXPECT_THROW(harmonic_grid_size(cage.V, 3), InvalidInputError);
+  EXPECT_THROW(harmonic_grid_size(cage.V, 4097), InvalidInputError);
   // Nodes at (i - 12) h along x, faces at +-10.5 h: 21 nodes inside; along y,
   // (j - 7) h against +-5.25 h: 11; along z, (k - 4.5) h against +-2.625 h: 6.
   EXPECT_EQ(r.interior_nodes, 21 * 11 * 6);

@@ -85,14 +85,24 @@ struct UnpackOptions {
   /// Check the CRC32 of the header, the section table and every section.
   /// Turned off only by the fuzz target, to reach the section parsers.
   bool verify_checksums = true;
-  /// Upper bound on the bytes the decoder allocates for decoded data; a
-  /// larger claim is a FormatError rather than an allocation.
+  /// Upper bound on the bytes the decoder allocates for decoded data, and on
+  /// those a player needs to decode every frame (the #P by m coordinates in
+  /// float32 and float64, the #P by 3T points); a larger claim is a
+  /// FormatError rather than an allocation.
   std::size_t max_decoded_bytes = std::size_t{1} << 34;
+  /// Upper bound on the grid nodes of harmonic coordinates (the grid the
+  /// resolution of the file gives the reference cage; see
+  /// harmonic_grid_size). The default, 2^21, is about 7 times the grid of a
+  /// cube-shaped cage at the default resolution 64 (68^3 nodes); solving
+  /// such a grid takes minutes and gigabytes, and the cost grows faster than
+  /// the node count. A larger claim is a FormatError.
+  std::uint64_t max_hc_grid_nodes = std::uint64_t{1} << 21;
 };
 
 /// Serialises an archive (the bytes of a `.cager` file).
 /// Throws InvalidInputError on inconsistent shapes, face indices out of range,
-/// non-finite values or out-of-range options.
+/// non-finite values or out-of-range options, and on harmonic coordinates
+/// whose grid a decoder with the default UnpackOptions would refuse.
 std::string pack_cager(const CagerArchive& archive, const PackOptions& options = {});
 
 /// Parses the bytes of a `.cager` file. `name` (usually the path) prefixes

@@ -69,6 +69,14 @@ struct HarmonicResult {
 HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                             const HarmonicOptions& options = {});
 
+/// The grid nodes along x, y and z that compute_harmonic_coordinates builds
+/// for the cage vertices C (#V by 3) at `resolution` (HarmonicResult::grid_size),
+/// computed from C's bounding box alone: lets a caller bound the work (time
+/// and memory grow faster than the node count) before starting it.
+/// Throws InvalidInputError on a resolution outside [4, 4096] or a cage
+/// without extent.
+Eigen::Vector3i harmonic_grid_size(MatrixCRef C, int resolution);
+
 /// Just the #P by #V weights of compute_harmonic_coordinates.
 Eigen::MatrixXd harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                      const HarmonicOptions& options = {});
