@@ -14,6 +14,7 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -24,9 +25,8 @@ namespace cager::cli {
 
 namespace fs = std::filesystem;
 
-nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& result,
-                                  const Mesh& mesh, const Mesh& cage, const Sequence& frames,
-                                  const CoordinatesOptions& coords, Index reference_frame, int bits) {
+PackPlan plan_pack(const EncodeResult& result, const Mesh& mesh, const Mesh& cage, const Sequence& frames,
+                   const CoordinatesOptions& coords, Index reference_frame, int bits) {
   CagerArchive a;
   a.reference_points = frames.frame(reference_frame);
   a.reference_faces = mesh.F;
@@ -48,14 +48,8 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
   // range) their coarsest steps can exceed the budget at any bit count.
   const double l2 = result.measures.l2_mean;
   auto within_budget = [&](const SequenceMeasures& q) { return q.l2_mean <= 1.01 * l2; };
-  struct Choice {
-    PackOptions options;
-    SequenceMeasures measures;
-    std::string bytes;
-    double pack_ms = 0;
-  };
   auto choose = [&](const Eigen::VectorXd& influence) {
-    Choice c;
+    PackPlan c;
     c.options.influence = influence;
     auto measure = [&](int b, std::int64_t levels) {
       c.options.bits = b;
@@ -95,25 +89,65 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
     c.pack_ms = ms_since(t0);
     return c;
   };
-  Choice best = choose(result.F.colwise().norm().transpose());
+  PackPlan best = choose(result.F.colwise().norm().transpose());
   {
-    Choice uniform = choose(Eigen::VectorXd());
+    PackPlan uniform = choose(Eigen::VectorXd());
     const bool a_ok = within_budget(best.measures), b_ok = within_budget(uniform.measures);
     if ((b_ok && !a_ok) || (a_ok == b_ok && (a_ok ? uniform.bytes.size() < best.bytes.size()
                                                   : uniform.measures.l2_mean < best.measures.l2_mean)))
       best = std::move(uniform);
   }
-  const SequenceMeasures& m = best.measures;
-  bits = best.options.bits;
-  const std::int64_t levels = best.options.levels;
-  const std::string& bytes = best.bytes;
-  const double pack_ms = best.pack_ms;
+  best.archive = std::move(a);
+  best.searched = bits == 0;
+  best.encode_l2_mean = l2;
+  best.within_budget = within_budget(best.measures);
+  return best;
+}
+
+std::string pack_budget_warning(const PackPlan& plan) {
+  if (!plan.searched || plan.within_budget) return {};
+  const double increase = plan.encode_l2_mean > 0 ? plan.measures.l2_mean / plan.encode_l2_mean - 1.0 : 0.0;
+  return fmt::format("--pack: quantisation at {} bits, the most, adds {:.2f}% to the mean L2 of the fit "
+                     "({:.3e} of the diagonal, {:.3e} quantised), over the 1% budget; the file keeps that error",
+                     plan.options.bits, 100.0 * increase, plan.encode_l2_mean, plan.measures.l2_mean);
+}
+
+namespace {
+
+bool bit_equal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
+  return A.rows() == B.rows() && A.cols() == B.cols() &&
+         std::equal(A.data(), A.data() + A.size(), B.data(),
+                    [](double x, double y) { return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y); });
+}
+
+}  // namespace
+
+nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const Sequence& frames) {
+  const CagerArchive& a = plan.archive;
+  const SequenceMeasures& m = plan.measures;
+  const int bits = plan.options.bits;
+  const std::int64_t levels = plan.options.levels;
+  const std::string& bytes = plan.bytes;
   write_text(path, bytes);
-  // What a player does with the file alone: parse it, compute the
-  // coordinates, rebuild every frame; and the error of what it rebuilds.
+  // What a player does with the file alone, from the disk: parse it, compute
+  // the coordinates, rebuild every frame; and the error of what it rebuilds.
+  // The file is kept only if it gives back what was packed.
   auto t1 = std::chrono::steady_clock::now();
-  const CagerArchive back = unpack_cager(bytes, path);
+  const CagerArchive back = read_cager_file(path);
   const double unpack_ms = ms_since(t1);
+  auto reject = [&](const std::string& what) {
+    std::error_code ignored;
+    fs::remove(path, ignored);
+    throw Error(path + ": the packed file does not read back as written (" + what + "); removed it");
+  };
+  if (!bit_equal(back.reference_points, a.reference_points)) reject("reference points differ");
+  if (back.reference_faces != a.reference_faces) reject("mesh triangles differ");
+  if (!bit_equal(back.cage_vertices, a.cage_vertices) || back.cage_faces != a.cage_faces) reject("cage differs");
+  if (back.coordinates != a.coordinates || back.hc_resolution != a.hc_resolution ||
+      back.reference_frame != a.reference_frame || back.fps != a.fps || back.start_frame != a.start_frame)
+    reject("parameters differ");
+  if (!bit_equal(back.cages, quantised_cages(a.cages, a.cage_vertices.rows(), plan.options)))
+    reject("cage frames differ from their quantisation");
   t1 = std::chrono::steady_clock::now();
   const FrameDecoder decoder = make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces,
                                                   {.system = back.coordinates, .hc_resolution = back.hc_resolution});
@@ -121,6 +155,7 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
   t1 = std::chrono::steady_clock::now();
   const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);
   const double decode_ms = ms_since(t1);
+  const Index reference_frame = a.reference_frame;
   const double diag = bounding_box_diagonal(frames.frame(reference_frame));
   double l2_decoded = 0, linf_decoded = 0;
   for (Index t = 0; t < frames.frames(); ++t) {
@@ -129,18 +164,29 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
     linf_decoded = std::max(linf_decoded, e.maxCoeff() / diag);
   }
   l2_decoded /= static_cast<double>(frames.frames());
+  // The decoder rebuilds the points in float32 within 1e-4 of the cage's
+  // diagonal (decoder.hpp); beyond that, what it rebuilds is not what was measured.
+  const double slack = decoder.tolerance / (diag > 0 ? diag : 1.0);
+  if (!(l2_decoded <= m.l2_mean + slack) || !(linf_decoded <= m.linf_max + slack))
+    reject(fmt::format("decoded frames: L2 mean {:.3e}, Linf max {:.3e} against the {:.3e} and {:.3e} measured",
+                       l2_decoded, linf_decoded, m.l2_mean, m.linf_max));
+  const double verify_ms = ms_since(t1) + coordinates_ms + unpack_ms;
+  const double l2 = plan.encode_l2_mean;
   const double raw = static_cast<double>(frames.X.size()) * 4.0;  // float32 x, y, z
   return {{"path", path},
           {"bits", bits},
           {"levels", levels > 0 ? levels : (std::int64_t{1} << bits) - 1},
-          {"row_steps", best.options.influence.size() > 0},
+          {"row_steps", plan.options.influence.size() > 0},
           {"bytes", bytes.size()},
           {"raw_float32_bytes", raw},
           {"ratio", raw / static_cast<double>(bytes.size())},
           {"l2_mean_quantised", m.l2_mean},
           {"linf_max_quantised", m.linf_max},
           {"l2_mean_increase", l2 > 0 ? m.l2_mean / l2 - 1.0 : 0.0},
-          {"pack_ms", pack_ms},
+          {"within_budget", plan.within_budget},
+          {"pack_ms", plan.pack_ms},
+          {"verified", true},
+          {"verify_ms", verify_ms},
           {"l2_mean_decoded", l2_decoded},
           {"linf_max_decoded", linf_decoded},
           {"unpack_ms", unpack_ms},

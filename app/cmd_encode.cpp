@@ -119,6 +119,14 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
   const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
+  // The .cager file is chosen and packed before anything is written, so that
+  // a missed error budget stops a --strict run with no output left behind.
+  Warnings warnings(global);
+  PackPlan pack;
+  if (!o.pack.empty()) {
+    pack = plan_pack(result, mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
+    if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
+  }
 
   const auto t_write = std::chrono::steady_clock::now();
   make_directory(o.out);
@@ -140,14 +148,14 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
-    report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
-                                        options.coordinates, o.reference, o.bits);
+    report["pack"] = write_pack(o.pack, pack, noisy ? input : seq);
     say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
                             report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
+  report["warnings"] = warnings.json();
   write_json(o.out + "/report.json", report);
   say(global, "cager encode\n" + encode_summary(report) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
