@@ -132,14 +132,19 @@ nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const S
   // What a player does with the file alone, from the disk: parse it, compute
   // the coordinates, rebuild every frame; and the error of what it rebuilds.
   // The file is kept only if it gives back what was packed.
-  auto t1 = std::chrono::steady_clock::now();
-  const CagerArchive back = read_cager_file(path);
-  const double unpack_ms = ms_since(t1);
   auto reject = [&](const std::string& what) {
     std::error_code ignored;
     fs::remove(path, ignored);
     throw Error(path + ": the packed file does not read back as written (" + what + "); removed it");
   };
+  auto t1 = std::chrono::steady_clock::now();
+  CagerArchive back;
+  try {
+    back = read_cager_file(path);
+  } catch (const FormatError& e) {
+    reject(e.what());  // a file this program cannot read is not left behind
+  }
+  const double unpack_ms = ms_since(t1);
   if (!bit_equal(back.reference_points, a.reference_points)) reject("reference points differ");
   if (back.reference_faces != a.reference_faces) reject("mesh triangles differ");
   if (!bit_equal(back.cage_vertices, a.cage_vertices) || back.cage_faces != a.cage_faces) reject("cage differs");
