@@ -276,7 +276,7 @@ CagerArchive random_mesh_archive(std::mt19937& rng) {
   const Index n = pick(0, 3) == 0 ? 3 : pick(3, 60);
   Eigen::MatrixXd V(n, 3);
   const int kind = pick(0, 3);  // 0: 6 digits, 1: 9 digits, 2: float32, 3: float64
-  const double scale = std::pow(10.0, pick(-8, 6));
+  const double scale = std::pow(10.0, pick(0, 4) == 0 ? pick(-44, 30) : pick(-8, 6));  // float32 subnormals too
   for (Index i = 0; i < V.size(); ++i) {
     double v = scale * std::uniform_real_distribution<double>(-1.0, 1.0)(rng);
     if (pick(0, 9) == 0) v = 0.0;
