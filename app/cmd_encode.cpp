@@ -203,9 +203,9 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--term", o->term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
       ->capture_default_str();
   cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
-  cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file");
+  cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file (read back from the disk and checked before success)");
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
-  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2)")
+  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2; a warning if 24 bits do not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
   cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();
