@@ -121,6 +121,16 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
   const EncodeResult result =
       clock.stage("encode", [&] { return encode(noisy ? input : seq, cage.V, cage.F, options); });
+  // The .cager file is chosen and packed before anything is written, so that
+  // a missed error budget stops a --strict run with no output left behind.
+  Warnings warnings(global);
+  PackPlan pack;
+  if (!o.pack.empty()) {
+    pack = clock.stage("pack", [&] {
+      return plan_pack(result, mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
+    });
+    if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
+  }
 
   clock.stage("write", [&] {
   make_directory(o.out);
@@ -143,16 +153,14 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
-    report["pack"] = clock.stage("pack", [&] {
-      return pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
-                                options.coordinates, o.reference, o.bits);
-    });
+    report["pack"] = clock.stage("pack", [&] { return write_pack(o.pack, pack, noisy ? input : seq); });
     say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
                             report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
+  report["warnings"] = warnings.json();
   // The run's own clock: its stages (read, cage, encode, write, pack) and the
   // wall time, beside the library's sub-stages of the encode.
   report["timings_ms"].update(clock.json());
@@ -203,9 +211,9 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--term", o->term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
       ->capture_default_str();
   cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
-  cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file");
+  cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file (read back from the disk and checked before success)");
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
-  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2)")
+  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2; a warning if 24 bits do not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
   cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();
