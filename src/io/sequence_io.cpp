@@ -11,29 +11,48 @@
 
 #include <cctype>
 #include <cmath>
+#include <filesystem>
 #include <string>
 
 namespace cager {
 namespace {
 
-enum class Container { kPc2, kMdd, kGltf, kObjFrames };
+enum class Container { kPc2, kMdd, kGltf, kObjFrames, kUnknown };
 
-Container container_of(const std::string& path) {
+/// The extension of the last path component, lower case ("" when none).
+std::string extension_of(const std::string& path) {
   const std::size_t dot = path.find_last_of('.');
   const std::size_t slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return Container::kObjFrames;
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return {};
   std::string ext = path.substr(dot + 1);
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+/// kUnknown: an extension no format has (reading treats it as a glob of OBJ
+/// frames, writing refuses it).
+Container container_of(const std::string& path) {
+  const std::string ext = extension_of(path);
+  if (ext.empty()) return Container::kObjFrames;
   if (ext == "pc2") return Container::kPc2;
   if (ext == "mdd") return Container::kMdd;
   if (ext == "gltf" || ext == "glb") return Container::kGltf;
-  return Container::kObjFrames;
+  return Container::kUnknown;
 }
 
 }  // namespace
 
 bool is_gltf_path(const std::string& path) { return container_of(path) == Container::kGltf; }
+
+bool check_sequence_output_path(const std::string& path) {
+  if (path.empty()) throw InvalidInputError("empty output path (" + std::string(kSequenceOutputFormats) + ")");
+  if (path.back() == '/' || std::filesystem::is_directory(path)) return true;
+  const Container c = container_of(path);
+  if (c == Container::kUnknown)
+    throw InvalidInputError(path + ": unknown output format ." + extension_of(path) + "; supported: " +
+                            kSequenceOutputFormats);
+  return c == Container::kObjFrames;
+}
 
 Sequence read_sequence(const std::string& path, const SequenceReadOptions& options) {
   switch (container_of(path)) {
@@ -43,12 +62,14 @@ Sequence read_sequence(const std::string& path, const SequenceReadOptions& optio
       if (!(std::isfinite(options.gltf_fps) && options.gltf_fps > 0.0))
         throw InvalidInputError(path + ": the baking rate must be finite and positive");
       return read_gltf(path, {.fps = options.gltf_fps, .animation = options.gltf_animation}).sequence;
-    case Container::kObjFrames: break;
+    case Container::kObjFrames:
+    case Container::kUnknown: break;
   }
   return read_obj_sequence(path);
 }
 
 void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRef F) {
+  if (check_sequence_output_path(path)) return write_obj_sequence(path, seq.X, F);
   switch (container_of(path)) {
     case Container::kPc2:
       // PC2 counts time in scene frames: a sample every 24 / fps of them (see read_pc2).
@@ -57,7 +78,8 @@ void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRe
       return write_pc2(path, seq.X, seq.start_frame, kPc2SceneFps / seq.fps);
     case Container::kMdd: return write_mdd(path, seq.X, seq.fps, seq.start_frame);
     case Container::kGltf: return write_gltf(path, seq, F);
-    case Container::kObjFrames: break;
+    case Container::kObjFrames:
+    case Container::kUnknown: break;
   }
   write_obj_sequence(path, seq.X, F);
 }

@@ -22,10 +22,23 @@ struct SequenceReadOptions {
 /// (`read_obj_sequence`). Extensions are compared case-insensitively.
 Sequence read_sequence(const std::string& path, const SequenceReadOptions& options = {});
 
+/// The containers write_sequence writes, for messages.
+inline constexpr const char* kSequenceOutputFormats =
+    ".pc2, .mdd, .gltf, .glb, or a folder of OBJ frames (a name without an extension, a path "
+    "ending in '/', or an existing folder)";
+
+/// Checks that write_sequence can write `path`: InvalidInputError (naming it
+/// and listing kSequenceOutputFormats) for an extension no format has, such
+/// as `anim.abc` or `anim.npy`. Returns true when `path` is a folder of OBJ
+/// frames (ends in '/', is an existing folder, or has no extension).
+bool check_sequence_output_path(const std::string& path);
+
 /// `.pc2` → PC2 (sample rate kPc2SceneFps / fps, start frame as given); `.mdd` → MDD
 /// (times (start_frame + t) / fps); `.gltf`/`.glb` → a morph-target animation
-/// with faces F, keys at (start_frame + t) / fps (`write_gltf`); anything else
-/// is a directory of OBJ frames written with faces F (`write_obj_sequence`).
+/// with faces F, keys at (start_frame + t) / fps (`write_gltf`);
+/// a folder of OBJ frames written with faces F (`write_obj_sequence`) when
+/// `path` ends in '/', is an existing folder or has no extension; any other
+/// extension is an InvalidInputError (`check_sequence_output_path`).
 void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRef F);
 
 /// True when `path` names a glTF file (`.gltf` or `.glb`, any case): the
