@@ -8,6 +8,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -15,6 +16,8 @@
 #include <mutex>
 
 #include "../src/internal/atomic_file.hpp"
+
+#include <cager/io/sequence_io.hpp>
 
 namespace cager::cli {
 
@@ -87,6 +90,25 @@ void write_json(const std::string& path, const nlohmann::json& j) {
 
 void write_text(const std::string& path, const std::string& text) {
   internal::write_file_atomic(path, text);
+}
+
+std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path) {
+  const bool folder = check_sequence_output_path(path);
+  const std::string staged = outputs.stage(path, folder);
+  return folder ? staged + "/" : staged;
+}
+
+std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option) {
+  const std::size_t dot = path.find_last_of('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".obj") throw InvalidInputError(option + " " + path + ": the mesh is written as OBJ: the name must end in .obj");
+  return outputs.stage(path);
+}
+
+void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings) {
+  for (const std::string& line : outputs.unremovable())
+    warnings.warn("stale temporary file of a dead run not removed: " + line);
 }
 
 double ms_since(std::chrono::steady_clock::time_point start) {

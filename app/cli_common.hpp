@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "../src/internal/output_set.hpp"
+
 #include <chrono>
 #include <string>
 #include <vector>
@@ -60,6 +62,18 @@ void write_json(const std::string& path, const nlohmann::json& j);
 
 /// Writes text to a file atomically.
 void write_text(const std::string& path, const std::string& text);
+
+/// Reserves a sequence output (`-o` of decode, transfer, unpack) in `outputs`
+/// after checking its format (InvalidInputError listing the supported ones);
+/// a folder of OBJ frames is staged whole, to be swapped in at commit.
+/// Returns the path to write it to (a folder's ends in '/').
+std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path);
+
+/// Reserves a mesh output (OBJ): InvalidInputError unless it ends in .obj.
+std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option);
+
+/// One warning for each stale temporary the output set could not remove.
+void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings);
 
 /// Milliseconds since `start`.
 double ms_since(std::chrono::steady_clock::time_point start);

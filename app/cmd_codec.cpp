@@ -149,29 +149,19 @@ nlohmann::json pack_encode_result(const std::string& path, const EncodeResult& r
           {"decode_ms_per_frame", decode_ms / static_cast<double>(frames.frames())}};
 }
 
-CageAnimation load_cage_animation(const std::string& anim) {
+CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
   CageAnimation a;
   if (fs::is_directory(anim)) {
-    // `cager encode` output: cage.obj, cages.pc2, report.json (+ unknowns.npy).
-    a.cage = read_cage(anim + "/cage.obj");
-    std::ifstream in(anim + "/report.json");
-    if (!in) throw IoError(anim + "/report.json: cannot open (is this a `cager encode` output folder?)");
-    const nlohmann::json report = nlohmann::json::parse(in, nullptr, false);
-    if (report.is_discarded() || !report.contains("coords"))
-      throw FormatError(anim + "/report.json", "not a cager encode report");
-    const std::string coords = report["coords"].get<std::string>();
-    if (coords.size() > 4 && coords.substr(coords.size() - 4) == ".npy")
-      throw InvalidInputError(anim + ": encoded with user weights (" + coords +
+    // `cager encode` output, checked against its manifest.
+    const EncodeFolder f = read_encode_folder(anim, warnings);
+    if (f.user_weights)
+      throw InvalidInputError(anim + ": encoded with user weights (" + f.coords +
                               "); transfer needs a coordinate system it can recompute");
-    a.coords.system = parse_coordinate_system(coords);
-    if (report.contains("hc_resolution")) a.coords.hc_resolution = report["hc_resolution"].get<int>();
-    if (fs::exists(anim + "/unknowns.npy")) {
-      a.cages = read_npy(anim + "/unknowns.npy");
-    } else {
-      const Sequence s = read_pc2(anim + "/cages.pc2");
-      a.cages = s.X;
-      a.start_frame = s.start_frame;
-    }
+    a.cage = f.cage;
+    a.coords = f.coordinates;
+    a.cages = f.cages();
+    a.fps = f.vertices.fps;
+    a.start_frame = f.vertices.start_frame;
   } else {
     const CagerArchive c = read_cager_file(anim);
     a.cage.V = c.cage_vertices;
@@ -194,6 +184,12 @@ struct UnpackCommandOptions {
 void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
+  // Both outputs checked before the work and moved into place together.
+  Warnings warnings(global);
+  internal::OutputSet outputs;
+  const std::string out_path = stage_sequence_output(outputs, o.out);
+  const std::string mesh_out = o.mesh_out.empty() ? "" : stage_obj_output(outputs, o.mesh_out, "--mesh-out");
+  warn_unremovable(outputs, warnings);
   const CagerArchive a = read_cager_file(o.in);
   CoordinatesOptions coords{.system = a.coordinates, .hc_resolution = a.hc_resolution,
                             .progress = make_progress(global)};
@@ -207,8 +203,9 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   seq.fps = a.fps;
   seq.start_frame = a.start_frame;
   const double decode_ms = ms_since(t_decode);
-  write_sequence(o.out, seq, a.reference_faces);
-  if (!o.mesh_out.empty()) write_obj(o.mesh_out, a.reference_points, a.reference_faces, "cager unpack: reference mesh");
+  write_sequence(out_path, seq, a.reference_faces);
+  if (!mesh_out.empty()) write_obj(mesh_out, a.reference_points, a.reference_faces, "cager unpack: reference mesh");
+  outputs.commit();
   say(global, fmt::format("cager unpack\n  {} frames of {} points from {} ({} bytes); coordinates {:.0f} ms, "
                           "decode {:.1f} ms ({:.3f} ms a frame), total {:.0f} ms\n  wrote {}\n",
                           seq.frames(), seq.points(), o.in, fs::file_size(o.in), coords_ms, decode_ms,
@@ -265,16 +262,22 @@ struct TransferCommandOptions {
 void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
-  CageAnimation a = load_cage_animation(o.anim);
+  Warnings warnings(global);
+  internal::OutputSet outputs;
+  const std::string out_path = stage_sequence_output(outputs, o.out);
+  warn_unremovable(outputs, warnings);
+  CageAnimation a = load_cage_animation(o.anim, warnings);
   a.coords.progress = make_progress(global);
   const Mesh other = read_mesh(o.mesh);
+  if (other.V.rows() == 0) throw InvalidInputError(o.mesh + ": the mesh has no vertices");
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
   Sequence out;
   out.X = decode_frames(make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords), a.cages);
   out.fps = a.fps;
   out.start_frame = a.start_frame;
-  write_sequence(o.out, out, other.F);
+  write_sequence(out_path, out, other.F);
+  outputs.commit();
   say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n  wrote {}\n",
                           out.frames(), out.points(), o.mesh, a.cage.V.rows(), to_string(a.coords.system),
                           ms_since(start), o.out));

@@ -27,7 +27,8 @@ struct CageAnimation {
   CoordinatesOptions coords;
   double fps = 24.0, start_frame = 0.0;
 };
-CageAnimation load_cage_animation(const std::string& anim);
+/// An encode folder is read by read_encode_folder (checked against its manifest).
+CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings);
 
 void add_codec_commands(CLI::App& app, GlobalOptions& global);
 

@@ -13,6 +13,8 @@
 #include <fmt/core.h>
 
 #include <chrono>
+#include <filesystem>
+#include <optional>
 #include <memory>
 
 namespace cager::cli {
@@ -21,46 +23,109 @@ struct DecodeCommandOptions {
   std::string mesh, cage, cages, out;
   std::string coords = "mvc";
   int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  bool coords_given = false, hc_resolution_given = false;  ///< set on the command line
 };
 
 void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
+  Warnings warnings(global);
+  internal::OutputSet outputs;
+  const std::string out_path = stage_sequence_output(outputs, o.out);
+  warn_unremovable(outputs, warnings);
   const Mesh mesh = read_mesh(o.mesh);
-  const Mesh cage = read_cage(o.cage);
-  CoordsChoice coords = parse_coords(o.coords, o.hc_resolution);
+  if (mesh.V.rows() == 0) throw InvalidInputError(o.mesh + ": the mesh has no vertices");
+
+  // --cages in an encode folder: the folder's report.json says how it was
+  // encoded, and its manifest tells a stale or foreign file.
+  namespace fs = std::filesystem;
+  const fs::path cages_file(o.cages);
+  const std::string name = cages_file.filename().string();
+  const std::string dir = cages_file.has_parent_path() ? cages_file.parent_path().string() : ".";
+  std::optional<EncodeFolder> folder;
+  if ((name == "cages.pc2" || name == "unknowns.npy") && is_encode_folder(dir))
+    folder = read_encode_folder(dir, warnings);
+
+  Mesh cage;
+  std::string coords_spec = o.coords;
+  int hc_resolution = o.hc_resolution;
+  std::string note;
+  Sequence cages;
+  if (folder) {
+    const std::string report = (fs::path(dir) / "report.json").string();
+    if (o.coords_given && o.coords != folder->coords &&
+        !(folder->user_weights && o.coords.size() > 4 && o.coords.substr(o.coords.size() - 4) == ".npy"))
+      throw InvalidInputError("--coords " + o.coords + " differs from the encode: " + report + " has `coords` " +
+                              folder->coords + " (leave --coords out to use it)");
+    if (!o.coords_given) {
+      coords_spec = folder->coords;
+      if (folder->user_weights && !fs::exists(coords_spec))
+        throw InvalidInputError(o.cages + ": encoded with user weights " + coords_spec +
+                                ", which is not there: give --coords W.npy");
+    }
+    if (o.hc_resolution_given && folder->coordinates.system == CoordinateSystem::harmonic &&
+        o.hc_resolution != folder->coordinates.hc_resolution)
+      throw InvalidInputError("--hc-resolution " + std::to_string(o.hc_resolution) + " differs from the encode: " +
+                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.hc_resolution));
+    hc_resolution = folder->coordinates.hc_resolution;
+    if (o.cage.empty()) {
+      cage = folder->cage;
+    } else {
+      cage = read_cage(o.cage);
+      check_same_cage(cage, o.cage, *folder);
+    }
+    cages = folder->vertices;  // its fps and start frame
+    if (folder->unknowns) {
+      // Green: the fitted face vectors, not the standard Green deformation of
+      // the vertices alone (which can be far from what encode reconstructed).
+      if (name == "cages.pc2")
+        note = " (" + (fs::path(dir) / "unknowns.npy").string() + ": the fitted face vectors of the encode)";
+      cages.X = *folder->unknowns;
+    }
+  } else {
+    if (o.cage.empty())
+      throw InvalidInputError("--cage is required unless --cages is in a `cager encode` output folder");
+    cage = read_cage(o.cage);
+    const bool npy = o.cages.size() > 4 && o.cages.substr(o.cages.size() - 4) == ".npy";
+    if (npy) cages.X = read_npy(o.cages);
+    else cages = read_pc2(o.cages);
+  }
+  CoordsChoice coords = parse_coords(coords_spec, hc_resolution);
   coords.options.progress = make_progress(global);
   // Cage frames: a PC2 of vertex positions, or the full unknowns (m by 3T) as
   // .npy, as `encode` writes for Green coordinates. With Green coordinates a
   // PC2 (vertices only) is decoded by the standard Green deformation: each
   // face vector is the deformed face's normal times its stretch factor.
-  const bool npy = o.cages.size() > 4 && o.cages.substr(o.cages.size() - 4) == ".npy";
-  Sequence cages;
-  if (npy) cages.X = read_npy(o.cages);
-  else cages = read_pc2(o.cages);
   const Index m = unknown_count(coords.options.system, cage.V.rows(), cage.F.rows());
   const bool green_vertices = m > cage.V.rows() && cages.X.rows() == cage.V.rows();
   if ((cages.X.rows() != m && !green_vertices) || cages.X.cols() % 3 != 0)
     throw InvalidInputError(o.cages + ": " + std::to_string(cages.X.rows()) + " rows per frame, but " +
-                            o.cage + " with " + o.coords + " coordinates has " + std::to_string(m) +
-                            " unknowns" +
+                            (o.cage.empty() ? dir + "/cage.obj" : o.cage) + " with " + coords_spec +
+                            " coordinates has " + std::to_string(m) + " unknowns" +
                             (m > cage.V.rows() ? " (or " + std::to_string(cage.V.rows()) + " cage vertices)" : ""));
+  if (coords.weights && (coords.weights->rows() != mesh.V.rows() || coords.weights->cols() != cage.V.rows()))
+    throw InvalidInputError(fmt::format("{}: the weights are {} by {}, expected {} by {} (one row per vertex of {}, "
+                                        "one column per cage vertex)", coords_spec, coords.weights->rows(),
+                                        coords.weights->cols(), mesh.V.rows(), cage.V.rows(), o.mesh));
+  if (coords.weights && !coords.weights->allFinite())
+    throw InvalidInputError(coords_spec + ": the weights have NaN or infinite entries");
   Sequence out;
   const FrameDecoder decoder = coords.weights
                                    ? make_frame_decoder(*coords.weights, cage.V)
                                    : make_frame_decoder(mesh.V, cage.V, cage.F, coords.options);
   if (decoder.points() != mesh.V.rows())
-    throw InvalidInputError(o.coords + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
+    throw InvalidInputError(coords_spec + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
   // The Green deformation: the face vectors of every frame from its deformed cage.
   out.X = decode_frames(decoder, green_vertices ? green_unknowns(cage.V, cage.F, cages.X) : cages.X);
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
-  write_sequence(o.out, out, mesh.F);
-  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}\n  wrote {}\n",
+  write_sequence(out_path, out, mesh.F);
+  outputs.commit();
+  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}{}\n  wrote {}\n",
                           out.frames(), out.points(), cage.V.rows(), ms_since(start),
                           green_vertices ? " (Green deformation: face vectors from the deformed cages)" : "",
-                          o.out));
+                          note, o.out));
 }
 
 void add_decode_command(CLI::App& app, GlobalOptions& global) {
@@ -68,19 +133,27 @@ void add_decode_command(CLI::App& app, GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand("decode", "Rebuild the animation from a cage animation");
   cmd->add_option("--mesh", o->mesh, "Reference mesh (OBJ or glTF) the cage animation was encoded against")
       ->required();
-  cmd->add_option("--cage", o->cage, "Reference cage (OBJ)")->required();
+  cmd->add_option("--cage", o->cage, "Reference cage (OBJ); by default the cage.obj of the encode folder "
+                  "--cages is in (a given one must match it)");
   cmd->add_option("--cages", o->cages, "Cage of every frame: cages.pc2 (vertices; with --coords green the face vectors "
                  "come from each deformed cage, the standard Green deformation), or unknowns.npy (Green: the "
-                 "face vectors encode fitted, which rebuild what encode reconstructed)")
+                 "face vectors encode fitted, which rebuild what encode reconstructed). In an encode folder, its "
+                 "report.json is checked and a Green encode is decoded from its unknowns.npy")
       ->required();
-  cmd->add_option("-o,--out", o->out, "Output: a .pc2, .mdd or .gltf/.glb (morph targets) file, or a directory of OBJ frames")
+  cmd->add_option("-o,--out", o->out, "Output: a .pc2, .mdd or .gltf/.glb (morph targets) file, or a folder of OBJ frames "
+                 "(a name without an extension, ending in /, or an existing folder)")
       ->required();
-  cmd->add_option("--coords", o->coords, "Coordinates used to encode: mvc, green, harmonic or W.npy")
+  CLI::Option* coords = cmd->add_option("--coords", o->coords, "Coordinates used to encode: mvc, green, harmonic or "
+                  "W.npy; by default those of the encode folder --cages is in (report.json), else mvc")
       ->capture_default_str();
-  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
+  CLI::Option* hc = cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
       ->capture_default_str();
   add_global_flags(*cmd, global);
-  cmd->callback([o, &global] { run_decode(*o, global); });
+  cmd->callback([o, coords, hc, &global] {
+    o->coords_given = coords->count() > 0;
+    o->hc_resolution_given = hc->count() > 0;
+    run_decode(*o, global);
+  });
 }
 
 }  // namespace cager::cli

@@ -115,46 +115,80 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
+  // Every output is checked and staged before the work, and all are moved
+  // into place together at the end: a run that fails (a bad --pack or --gltf
+  // path, an unwritable folder, a crash) leaves the previous outputs as they were.
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  if (!o.pack.empty()) {
+    const std::size_t dot = o.pack.find_last_of('.');
+    if (dot == std::string::npos || o.pack.substr(dot) != ".cager")
+      throw InvalidInputError("--pack " + o.pack + ": the name must end in .cager");
+  }
+  const Index nv = cage.V.rows();
+  const bool with_unknowns = unknown_count(options.coordinates.system, nv, cage.F.rows()) > nv && !options.weights;
+  const std::string cage_path = o.out + "/cage.obj", cages_path = o.out + "/cages.pc2",
+                    unknowns_path = o.out + "/unknowns.npy", report_path = o.out + "/report.json";
+  outputs.stage(cage_path);
+  outputs.stage(cages_path);
+  if (with_unknowns) outputs.stage(unknowns_path);
+  else outputs.remove_on_commit(unknowns_path);  // a previous run's would contradict this report
+  outputs.stage(report_path);
+  if (!o.pack.empty()) outputs.stage(o.pack);
+  if (!o.gltf.empty()) outputs.stage(o.gltf);
+  warn_unremovable(outputs, warnings);
+
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
   const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
 
   const auto t_write = std::chrono::steady_clock::now();
-  make_directory(o.out);
-  write_obj(o.out + "/cage.obj", cage.V, cage.F, "cager reference cage");
-  const Index nv = cage.V.rows();
+  write_obj(outputs.staged(cage_path), cage.V, cage.F, "cager reference cage");
   Eigen::MatrixXd vertices(nv, result.cages.cols());
   vertices = result.cages.topRows(nv);
-  write_pc2(o.out + "/cages.pc2", vertices, seq.start_frame, 1.0);
-  if (result.cages.rows() > nv) write_npy(o.out + "/unknowns.npy", result.cages);
+  // The input's timing: PC2 counts a sample every kPc2SceneFps / fps scene frames.
+  write_pc2(outputs.staged(cages_path), vertices, seq.start_frame, kPc2SceneFps / seq.fps);
+  std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(cage_path)},
+                                                              {"cages.pc2", outputs.staged(cages_path)}};
+  if (with_unknowns) {
+    write_npy(outputs.staged(unknowns_path), result.cages);
+    written.emplace_back("unknowns.npy", outputs.staged(unknowns_path));
+  }
   if (!o.gltf.empty()) {
     // The cage vertices as a morph-target animation (Green face vectors are
     // not positions: a viewer plays the cage they span).
     Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
-    write_gltf(o.gltf, cages, cage.F);
+    write_gltf(outputs.staged(o.gltf), cages, cage.F);
   }
   settings.write_ms = ms_since(t_write);
 
   nlohmann::json report = encode_report(result, options, settings);
+  // The manifest: what this run wrote, so that decode and transfer can tell
+  // a stale or foreign file in the folder.
+  report.update(encode_manifest(written, seq.fps, seq.start_frame));
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
-    report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
+    report["pack"] = pack_encode_result(outputs.staged(o.pack), result, mesh, cage, noisy ? input : seq,
                                         options.coordinates, o.reference, o.bits);
+    report["pack"]["path"] = o.pack;
     say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
                             report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
-  write_json(o.out + "/report.json", report);
+  if (!warnings.empty()) report["warnings"] = warnings.json();
+  write_json(outputs.staged(report_path), report);
+  outputs.commit();
   say(global, "cager encode\n" + encode_summary(report) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
                                        o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
                                        report["noise"]["linf_max_clean_input"].get<double>())
                          : std::string()) +
-                  "  wrote " + o.out + "/{cage.obj, cages.pc2, report.json}\n");
+                  "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (with_unknowns ? "unknowns.npy, " : "") +
+                  "report.json}\n");
   return report;
 }
 

@@ -49,7 +49,9 @@ run_ok(demo-fine demo -o ${WORK}/demo_fine --frames 6 --resolution 40 --quiet)
 set(IN ${WORK}/demo_fine/input)
 run_ok(encode-green encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --coords green
        -o ${WORK}/green --quiet)
-run_ok(decode-green-vertices decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/green/cages.pc2
+# (A cages.pc2 inside its encode folder is decoded from the folder's unknowns.npy: copy it out.)
+file(COPY_FILE ${WORK}/green/cages.pc2 ${WORK}/green_vertices.pc2)
+run_ok(decode-green-vertices decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/green_vertices.pc2
        --coords green -o ${WORK}/green_from_vertices.pc2)
 if(NOT LAST_OUT MATCHES "Green deformation")
   message(SEND_ERROR "[decode-green-vertices] summary does not say the face vectors were recomputed:\n${LAST_OUT}")

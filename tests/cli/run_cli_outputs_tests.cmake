@@ -1,0 +1,122 @@
+# The CLI's outputs and the encode folder: output sets replaced all at once or
+# not at all, refused output formats, the timing of point caches kept, the
+# encode folder's manifest checked by decode and transfer, stale temporaries
+# of killed runs removed. Invoked by CTest with -DCAGER, -DWORK, -DDATA.
+
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
+
+run_ok(demo demo -o ${WORK}/demo --frames 12 --resolution 16 --quiet)
+run_ok(demo6 demo -o ${WORK}/demo6 --frames 6 --resolution 16 --quiet)
+set(IN ${WORK}/demo/input)
+set(ENCODE encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj --quiet)
+file(WRITE ${WORK}/afile "a file, not a folder\n")
+
+function(expect_same name a b)
+  file(SHA256 ${a} ha)
+  file(SHA256 ${b} hb)
+  if(NOT ha STREQUAL hb)
+    message(SEND_ERROR "[${name}] ${a} was replaced")
+  endif()
+endfunction()
+
+# --- Output sets: nothing replaced when any output of the set fails. ---
+run_ok(encode ${ENCODE} -o ${WORK}/enc)
+file(COPY ${WORK}/enc DESTINATION ${WORK}/enc_before)
+run_fail(pack-unwritable "afile" ${ENCODE} --solver lsq --reg none -o ${WORK}/enc --pack ${WORK}/afile/x.cager)
+run_fail(gltf-unwritable "afile" ${ENCODE} --solver lsq --reg none -o ${WORK}/enc --gltf ${WORK}/afile/x.glb)
+run_fail(pack-bad-name "--pack.*cager" ${ENCODE} --solver lsq --reg none -o ${WORK}/enc --pack ${WORK}/x.zip)
+foreach(f cage.obj cages.pc2 report.json)
+  expect_same(set-kept-${f} ${WORK}/enc/${f} ${WORK}/enc_before/enc/${f})
+endforeach()
+# An unwritable output folder is refused before the work (no stage runs).
+execute_process(COMMAND ${CAGER} encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+                -o ${WORK}/afile/enc RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+if(rc EQUAL 0 OR NOT err MATCHES "afile" OR err MATCHES "done")
+  message(SEND_ERROR "[out-unwritable] expected a refusal before any stage:\n${err}")
+endif()
+# No staging folder or temporary is left behind.
+file(GLOB leftovers ${WORK}/enc/*.tmp.* ${WORK}/enc/.cager*)
+if(leftovers)
+  message(SEND_ERROR "[set-clean] temporaries left: ${leftovers}")
+endif()
+
+run_ok(encode-pack ${ENCODE} -o ${WORK}/encp --pack ${WORK}/bar.cager)
+run_ok(unpack unpack ${WORK}/bar.cager -o ${WORK}/unpacked.pc2 --quiet)
+file(COPY_FILE ${WORK}/unpacked.pc2 ${WORK}/unpacked_before.pc2)
+file(WRITE ${WORK}/unpacked.pc2 "not the unpacked frames\n")
+file(COPY_FILE ${WORK}/unpacked.pc2 ${WORK}/unpacked_marker)
+run_fail(unpack-mesh-out-unwritable "afile" unpack ${WORK}/bar.cager -o ${WORK}/unpacked.pc2 --mesh-out ${WORK}/afile/ref.obj)
+expect_same(unpack-kept ${WORK}/unpacked.pc2 ${WORK}/unpacked_marker)
+run_fail(unpack-mesh-out-name "mesh-out.*obj" unpack ${WORK}/bar.cager -o ${WORK}/unpacked.pc2 --mesh-out ${WORK}/ref.ply)
+
+# A folder of OBJ frames is replaced whole: no frame of an earlier, longer run stays.
+run_ok(decode-objs decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2 -o ${WORK}/objs --quiet)
+set(IN6 ${WORK}/demo6/input)
+run_ok(encode6 encode --mesh ${IN6}/bar.obj --frames ${IN6}/bar.pc2 --cage ${IN6}/cage.obj -o ${WORK}/enc6 --quiet)
+run_ok(decode-objs-shorter decode --mesh ${IN6}/bar.obj --cage ${IN6}/cage.obj --cages ${WORK}/enc6/cages.pc2 -o ${WORK}/objs --quiet)
+file(GLOB frames ${WORK}/objs/*)
+list(LENGTH frames n)
+if(NOT n EQUAL 6)
+  message(SEND_ERROR "[objs-swapped] expected the 6 new frames alone, found ${n}: ${frames}")
+endif()
+
+# --- Output formats: an unknown extension is refused, not a folder of OBJ frames. ---
+foreach(ext abc fbx usd npy)
+  run_fail(decode-${ext} "supported: \\.pc2, \\.mdd, \\.gltf" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2
+           -o ${WORK}/anim.${ext})
+  if(EXISTS ${WORK}/anim.${ext})
+    message(SEND_ERROR "[decode-${ext}] wrote ${WORK}/anim.${ext}")
+  endif()
+endforeach()
+run_fail(transfer-abc "anim\\.abc.*supported" transfer --anim ${WORK}/enc --mesh ${IN}/bar.obj -o ${WORK}/anim.abc)
+run_fail(unpack-fbx "anim\\.fbx.*supported" unpack ${WORK}/bar.cager -o ${WORK}/anim.fbx)
+run_ok(decode-slash decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2 -o ${WORK}/frames.v2/ --quiet)
+if(NOT EXISTS ${WORK}/frames.v2/frame_0011.obj)
+  message(SEND_ERROR "[decode-slash] no OBJ frames in frames.v2/")
+endif()
+file(MAKE_DIRECTORY ${WORK}/existing.d)
+run_ok(decode-existing-dir decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc/cages.pc2 -o ${WORK}/existing.d --quiet)
+if(NOT EXISTS ${WORK}/existing.d/frame_0011.obj)
+  message(SEND_ERROR "[decode-existing-dir] no OBJ frames in existing.d")
+endif()
+
+# --- Timing: a PC2 with start frame 5 and a sample every 2 scene frames (12 fps). ---
+execute_process(COMMAND bash -c "{ head -c 20 '${IN}/bar.pc2'; printf '\\x00\\x00\\xa0\\x40\\x00\\x00\\x00\\x40'; tail -c +29 '${IN}/bar.pc2'; } > '${WORK}/bar12.pc2'")
+function(expect_pc2_timing name file)
+  file(READ ${file} h OFFSET 20 LIMIT 8 HEX)
+  if(NOT h STREQUAL "0000a04000000040")
+    message(SEND_ERROR "[${name}] ${file}: start frame and sample rate are ${h}, expected 0000a040 00000040 (5, 2)")
+  endif()
+endfunction()
+run_ok(encode-12fps encode --mesh ${IN}/bar.obj --frames ${WORK}/bar12.pc2 --cage ${IN}/cage.obj -o ${WORK}/enc12
+       --gltf ${WORK}/cages12.gltf --quiet)
+expect_pc2_timing(encode-12fps ${WORK}/enc12/cages.pc2)
+run_ok(decode-12fps decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc12/cages.pc2 -o ${WORK}/dec12.pc2 --quiet)
+expect_pc2_timing(decode-12fps ${WORK}/dec12.pc2)
+run_ok(transfer-12fps transfer --anim ${WORK}/enc12 --mesh ${IN}/bar.obj -o ${WORK}/tr12.pc2 --quiet)
+expect_pc2_timing(transfer-12fps ${WORK}/tr12.pc2)
+# MDD: frame t at (5 + t) / 12 s; the first time, 5/12, is float32 0x3ed55555 (big-endian).
+run_ok(decode-12fps-mdd decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj --cages ${WORK}/enc12/cages.pc2 -o ${WORK}/dec12.mdd --quiet)
+file(READ ${WORK}/dec12.mdd t0 OFFSET 8 LIMIT 4 HEX)
+if(NOT t0 STREQUAL "3ed55555")
+  message(SEND_ERROR "[decode-12fps-mdd] first frame time is ${t0}, expected 3ed55555 (5/12 s)")
+endif()
+# glTF: the last key of the weights animation at (5 + 11) / 12 s.
+file(READ ${WORK}/cages12.gltf gltf)
+string(JSON tmax GET "${gltf}" accessors 0 max 0)
+if(NOT tmax MATCHES "^1\\.333")
+  string(JSON nacc LENGTH "${gltf}" accessors)
+  set(found OFF)
+  math(EXPR last "${nacc} - 1")
+  foreach(i RANGE ${last})
+    string(JSON mx ERROR_VARIABLE e GET "${gltf}" accessors ${i} max 0)
+    if(mx MATCHES "^1\\.333")
+      set(found ON)
+    endif()
+  endforeach()
+  if(NOT found)
+    message(SEND_ERROR "[encode-12fps-gltf] no key at 16/12 s in ${WORK}/cages12.gltf")
+  endif()
+endif()
