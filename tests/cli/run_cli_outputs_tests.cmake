@@ -120,3 +120,80 @@ if(NOT tmax MATCHES "^1\\.333")
     message(SEND_ERROR "[encode-12fps-gltf] no key at 16/12 s in ${WORK}/cages12.gltf")
   endif()
 endif()
+
+# --- The encode folder's manifest: decode and transfer refuse what does not match. ---
+set(DECODE decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj)
+run_fail(decode-coords-differ "--coords harmonic.*report\\.json.*coords.*mvc" ${DECODE} --cages ${WORK}/enc/cages.pc2
+         --coords harmonic -o ${WORK}/x.pc2)
+run_ok(decode-coords-default decode --mesh ${IN}/bar.obj --cages ${WORK}/enc/cages.pc2 -o ${WORK}/x.pc2 --quiet)
+# Green: the folder's cages.pc2 is decoded from its unknowns.npy (the fitted face vectors).
+run_ok(demo-fine demo -o ${WORK}/demo_fine --frames 6 --resolution 40 --quiet)
+set(INF ${WORK}/demo_fine/input)
+run_ok(encode-green encode --mesh ${INF}/bar.obj --frames ${INF}/bar.pc2 --cage ${INF}/cage.obj --coords green
+       -o ${WORK}/green --quiet)
+run_ok(decode-green-folder decode --mesh ${INF}/bar.obj --cage ${INF}/cage.obj --cages ${WORK}/green/cages.pc2
+       --coords green -o ${WORK}/green.pc2)
+if(NOT LAST_OUT MATCHES "unknowns\\.npy: the fitted face vectors")
+  message(SEND_ERROR "[decode-green-folder] not decoded from the folder's unknowns.npy:\n${LAST_OUT}")
+endif()
+# A stale unknowns.npy (here a Green run's, in an MVC folder) is named, not used.
+file(COPY ${WORK}/enc/ DESTINATION ${WORK}/stale)
+file(COPY_FILE ${WORK}/green/unknowns.npy ${WORK}/stale/unknowns.npy)
+run_fail(transfer-stale-unknowns "stale/unknowns\\.npy: not written by the run" transfer --anim ${WORK}/stale
+         --mesh ${IN}/bar.obj -o ${WORK}/x.pc2)
+run_fail(decode-stale-unknowns "stale/unknowns\\.npy: not written by the run" ${DECODE} --cages ${WORK}/stale/cages.pc2
+         -o ${WORK}/x.pc2)
+# Encoding MVC into a Green folder removes the unknowns.npy it no longer matches.
+file(COPY ${WORK}/green/ DESTINATION ${WORK}/regreen)
+run_ok(encode-over-green encode --mesh ${INF}/bar.obj --frames ${INF}/bar.pc2 --cage ${INF}/cage.obj -o ${WORK}/regreen --quiet)
+if(EXISTS ${WORK}/regreen/unknowns.npy)
+  message(SEND_ERROR "[encode-over-green] the Green run's unknowns.npy was left beside the MVC encode")
+endif()
+# A cage.obj changed since the encode; a --cage other than the encode's.
+file(COPY ${WORK}/enc/ DESTINATION ${WORK}/edited)
+file(APPEND ${WORK}/edited/cage.obj "v 0 0 0\n")
+run_fail(transfer-edited-cage "edited/cage\\.obj: not the file.*files\\.cage\\.obj" transfer --anim ${WORK}/edited
+         --mesh ${IN}/bar.obj -o ${WORK}/x.pc2)
+execute_process(COMMAND bash -c "sed '0,/^v /s/^v [^ ]*/v 0.37/' '${IN}/cage.obj' > '${WORK}/moved_cage.obj'")
+run_fail(decode-other-cage "moved_cage\\.obj: vertex 0.*enc/cage\\.obj" decode --mesh ${IN}/bar.obj
+         --cage ${WORK}/moved_cage.obj --cages ${WORK}/enc/cages.pc2 -o ${WORK}/x.pc2)
+# A malformed field of report.json is named (not an internal error).
+file(COPY ${WORK}/enc/ DESTINATION ${WORK}/badreport)
+file(READ ${WORK}/badreport/report.json report)
+string(JSON report SET "${report}" coords 5)
+file(WRITE ${WORK}/badreport/report.json "${report}")
+run_fail(transfer-coords-not-string "badreport/report\\.json: field `coords` must be a string" transfer
+         --anim ${WORK}/badreport --mesh ${IN}/bar.obj -o ${WORK}/x.pc2)
+
+# --- Temporaries of a killed run: removed by the next run writing there, only
+# when their process is dead and their name is exactly ours. ---
+execute_process(COMMAND sh -c "echo $$" OUTPUT_VARIABLE dead OUTPUT_STRIP_TRAILING_WHITESPACE)
+file(WRITE ${WORK}/enc/cages.pc2.tmp.${dead} "partial")
+file(WRITE ${WORK}/enc/.cager.tmp.${dead}/cage.obj "partial")
+file(WRITE ${WORK}/enc/report.json.tmp.1 "a live process's")     # pid 1 is alive
+file(WRITE ${WORK}/enc/notes.tmp.txt "not ours")
+file(WRITE ${WORK}/objs/frame_0002.obj.tmp.${dead} "partial")
+run_ok(encode-sweeps ${ENCODE} -o ${WORK}/enc)
+run_ok(decode-sweeps ${DECODE} --cages ${WORK}/enc/cages.pc2 -o ${WORK}/objs --quiet)
+foreach(f enc/cages.pc2.tmp.${dead} enc/.cager.tmp.${dead} objs/frame_0002.obj.tmp.${dead})
+  if(EXISTS ${WORK}/${f})
+    message(SEND_ERROR "[sweep] stale temporary ${f} left")
+  endif()
+endforeach()
+foreach(f enc/report.json.tmp.1 enc/notes.tmp.txt)
+  if(NOT EXISTS ${WORK}/${f})
+    message(SEND_ERROR "[sweep] ${f} removed, but it is not a dead run's temporary")
+  endif()
+endforeach()
+# A run killed midway leaves its previous outputs intact and its temporaries
+# to the next run.
+file(COPY_FILE ${WORK}/enc/cages.pc2 ${WORK}/cages_before_kill.pc2)
+execute_process(COMMAND bash -c "'${CAGER}' encode --mesh '${INF}/bar.obj' --frames '${INF}/bar.pc2' --cage '${INF}/cage.obj' \
+                --coords harmonic --hc-resolution 64 -o '${WORK}/enc' --quiet & pid=$!; sleep 0.3; kill -KILL $pid; wait $pid")
+expect_same(killed-kept ${WORK}/enc/cages.pc2 ${WORK}/cages_before_kill.pc2)
+run_ok(after-kill ${ENCODE} -o ${WORK}/enc)
+file(GLOB leftovers ${WORK}/enc/*.tmp.[0-9]* ${WORK}/enc/.cager*)
+list(REMOVE_ITEM leftovers ${WORK}/enc/report.json.tmp.1)
+if(leftovers)
+  message(SEND_ERROR "[after-kill] temporaries left: ${leftovers}")
+endif()
