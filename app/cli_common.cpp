@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,9 +22,32 @@
 
 namespace cager::cli {
 
+namespace {
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& value) -> std::string {
+        double x = 0;
+        std::size_t used = 0;
+        try {
+          x = std::stod(value, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        const char* want = allow_zero ? "a number >= 0" : "a positive number";
+        if (used != value.size() || !std::isfinite(x)) return std::string("must be ") + want + ", got " + value;
+        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + want + ", got " + value;
+        return {};
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
+}
+}  // namespace
+
+CLI::Validator positive_number() { return number_check(false); }
+CLI::Validator non_negative_number() { return number_check(true); }
+
 void add_global_flags(CLI::App& app, GlobalOptions& global) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   app.add_flag("-q,--quiet", global.quiet, "No progress and no summary on the terminal");
   app.add_flag("--strict", global.strict,
                "Treat every warning as an error: exit 1 and write no output");

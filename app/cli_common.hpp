@@ -42,6 +42,11 @@ class Warnings {
   std::vector<std::string> list_;
 };
 
+/// CLI11 checks whose message reads "must be a positive number, got 0"
+/// (CLI11's own print the range as 0 to 1.79e308 written out in full).
+CLI::Validator positive_number();
+CLI::Validator non_negative_number();
+
 /// Adds --threads and --quiet to a (sub)command.
 void add_global_flags(CLI::App& app, GlobalOptions& global);
 /// Applies --threads (OpenMP and Eigen); the only place that sets threads.

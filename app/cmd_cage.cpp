@@ -98,7 +98,7 @@ std::string cage_summary(const nlohmann::json& j) {
 nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto t_read = std::chrono::steady_clock::now();
-  const Mesh mesh = read_obj(o.mesh);
+  const Mesh mesh = read_mesh(o.mesh);
   Sequence seq;
   if (o.all_frames) {
     if (o.frames.empty()) throw InvalidInputError("--all-frames needs --frames");
@@ -172,13 +172,13 @@ void add_cage_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-o,--out", o->out, "Cage to write (OBJ)")->required();
   cmd->add_option("--vertices", o->vertices, "Target vertex count (about)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--offset", o->offset, "First offset, a fraction of the bounding-box diagonal (grown until the cage passes its checks)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--resolution", o->resolution, "Wrap resolution R: gaps narrower than diagonal / R are bridged")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_flag("--separate-parts", o->separate_parts, "Keep the input's separate parts in separate shells where their offsets do not overlap");
   cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): the reference frame's points are enclosed");
   cmd->add_flag("--all-frames", o->all_frames, "Enclose every frame rigidly placed at the reference (needs --frames)");

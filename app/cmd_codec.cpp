@@ -269,7 +269,6 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   CageAnimation a = load_cage_animation(o.anim, warnings);
   a.coords.progress = make_progress(global);
   const Mesh other = read_mesh(o.mesh);
-  if (other.V.rows() == 0) throw InvalidInputError(o.mesh + ": the mesh has no vertices");
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
   Sequence out;

@@ -25,10 +25,15 @@ struct CoordsCommandOptions {
 
 void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
-  const Mesh mesh = read_obj(o.mesh);
+  const Mesh mesh = read_mesh(o.mesh);
   const Mesh cage = read_cage(o.cage);
   CoordsChoice c = parse_coords(o.coords, o.hc_resolution);
   if (c.weights) throw InvalidInputError("--coords: give a coordinate system (mvc, green, harmonic), not a weights file");
+  const Index m = unknown_count(c.options.system, cage.V.rows(), cage.F.rows());
+  if (mesh.V.rows() < m)
+    throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates "
+                                        "(the conditioning needs at least as many)",
+                                        o.mesh, mesh.V.rows(), m, o.cage, o.coords));
   c.options.progress = make_progress(global);
   const auto start = std::chrono::steady_clock::now();
   const Eigen::MatrixXd F = compute_coordinates(cage.V, cage.F, mesh.V, c.options);

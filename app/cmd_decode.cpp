@@ -34,7 +34,6 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   const std::string out_path = stage_sequence_output(outputs, o.out);
   warn_unremovable(outputs, warnings);
   const Mesh mesh = read_mesh(o.mesh);
-  if (mesh.V.rows() == 0) throw InvalidInputError(o.mesh + ": the mesh has no vertices");
 
   // --cages in an encode folder: the folder's report.json says how it was
   // encoded, and its manifest tells a stale or foreign file.
@@ -103,12 +102,7 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                             (o.cage.empty() ? dir + "/cage.obj" : o.cage) + " with " + coords_spec +
                             " coordinates has " + std::to_string(m) + " unknowns" +
                             (m > cage.V.rows() ? " (or " + std::to_string(cage.V.rows()) + " cage vertices)" : ""));
-  if (coords.weights && (coords.weights->rows() != mesh.V.rows() || coords.weights->cols() != cage.V.rows()))
-    throw InvalidInputError(fmt::format("{}: the weights are {} by {}, expected {} by {} (one row per vertex of {}, "
-                                        "one column per cage vertex)", coords_spec, coords.weights->rows(),
-                                        coords.weights->cols(), mesh.V.rows(), cage.V.rows(), o.mesh));
-  if (coords.weights && !coords.weights->allFinite())
-    throw InvalidInputError(coords_spec + ": the weights have NaN or infinite entries");
+  check_weights_shape(coords, mesh.V.rows(), o.mesh, cage.V.rows(), o.cage.empty() ? dir + "/cage.obj" : o.cage);
   Sequence out;
   const FrameDecoder decoder = coords.weights
                                    ? make_frame_decoder(*coords.weights, cage.V)

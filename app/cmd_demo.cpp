@@ -60,7 +60,7 @@ void add_demo_command(CLI::App& app, GlobalOptions& global) {
   auto o = std::make_shared<DemoCommandOptions>();
   CLI::App* cmd = app.add_subcommand("demo", "Run encode and decode on a built-in animated shape (no files needed)");
   cmd->add_option("-o,--out", o->out, "Output directory")->capture_default_str();
-  cmd->add_option("--frames", o->frames, "Frames")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--frames", o->frames, "Frames")->capture_default_str()->check(positive_number());
   cmd->add_option("--resolution", o->resolution, "Vertices along the bar")->capture_default_str()->check(CLI::Range(4, 400));
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_demo(*o, global); });

@@ -19,6 +19,7 @@
 #include <fmt/core.h>
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 
 namespace cager::cli {
@@ -112,6 +113,26 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   const EncodeOptions options =
       make_encode_options(o, cage.V.rows(), cage.F.rows(), make_progress(global));
+  // What the library would refuse only after the work, named by option here.
+  if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
+    throw InvalidInputError("--lambda " + fmt::format("{:g}", o.lambda) + ": must be in [0, 1]");
+  if (!(o.mu >= 0.0 && std::isfinite(o.mu)))
+    throw InvalidInputError("--mu " + fmt::format("{:g}", o.mu) + ": must be finite and >= 0");
+  if (!(o.delta >= 0.0 && std::isfinite(o.delta)))
+    throw InvalidInputError("--delta " + fmt::format("{:g}", o.delta) + ": must be finite and >= 0");
+  if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
+    throw InvalidInputError("--spectrum-tau " + fmt::format("{:g}", o.spectrum_tau) + ": must be in [0, 1)");
+  if (options.weights)
+    check_weights_shape({.options = options.coordinates, .weights = options.weights, .name = o.coords},
+                        seq.points(), o.frames, cage.V.rows(), o.cage);
+  {
+    const Index m = options.weights ? cage.V.rows()
+                                    : unknown_count(options.coordinates.system, cage.V.rows(), cage.F.rows());
+    if (seq.points() < m)
+      throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates: "
+                                          "the fit is underdetermined (a coarser cage or more points)",
+                                          mesh_path, seq.points(), m, o.cage, o.coords));
+  }
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
@@ -141,7 +162,14 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
-  const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
+  // A solver failure (a rank-deficient fit) is about these inputs: name them.
+  const EncodeResult result = [&] {
+    try {
+      return encode(noisy ? input : seq, cage.V, cage.F, options);
+    } catch (const SolverError& e) {
+      throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
+    }
+  }();
 
   const auto t_write = std::chrono::steady_clock::now();
   write_obj(outputs.staged(cage_path), cage.V, cage.F, "cager reference cage");
@@ -202,7 +230,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
                   "a directory or a glob of OBJ frames")
       ->required();
   cmd->add_option("--fps", o->fps, "Frames per second a glTF --frames animation is baked at")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(positive_number());
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory")->required();

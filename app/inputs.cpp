@@ -24,10 +24,32 @@ CoordsChoice parse_coords(const std::string& spec, int hc_resolution) {
   if (spec.size() > 4 && spec.substr(spec.size() - 4) == ".npy") {
     c.options.system = CoordinateSystem::mvc;  // user weights over the cage vertices
     c.weights = read_npy(spec);
+    if (!c.weights->allFinite()) {
+      Index row = 0, col = 0;
+      (!c.weights->array().isFinite()).cast<int>().maxCoeff(&row, &col);
+      throw InvalidInputError(fmt::format("--coords {}: the weights have a NaN or infinite entry (row {}, column {})",
+                                          spec, row, col));
+    }
   } else {
-    c.options.system = parse_coordinate_system(spec);
+    try {
+      c.options.system = parse_coordinate_system(spec);
+    } catch (const InvalidInputError& e) {
+      throw InvalidInputError("--coords " + spec + ": " + e.what() + ", or a weights file W.npy");
+    }
+    if (c.options.system == CoordinateSystem::harmonic && (hc_resolution < 4 || hc_resolution > 4096))
+      throw InvalidInputError("--hc-resolution " + std::to_string(hc_resolution) + ": must be in [4, 4096]");
   }
   return c;
+}
+
+void check_weights_shape(const CoordsChoice& c, Index points, const std::string& points_source,
+                         Index cage_vertices, const std::string& cage_source) {
+  if (!c.weights) return;
+  if (c.weights->rows() != points || c.weights->cols() != cage_vertices)
+    throw InvalidInputError(fmt::format("--coords {}: the weights are {} by {}, expected {} by {} (one row per "
+                                        "point of {}, one column per vertex of {})",
+                                        c.name, c.weights->rows(), c.weights->cols(), points, cage_vertices,
+                                        points_source, cage_source));
 }
 
 Mesh read_cage(const std::string& path) {
@@ -37,8 +59,9 @@ Mesh read_cage(const std::string& path) {
 }
 
 Mesh read_mesh(const std::string& path) {
-  if (is_gltf_path(path)) return read_gltf(path, {.frames = 1}).mesh;
-  return read_obj(path);
+  Mesh mesh = is_gltf_path(path) ? read_gltf(path, {.frames = 1}).mesh : read_obj(path);
+  if (mesh.V.rows() == 0) throw InvalidInputError(path + ": the mesh has no vertices");
+  return mesh;
 }
 
 Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path,

@@ -22,13 +22,22 @@ struct CoordsChoice {
   std::optional<Eigen::MatrixXd> weights;
   std::string name;  ///< as reported: "mvc", "green", "harmonic" or the .npy path
 };
+/// Errors name the option (`--coords`, `--hc-resolution`) or the weights file;
+/// weights must be finite.
 CoordsChoice parse_coords(const std::string& spec, int hc_resolution);
+
+/// User weights (`--coords W.npy`) against what they weigh: InvalidInputError
+/// naming the file unless they are `points` (of `points_source`) by
+/// `cage_vertices` (of `cage_source`).
+void check_weights_shape(const CoordsChoice& c, Index points, const std::string& points_source,
+                         Index cage_vertices, const std::string& cage_source);
 
 /// Reads an OBJ cage and checks it (closed, consistently outward oriented).
 Mesh read_cage(const std::string& path);
 
 /// Reads a mesh: an OBJ, or the triangles and first baked frame of a glTF
-/// file's mesh (`.gltf`/`.glb`).
+/// file's mesh (`.gltf`/`.glb`). A mesh without vertices is an
+/// InvalidInputError naming the file.
 Mesh read_mesh(const std::string& path);
 
 /// Reads a sequence (glTF baked as `read` says) and checks it against the

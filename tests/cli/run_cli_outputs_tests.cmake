@@ -197,3 +197,47 @@ list(REMOVE_ITEM leftovers ${WORK}/enc/report.json.tmp.1)
 if(leftovers)
   message(SEND_ERROR "[after-kill] temporaries left: ${leftovers}")
 endif()
+
+# --- Errors name the file (or option) and what was expected. ---
+file(WRITE ${WORK}/empty.obj "")
+file(WRITE ${WORK}/tri.obj "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+file(READ ${IN}/cage.obj cage_text)
+file(WRITE ${WORK}/cage_unused.obj "${cage_text}v 0.01 0.01 0.01\n")
+run_ok(weights coords --mesh ${IN}/bar.obj --cage ${IN}/cage.obj -o ${WORK}/w.npy --quiet)
+run_ok(weights-fine coords --mesh ${INF}/bar.obj --cage ${IN}/cage.obj -o ${WORK}/w_fine.npy --quiet)
+execute_process(COMMAND bash -c "cp '${WORK}/w.npy' '${WORK}/w_nan.npy'; hl=$(od -An -tu2 -j8 -N2 '${WORK}/w.npy'); \
+printf '\\x00\\x00\\x00\\x00\\x00\\x00\\xf8\\x7f' | dd of='${WORK}/w_nan.npy' bs=1 seek=$((10 + hl + 56)) conv=notrunc status=none")
+run_ok(encode-weights ${ENCODE} --coords ${WORK}/w.npy -o ${WORK}/enc_w)
+run_fail(encode-weights-shape "w_fine\\.npy: the weights are 852 by 106, expected 138 by 106" ${ENCODE}
+         --coords ${WORK}/w_fine.npy -o ${WORK}/x)
+run_fail(encode-weights-nan "w_nan\\.npy: the weights have a NaN or infinite entry \\(row 0, column 7\\)" ${ENCODE}
+         --coords ${WORK}/w_nan.npy -o ${WORK}/x)
+run_fail(decode-weights-shape "w_fine\\.npy: the weights are 852 by 106" decode --mesh ${IN}/bar.obj
+         --cages ${WORK}/enc_w/cages.pc2 --coords ${WORK}/w_fine.npy -o ${WORK}/x.pc2)
+run_fail(decode-weights-nan "w_nan\\.npy: the weights have a NaN" decode --mesh ${IN}/bar.obj
+         --cages ${WORK}/enc_w/cages.pc2 --coords ${WORK}/w_nan.npy -o ${WORK}/x.pc2)
+run_fail(encode-rank-deficient "bar\\.obj in .*cage_unused\\.obj.*rank deficient" encode --mesh ${IN}/bar.obj
+         --frames ${IN}/bar.pc2 --cage ${WORK}/cage_unused.obj -o ${WORK}/x)
+run_fail(encode-few-points "tri\\.obj: 3 points, fewer than the 106 unknowns" encode --mesh ${WORK}/tri.obj
+         --frames ${WORK}/tri.obj --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(coords-few-points "tri\\.obj: 3 points, fewer than the 106 unknowns" coords --mesh ${WORK}/tri.obj
+         --cage ${IN}/cage.obj -o ${WORK}/x.npy)
+run_fail(decode-empty-mesh "empty\\.obj: the mesh has no vertices" decode --mesh ${WORK}/empty.obj
+         --cages ${WORK}/enc/cages.pc2 -o ${WORK}/x.pc2)
+run_fail(transfer-empty-mesh "empty\\.obj: the mesh has no vertices" transfer --anim ${WORK}/enc
+         --mesh ${WORK}/empty.obj -o ${WORK}/x.pc2)
+run_fail(coords-empty-mesh "empty\\.obj: the mesh has no vertices" coords --mesh ${WORK}/empty.obj
+         --cage ${IN}/cage.obj -o ${WORK}/x.npy)
+run_fail(encode-empty-mesh "empty\\.obj: the mesh has no vertices" encode --mesh ${WORK}/empty.obj
+         --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(encode-bad-coords "--coords bogus: unknown coordinate system" ${ENCODE} --coords bogus -o ${WORK}/x)
+run_fail(encode-bad-lambda "--lambda 7: must be in \\[0, 1\\]" ${ENCODE} --lambda 7 -o ${WORK}/x)
+run_fail(encode-bad-hc "--hc-resolution 2: must be in \\[4, 4096\\]" ${ENCODE} --coords harmonic --hc-resolution 2
+         -o ${WORK}/x)
+run_fail(demo-frames-zero "--frames: must be a positive number, got 0" demo -o ${WORK}/x --frames 0)
+execute_process(COMMAND ${CAGER} cage --help RESULT_VARIABLE has_cage OUTPUT_QUIET ERROR_QUIET)
+if(has_cage EQUAL 0)
+  run_fail(cage-empty-mesh "empty\\.obj: the mesh has no vertices" cage --mesh ${WORK}/empty.obj -o ${WORK}/x.obj)
+  run_fail(cage-vertices-zero "--vertices: must be a positive number, got 0" cage --mesh ${IN}/bar.obj
+           --vertices 0 -o ${WORK}/x.obj)
+endif()
