@@ -162,6 +162,7 @@ CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
     a.cages = f.cages();
     a.fps = f.vertices.fps;
     a.start_frame = f.vertices.start_frame;
+    a.frame_times = f.frame_times;
   } else {
     const CagerArchive c = read_cager_file(anim);
     a.cage.V = c.cage_vertices;
@@ -275,7 +276,7 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   out.X = decode_frames(make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords), a.cages);
   out.fps = a.fps;
   out.start_frame = a.start_frame;
-  write_sequence(out_path, out, other.F);
+  write_sequence_timed(out_path, out, other.F, a.frame_times);
   outputs.commit();
   say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n  wrote {}\n",
                           out.frames(), out.points(), o.mesh, a.cage.V.rows(), to_string(a.coords.system),

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace cager::cli {
 
@@ -26,6 +27,7 @@ struct CageAnimation {
   Eigen::MatrixXd cages;     ///< m by 3T unknowns
   CoordinatesOptions coords;
   double fps = 24.0, start_frame = 0.0;
+  std::vector<double> frame_times;  ///< an encode folder's uneven MDD frame times (else empty)
 };
 /// An encode folder is read by read_encode_folder (checked against its manifest).
 CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings);

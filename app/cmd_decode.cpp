@@ -114,7 +114,7 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   out.X = decode_frames(decoder, green_vertices ? green_unknowns(cage.V, cage.F, cages.X) : cages.X);
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
-  write_sequence(out_path, out, mesh.F);
+  write_sequence_timed(out_path, out, mesh.F, folder ? folder->frame_times : std::vector<double>{});
   outputs.commit();
   say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}{}\n  wrote {}\n",
                           out.frames(), out.points(), cage.V.rows(), ms_since(start),

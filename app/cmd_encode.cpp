@@ -195,6 +195,10 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // The manifest: what this run wrote, so that decode and transfer can tell
   // a stale or foreign file in the folder.
   report.update(encode_manifest(written, seq.fps, seq.start_frame));
+  // An MDD's uneven frame times, which a PC2 cannot hold: decode and transfer
+  // write them back into an MDD output.
+  if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
+    report["frame_times"] = times;
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {

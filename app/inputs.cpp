@@ -4,11 +4,15 @@
 #include <cager/io/gltf.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
+#include <cager/io/mdd.hpp>
 #include <cager/io/pc2.hpp>
 #include <cager/io/sequence_io.hpp>
 
 #include <fmt/core.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -71,6 +75,32 @@ Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std:
     throw InvalidInputError(frames + ": " + std::to_string(seq.points()) + " points per frame, but " +
                             mesh_path + " has " + std::to_string(mesh.V.rows()) + " vertices");
   return seq;
+}
+
+namespace {
+bool is_mdd_path(const std::string& path) {
+  if (path.size() < 4) return false;
+  std::string ext = path.substr(path.size() - 4);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".mdd";
+}
+}  // namespace
+
+std::vector<double> uneven_frame_times(const std::string& frames, const Sequence& seq) {
+  if (!is_mdd_path(frames)) return {};
+  std::vector<double> times = read_mdd_with_times(frames).times;
+  for (std::size_t t = 0; t < times.size(); ++t) {
+    const double even = (seq.start_frame + static_cast<double>(t)) / seq.fps;
+    if (std::abs(times[t] - even) > 1e-6 * std::max(1.0, std::abs(even))) return times;
+  }
+  return {};
+}
+
+void write_sequence_timed(const std::string& path, const Sequence& seq, IndexMatrixCRef F,
+                          const std::vector<double>& frame_times) {
+  if (is_mdd_path(path) && !frame_times.empty() && static_cast<Index>(frame_times.size()) == seq.frames())
+    return write_mdd_with_times(path, seq.X, frame_times);
+  write_sequence(path, seq, F);
 }
 
 void check_reference(Index reference, const Sequence& seq) {
@@ -195,6 +225,12 @@ EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings) {
                   "the folder's files are checked by their shapes only");
   }
 
+  if (r.contains("frame_times")) {
+    const nlohmann::json& t = r["frame_times"];
+    if (!t.is_array() || !std::all_of(t.begin(), t.end(), [](const nlohmann::json& x) { return x.is_number(); }))
+      throw FormatError(report_path, "field `frame_times` must be an array of numbers (seconds)");
+    for (const auto& x : t) f.frame_times.push_back(x.get<double>());
+  }
   f.cage = read_cage(path_of("cage.obj"));
   f.vertices = read_pc2(path_of("cages.pc2"));
   const bool has_unknowns = f.manifest ? r["files"].contains("unknowns.npy") : fs::exists(path_of("unknowns.npy"), ec);
@@ -215,6 +251,9 @@ EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings) {
     throw InvalidInputError(fmt::format("{}: {} by {}, but {} says `unknowns` {}, `frames` {} (expected {} by {})",
                                         path_of("unknowns.npy"), f.unknowns->rows(), f.unknowns->cols(),
                                         report_path, unknowns, frames, unknowns, 3 * frames));
+  if (!f.frame_times.empty() && static_cast<Index>(f.frame_times.size()) != frames)
+    throw FormatError(report_path, fmt::format("field `frame_times` has {} times, but `frames` is {}",
+                                               f.frame_times.size(), frames));
   if (!f.unknowns && unknowns != cage_vertices)
     throw InvalidInputError(fmt::format("{}: missing: {} says `unknowns` {} (more than the {} cage vertices)",
                                         path_of("unknowns.npy"), report_path, unknowns, cage_vertices));

@@ -45,6 +45,16 @@ Mesh read_mesh(const std::string& path);
 Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path,
                          const SequenceReadOptions& read = {});
 
+/// The frame times of an MDD file (`.mdd`, any case) when they are not the
+/// even steps (start_frame + t) / fps that `seq` (read from it) carries;
+/// empty otherwise, and for every other container.
+std::vector<double> uneven_frame_times(const std::string& frames, const Sequence& seq);
+
+/// Writes `seq` as write_sequence does, except that an MDD output with
+/// `frame_times` (one per frame) stores those times.
+void write_sequence_timed(const std::string& path, const Sequence& seq, IndexMatrixCRef F,
+                          const std::vector<double>& frame_times);
+
 /// `--reference K`: the frame whose points the cage encloses.
 void check_reference(Index reference, const Sequence& seq);
 
@@ -74,6 +84,8 @@ struct EncodeFolder {
   /// when the run that wrote report.json wrote it.
   std::optional<Eigen::MatrixXd> unknowns;
   bool manifest = false;  ///< report.json has the file manifest (format_version >= 1)
+  /// report.json `frame_times`: the input MDD's frame times when uneven (else empty).
+  std::vector<double> frame_times;
   /// Every unknown of each frame: unknowns.npy when present, else the vertices.
   const Eigen::MatrixXd& cages() const { return unknowns ? *unknowns : vertices.X; }
 };

@@ -241,3 +241,17 @@ if(has_cage EQUAL 0)
   run_fail(cage-vertices-zero "--vertices: must be a positive number, got 0" cage --mesh ${IN}/bar.obj
            --vertices 0 -o ${WORK}/x.obj)
 endif()
+
+# --- MDD frame times that are not even steps survive encode, decode and transfer. ---
+# dec12.mdd has frame t at (5 + t) / 12 s; frame 3 is moved to 2 s (float32 0x40000000).
+execute_process(COMMAND bash -c "cp '${WORK}/dec12.mdd' '${WORK}/uneven.mdd'; printf '\\x40\\x00\\x00\\x00' | \
+dd of='${WORK}/uneven.mdd' bs=1 seek=20 conv=notrunc status=none")
+run_ok(encode-uneven-mdd encode --mesh ${IN}/bar.obj --frames ${WORK}/uneven.mdd --cage ${IN}/cage.obj -o ${WORK}/enc_mdd --quiet)
+run_ok(decode-uneven-mdd ${DECODE} --cages ${WORK}/enc_mdd/cages.pc2 -o ${WORK}/uneven_dec.mdd --quiet)
+run_ok(transfer-uneven-mdd transfer --anim ${WORK}/enc_mdd --mesh ${IN}/bar.obj -o ${WORK}/uneven_tr.mdd --quiet)
+foreach(f uneven_dec.mdd uneven_tr.mdd)
+  file(READ ${WORK}/${f} t OFFSET 8 LIMIT 16 HEX)
+  if(NOT t STREQUAL "3ed555553f0000003f15555540000000")
+    message(SEND_ERROR "[uneven-mdd] ${f}: frame times ${t}, expected 5/12, 6/12, 7/12 and 2 s")
+  endif()
+endforeach()
