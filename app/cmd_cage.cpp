@@ -111,12 +111,25 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
     throw InvalidInputError("--reference needs --frames");
   }
   const double read_ms = ms_since(t_read);
+  // Both outputs checked before the (long) build and moved into place together.
+  std::string report_path = o.report;
+  if (report_path.empty()) {
+    report_path = o.out;
+    if (report_path.size() > 4 && report_path.substr(report_path.size() - 4) == ".obj")
+      report_path.resize(report_path.size() - 4);
+    report_path += ".json";
+  }
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  const std::string cage_out = stage_obj_output(outputs, o.out, "-o");
+  const std::string report_out = outputs.stage(report_path);
+  warn_unremovable(outputs, warnings);
 
   const CageGenOptions options = make_cage_options(o, make_progress(global));
   const CageGenResult result = build_auto_cage(mesh, seq, o.reference, o.all_frames, options);
 
   const auto t_write = std::chrono::steady_clock::now();
-  write_obj(o.out, result.C, result.CF,
+  write_obj(cage_out, result.C, result.CF,
             fmt::format("cager automatic cage of {}: {} vertices, offset {:.4g} of the diagonal",
                         o.mesh, result.C.rows(), result.offset));
   nlohmann::json report = cage_report(result, options);
@@ -127,13 +140,6 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   if (!o.frames.empty()) report["frames"] = o.frames;
   report["reference"] = o.reference;
   report["cage"] = o.out;
-  std::string report_path = o.report;
-  if (report_path.empty()) {
-    report_path = o.out;
-    if (report_path.size() > 4 && report_path.substr(report_path.size() - 4) == ".obj")
-      report_path.resize(report_path.size() - 4);
-    report_path += ".json";
-  }
   if (!o.compare.empty()) {
     // Both cages measured the same way, against the same points.
     const Mesh other = read_obj(o.compare);
@@ -144,7 +150,8 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   }
   report["timings_ms"]["read"] = read_ms;
   report["timings_ms"]["write"] = ms_since(t_write);
-  write_json(report_path, report);
+  write_json(report_out, report);
+  outputs.commit();
   std::string text = "cager cage\n" + cage_summary(report);
   if (report.contains("compare")) {
     const auto line = [](const std::string& name, const nlohmann::json& c) {

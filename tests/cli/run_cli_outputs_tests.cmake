@@ -238,6 +238,7 @@ run_fail(demo-frames-zero "--frames: must be a positive number, got 0" demo -o $
 execute_process(COMMAND ${CAGER} cage --help RESULT_VARIABLE has_cage OUTPUT_QUIET ERROR_QUIET)
 if(has_cage EQUAL 0)
   run_fail(cage-empty-mesh "empty\\.obj: the mesh has no vertices" cage --mesh ${WORK}/empty.obj -o ${WORK}/x.obj)
+  run_fail(cage-bad-name "-o .*x\\.ply: the mesh is written as OBJ" cage --mesh ${IN}/bar.obj -o ${WORK}/x.ply)
   run_fail(cage-vertices-zero "--vertices: must be a positive number, got 0" cage --mesh ${IN}/bar.obj
            --vertices 0 -o ${WORK}/x.obj)
 endif()
@@ -255,3 +256,13 @@ foreach(f uneven_dec.mdd uneven_tr.mdd)
     message(SEND_ERROR "[uneven-mdd] ${f}: frame times ${t}, expected 5/12, 6/12, 7/12 and 2 s")
   endif()
 endforeach()
+
+# A report without a manifest (an older cager) is read with a warning: an error under --strict.
+file(COPY ${WORK}/enc/ DESTINATION ${WORK}/legacy)
+file(READ ${WORK}/legacy/report.json report)
+string(JSON report REMOVE "${report}" format_version)
+string(JSON report REMOVE "${report}" files)
+file(WRITE ${WORK}/legacy/report.json "${report}")
+run_ok(decode-legacy decode --mesh ${IN}/bar.obj --cages ${WORK}/legacy/cages.pc2 -o ${WORK}/x.pc2 --quiet)
+run_fail(decode-legacy-strict "legacy/report\\.json has no file manifest" decode --mesh ${IN}/bar.obj
+         --cages ${WORK}/legacy/cages.pc2 -o ${WORK}/x.pc2 --strict)
