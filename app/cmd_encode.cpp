@@ -41,6 +41,8 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.inversion.mu = o.mu;
   if (o.term.size() > 4 && o.term.substr(o.term.size() - 4) == ".npy") {
     const Eigen::MatrixXd D = read_npy(o.term);
+    if (!D.allFinite())
+      throw InvalidInputError("--term " + o.term + ": the term matrix D has NaN or infinite entries");
     const Index m = unknown_count(e.coordinates.system, cage_vertices, cage_faces);
     if (D.cols() != m)
       throw InvalidInputError(o.term + ": the term matrix D has " + std::to_string(D.cols()) +
@@ -50,6 +52,8 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
     t.name = o.term;
     if (!o.target.empty()) {
       t.d = read_npy(o.target);
+      if (!t.d.allFinite())
+        throw InvalidInputError("--target " + o.target + ": the target d has NaN or infinite entries");
       if (t.d.rows() != D.rows() || t.d.cols() != 3)
         throw InvalidInputError(o.target + ": the target d must be " + std::to_string(D.rows()) +
                                 " by 3 (one row per row of D)");
@@ -120,6 +124,10 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     throw InvalidInputError("--mu " + fmt::format("{:g}", o.mu) + ": must be finite and >= 0");
   if (!(o.delta >= 0.0 && std::isfinite(o.delta)))
     throw InvalidInputError("--delta " + fmt::format("{:g}", o.delta) + ": must be finite and >= 0");
+  if (o.spectrum < 0) throw InvalidInputError("--spectrum " + std::to_string(o.spectrum) + ": must be >= 0");
+  if (o.rows < 0) throw InvalidInputError("--rows " + std::to_string(o.rows) + ": must be >= 0");
+  if (!(o.noise >= 0.0 && std::isfinite(o.noise)))
+    throw InvalidInputError("--noise " + fmt::format("{:g}", o.noise) + ": must be finite and >= 0");
   if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
     throw InvalidInputError("--spectrum-tau " + fmt::format("{:g}", o.spectrum_tau) + ": must be in [0, 1)");
   if (options.weights)
@@ -171,6 +179,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     }
   }();
 
+  if (!result.cages.allFinite())
+    throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
+                      "or infinite values; nothing was written");
   const auto t_write = std::chrono::steady_clock::now();
   write_obj(outputs.staged(cage_path), cage.V, cage.F, "cager reference cage");
   Eigen::MatrixXd vertices(nv, result.cages.cols());

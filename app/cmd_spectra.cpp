@@ -73,7 +73,7 @@ double decades_spanned(const std::vector<svg::Series>& series) {
 
 nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
-  const Mesh mesh = read_obj(o.mesh);
+  const Mesh mesh = read_mesh(o.mesh);
   const Mesh cage = read_cage(o.cage);
   Eigen::MatrixXd P_R = mesh.V;
   if (!o.frames.empty()) {
@@ -90,8 +90,8 @@ nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& 
     const Index m = choices.back().weights ? choices.back().weights->cols()
                                            : unknown_count(choices.back().options.system, cage.V.rows(), cage.F.rows());
     if (P_R.rows() < m)
-      throw InvalidInputError(spec + ": " + std::to_string(P_R.rows()) + " points cannot determine " +
-                              std::to_string(m) + " cage unknowns");
+      throw InvalidInputError(o.mesh + ": " + std::to_string(P_R.rows()) + " points cannot determine the " +
+                              std::to_string(m) + " unknowns of " + o.cage + " with " + spec + " coordinates");
   }
   const double diag = bounding_box_diagonal(P_R);
   std::string dataset = std::filesystem::path(o.mesh).parent_path().filename().string();

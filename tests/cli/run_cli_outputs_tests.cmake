@@ -234,6 +234,12 @@ run_fail(encode-bad-coords "--coords bogus: unknown coordinate system" ${ENCODE}
 run_fail(encode-bad-lambda "--lambda 7: must be in \\[0, 1\\]" ${ENCODE} --lambda 7 -o ${WORK}/x)
 run_fail(encode-bad-hc "--hc-resolution 2: must be in \\[4, 4096\\]" ${ENCODE} --coords harmonic --hc-resolution 2
          -o ${WORK}/x)
+run_fail(encode-term-nan "--term .*w_nan\\.npy: the term matrix D has NaN" ${ENCODE} --term ${WORK}/w_nan.npy -o ${WORK}/x)
+run_fail(encode-bad-noise "--noise -1: must be finite and >= 0" ${ENCODE} --noise -1 -o ${WORK}/x)
+run_fail(encode-bad-spectrum "--spectrum -3: must be >= 0" ${ENCODE} --spectrum -3 -o ${WORK}/x)
+run_fail(encode-bad-rows "--rows -3: must be >= 0" ${ENCODE} --solver rectmaxvol --rows -3 -o ${WORK}/x)
+run_fail(spectra-few-points "tri\\.obj: 3 points cannot determine the 106 unknowns" spectra --mesh ${WORK}/tri.obj
+         --cage ${IN}/cage.obj -o ${WORK}/x)
 run_fail(demo-frames-zero "--frames: must be a positive number, got 0" demo -o ${WORK}/x --frames 0)
 execute_process(COMMAND ${CAGER} cage --help RESULT_VARIABLE has_cage OUTPUT_QUIET ERROR_QUIET)
 if(has_cage EQUAL 0)
