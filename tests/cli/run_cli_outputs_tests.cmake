@@ -272,3 +272,24 @@ file(WRITE ${WORK}/legacy/report.json "${report}")
 run_ok(decode-legacy decode --mesh ${IN}/bar.obj --cages ${WORK}/legacy/cages.pc2 -o ${WORK}/x.pc2 --quiet)
 run_fail(decode-legacy-strict "legacy/report\\.json has no file manifest" decode --mesh ${IN}/bar.obj
          --cages ${WORK}/legacy/cages.pc2 -o ${WORK}/x.pc2 --strict)
+
+# A decode into a folder of OBJ frames killed at any point leaves the old
+# frames or the new ones, never a mix.
+run_ok(objs-old ${DECODE} --cages ${WORK}/enc/cages.pc2 -o ${WORK}/objs_kill --quiet)
+run_ok(objs-new decode --mesh ${IN6}/bar.obj --cage ${IN6}/cage.obj --cages ${WORK}/enc6/cages.pc2 -o ${WORK}/objs_new --quiet)
+file(SHA256 ${WORK}/objs_kill/frame_0005.obj old_hash)
+file(SHA256 ${WORK}/objs_new/frame_0005.obj new_hash)
+if(old_hash STREQUAL new_hash)
+  message(SEND_ERROR "[objs-kill] the two runs' frame 5 should differ")
+endif()
+foreach(delay 0.02 0.05 0.1)
+  execute_process(COMMAND bash -c "'${CAGER}' decode --mesh '${IN6}/bar.obj' --cage '${IN6}/cage.obj' \\
+                  --cages '${WORK}/enc6/cages.pc2' -o '${WORK}/objs_kill' --quiet & pid=$!; sleep ${delay}; \\
+                  kill -KILL $pid 2>/dev/null; wait $pid")
+  file(GLOB frames ${WORK}/objs_kill/*.obj)
+  list(LENGTH frames n)
+  file(SHA256 ${WORK}/objs_kill/frame_0005.obj h)
+  if(NOT ((n EQUAL 12 AND h STREQUAL old_hash) OR (n EQUAL 6 AND h STREQUAL new_hash)))
+    message(SEND_ERROR "[objs-killed-${delay}] ${n} frames, frame 5 neither all old nor all new")
+  endif()
+endforeach()
