@@ -34,11 +34,19 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
     throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates "
                                         "(the conditioning needs at least as many)",
                                         o.mesh, mesh.V.rows(), m, o.cage, o.coords));
+  // Both outputs checked before the work and moved into place together.
+  if (o.out.size() < 4 || o.out.substr(o.out.size() - 4) != ".npy")
+    throw InvalidInputError("-o " + o.out + ": the weights are written as NumPy: the name must end in .npy");
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  const std::string out = outputs.stage(o.out);
+  const std::string json = o.json.empty() ? "" : outputs.stage(o.json);
+  warn_unremovable(outputs, warnings);
   c.options.progress = make_progress(global);
   const auto start = std::chrono::steady_clock::now();
   const Eigen::MatrixXd F = compute_coordinates(cage.V, cage.F, mesh.V, c.options);
   const double ms = ms_since(start);
-  write_npy(o.out, F);
+  write_npy(out, F);
   const Index nv = cage.V.rows();
   const double diag = bounding_box_diagonal(mesh.V);
   const double row_sum = (F.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
@@ -51,7 +59,8 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
                       {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},
                       {"cond_F", cond.cond_F}, {"cond_FtF", cond.cond_FtF}, {"cond_FH", cond.cond_FH},
                       {"maxvol_iterations", mv.iterations}};
-  if (!o.json.empty()) write_json(o.json, j);
+  if (!json.empty()) write_json(json, j);
+  outputs.commit();
   say(global, fmt::format("cager coords ({})\n  F is {} by {} ({} unknowns), computed in {:.0f} ms, written to {}\n"
                           "  row-sum error {:.2e} (vertex part), linear precision error {:.2e} of the diagonal, min entry {:.3g}\n"
                           "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n",

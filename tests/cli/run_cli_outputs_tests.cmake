@@ -240,6 +240,10 @@ run_fail(encode-bad-spectrum "--spectrum -3: must be >= 0" ${ENCODE} --spectrum 
 run_fail(encode-bad-rows "--rows -3: must be >= 0" ${ENCODE} --solver rectmaxvol --rows -3 -o ${WORK}/x)
 run_fail(spectra-few-points "tri\\.obj: 3 points cannot determine the 106 unknowns" spectra --mesh ${WORK}/tri.obj
          --cage ${IN}/cage.obj -o ${WORK}/x)
+run_fail(coords-bad-name "-o .*x\\.txt: the weights are written as NumPy" coords --mesh ${IN}/bar.obj
+         --cage ${IN}/cage.obj -o ${WORK}/x.txt)
+run_fail(coords-json-unwritable "afile" coords --mesh ${IN}/bar.obj --cage ${IN}/cage.obj -o ${WORK}/w.npy
+         --json ${WORK}/afile/w.json)
 run_fail(demo-frames-zero "--frames: must be a positive number, got 0" demo -o ${WORK}/x --frames 0)
 execute_process(COMMAND ${CAGER} cage --help RESULT_VARIABLE has_cage OUTPUT_QUIET ERROR_QUIET)
 if(has_cage EQUAL 0)
