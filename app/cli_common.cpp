@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <filesystem>
@@ -18,11 +20,36 @@
 
 #include "../src/internal/atomic_file.hpp"
 
+#include <cager/io/sequence_io.hpp>
+
 namespace cager::cli {
+
+namespace {
+CLI::Validator number_check(bool allow_zero) {
+  return CLI::Validator(
+      [allow_zero](std::string& value) -> std::string {
+        double x = 0;
+        std::size_t used = 0;
+        try {
+          x = std::stod(value, &used);
+        } catch (const std::exception&) {
+          used = 0;
+        }
+        const char* want = allow_zero ? "a number >= 0" : "a positive number";
+        if (used != value.size() || !std::isfinite(x)) return std::string("must be ") + want + ", got " + value;
+        if (allow_zero ? x < 0 : x <= 0) return std::string("must be ") + want + ", got " + value;
+        return {};
+      },
+      allow_zero ? "NONNEGATIVE" : "POSITIVE");
+}
+}  // namespace
+
+CLI::Validator positive_number() { return number_check(false); }
+CLI::Validator non_negative_number() { return number_check(true); }
 
 void add_global_flags(CLI::App& app, GlobalOptions& global) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(non_negative_number());
   app.add_flag("-q,--quiet", global.quiet, "No progress and no summary on the terminal");
   app.add_flag("--strict", global.strict,
                "Treat every warning as an error: exit 1 and write no output");
@@ -260,6 +287,25 @@ void write_json(const std::string& path, const nlohmann::json& j) {
 
 void write_text(const std::string& path, const std::string& text) {
   internal::write_file_atomic(path, text);
+}
+
+std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path) {
+  const bool folder = check_sequence_output_path(path);
+  const std::string staged = outputs.stage(path, folder);
+  return folder ? staged + "/" : staged;
+}
+
+std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option) {
+  const std::size_t dot = path.find_last_of('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext != ".obj") throw InvalidInputError(option + " " + path + ": the mesh is written as OBJ: the name must end in .obj");
+  return outputs.stage(path);
+}
+
+void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings) {
+  for (const std::string& line : outputs.unremovable())
+    warnings.warn("stale temporary file of a dead run not removed: " + line);
 }
 
 double ms_since(std::chrono::steady_clock::time_point start) {

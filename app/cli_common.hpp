@@ -7,6 +7,8 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "../src/internal/output_set.hpp"
+
 #include <chrono>
 #include <memory>
 #include <string>
@@ -41,6 +43,11 @@ class Warnings {
   const GlobalOptions* global_;
   std::vector<std::string> list_;
 };
+
+/// CLI11 checks whose message reads "must be a positive number, got 0"
+/// (CLI11's own print the range as 0 to 1.79e308 written out in full).
+CLI::Validator positive_number();
+CLI::Validator non_negative_number();
 
 /// Adds --threads and --quiet to a (sub)command.
 void add_global_flags(CLI::App& app, GlobalOptions& global);
@@ -78,6 +85,10 @@ class RunClock {
   /// The library's progress callback (as make_progress), sharing the terminal
   /// line with the stage display.
   ProgressCallback progress();
+  /// Starts stage `name` by hand (for a stage that is not one expression);
+  /// stop() ends it. stage() is the same, exception-safe.
+  void start(const std::string& name) { begin(name); }
+  void stop() { end(); }
   /// Milliseconds of stage `name` so far (0 if it never ran).
   double ms(const std::string& name) const;
   /// Wall time since the clock started, milliseconds.
@@ -106,6 +117,18 @@ void write_json(const std::string& path, const nlohmann::json& j);
 
 /// Writes text to a file atomically.
 void write_text(const std::string& path, const std::string& text);
+
+/// Reserves a sequence output (`-o` of decode, transfer, unpack) in `outputs`
+/// after checking its format (InvalidInputError listing the supported ones);
+/// a folder of OBJ frames is staged whole, to be swapped in at commit.
+/// Returns the path to write it to (a folder's ends in '/').
+std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path);
+
+/// Reserves a mesh output (OBJ): InvalidInputError unless it ends in .obj.
+std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option);
+
+/// One warning for each stale temporary the output set could not remove.
+void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings);
 
 /// Milliseconds since `start`.
 double ms_since(std::chrono::steady_clock::time_point start);

@@ -113,12 +113,25 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   RunClock clock(global);
   if (o.all_frames && o.frames.empty()) throw InvalidInputError("--all-frames needs --frames");
   if (o.frames.empty() && o.reference != 0) throw InvalidInputError("--reference needs --frames");
-  const Mesh mesh = clock.stage("read", [&] { return read_obj(o.mesh); });
+  const Mesh mesh = clock.stage("read", [&] { return read_mesh(o.mesh); });
   Sequence seq;
   if (!o.frames.empty()) {
     seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, o.mesh); });
     check_reference(o.reference, seq);
   }
+  // Both outputs checked before the (long) build and moved into place together.
+  std::string report_path = o.report;
+  if (report_path.empty()) {
+    report_path = o.out;
+    if (report_path.size() > 4 && report_path.substr(report_path.size() - 4) == ".obj")
+      report_path.resize(report_path.size() - 4);
+    report_path += ".json";
+  }
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  const std::string cage_out = stage_obj_output(outputs, o.out, "-o");
+  const std::string report_out = outputs.stage(report_path);
+  warn_unremovable(outputs, warnings);
 
   const CageGenOptions options = make_cage_options(o, clock.progress());
   const CageGenResult result = clock.stage(
@@ -131,13 +144,6 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   if (!o.frames.empty()) report["frames"] = o.frames;
   report["reference"] = o.reference;
   report["cage"] = o.out;
-  std::string report_path = o.report;
-  if (report_path.empty()) {
-    report_path = o.out;
-    if (report_path.size() > 4 && report_path.substr(report_path.size() - 4) == ".obj")
-      report_path.resize(report_path.size() - 4);
-    report_path += ".json";
-  }
   if (!o.compare.empty()) {
     // Both cages measured the same way, against the same points.
     const Mesh other = clock.stage("read", [&] { return read_obj(o.compare); });
@@ -149,7 +155,7 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
     report["compare"]["cage"] = o.compare;
   }
   clock.stage("write", [&] {
-    write_obj(o.out, result.C, result.CF,
+    write_obj(cage_out, result.C, result.CF,
               fmt::format("cager automatic cage of {}: {} vertices, offset {:.4g} of the diagonal",
                           o.mesh, result.C.rows(), result.offset));
   });
@@ -157,7 +163,8 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   // stages and "other" add up to the wall time.
   report["timings_ms"]["build"] = report["timings_ms"]["total"];
   report["timings_ms"].update(clock.json());
-  write_json(report_path, report);
+  write_json(report_out, report);
+  outputs.commit();
   std::string text = "cager cage\n" + cage_summary(report);
   if (report.contains("compare")) {
     const auto line = [](const std::string& name, const nlohmann::json& c) {
@@ -185,13 +192,13 @@ void add_cage_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("-o,--out", o->out, "Cage to write (OBJ)")->required();
   cmd->add_option("--vertices", o->vertices, "Target vertex count (about)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--offset", o->offset, "First offset, a fraction of the bounding-box diagonal (grown until the cage passes its checks)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--resolution", o->resolution, "Wrap resolution R: gaps narrower than diagonal / R are bridged")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_flag("--separate-parts", o->separate_parts, "Keep the input's separate parts in separate shells where their offsets do not overlap");
   cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): the reference frame's points are enclosed");
   cmd->add_flag("--all-frames", o->all_frames, "Enclose every frame rigidly placed at the reference (needs --frames)");

@@ -26,10 +26,23 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   RunClock clock(global);
   const auto [mesh, cage] = clock.stage("read", [&] {
-    return std::pair{read_obj(o.mesh), read_cage(o.cage)};
+    return std::pair{read_mesh(o.mesh), read_cage(o.cage)};
   });
   CoordsChoice c = parse_coords(o.coords, o.hc_resolution);
   if (c.weights) throw InvalidInputError("--coords: give a coordinate system (mvc, green, harmonic), not a weights file");
+  const Index m = unknown_count(c.options.system, cage.V.rows(), cage.F.rows());
+  if (mesh.V.rows() < m)
+    throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates "
+                                        "(the conditioning needs at least as many)",
+                                        o.mesh, mesh.V.rows(), m, o.cage, o.coords));
+  // Both outputs checked before the work and moved into place together.
+  if (o.out.size() < 4 || o.out.substr(o.out.size() - 4) != ".npy")
+    throw InvalidInputError("-o " + o.out + ": the weights are written as NumPy: the name must end in .npy");
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  const std::string out = outputs.stage(o.out);
+  const std::string json = o.json.empty() ? "" : outputs.stage(o.json);
+  warn_unremovable(outputs, warnings);
   c.options.progress = clock.progress();
   const Eigen::MatrixXd F =
       clock.stage("coordinates", [&] { return compute_coordinates(cage.V, cage.F, mesh.V, c.options); });
@@ -44,13 +57,15 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   const Conditioning cond = clock.stage("conditioning", [&] {
     return conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
   });
-  clock.stage("write", [&] { write_npy(o.out, F); });
+  clock.stage("write", [&] { write_npy(out, F); });
   nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
                       {"time_ms", clock.ms("coordinates")}, {"row_sum_error", row_sum},
                       {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},
                       {"cond_F", cond.cond_F}, {"cond_FtF", cond.cond_FtF}, {"cond_FH", cond.cond_FH},
-                      {"maxvol_iterations", mv.iterations}, {"timings_ms", clock.json()}};
-  if (!o.json.empty()) write_json(o.json, j);
+                      {"maxvol_iterations", mv.iterations}};
+  j["timings_ms"] = clock.json();
+  if (!json.empty()) write_json(json, j);
+  outputs.commit();
   say(global, fmt::format("cager coords ({})\n  F is {} by {} ({} unknowns), computed in {:.0f} ms, written to {}\n"
                           "  row-sum error {:.2e} (vertex part), linear precision error {:.2e} of the diagonal, min entry {:.3g}\n"
                           "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n"

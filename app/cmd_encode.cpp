@@ -19,6 +19,7 @@
 #include <fmt/core.h>
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 
 namespace cager::cli {
@@ -40,6 +41,8 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.inversion.mu = o.mu;
   if (o.term.size() > 4 && o.term.substr(o.term.size() - 4) == ".npy") {
     const Eigen::MatrixXd D = read_npy(o.term);
+    if (!D.allFinite())
+      throw InvalidInputError("--term " + o.term + ": the term matrix D has NaN or infinite entries");
     const Index m = unknown_count(e.coordinates.system, cage_vertices, cage_faces);
     if (D.cols() != m)
       throw InvalidInputError(o.term + ": the term matrix D has " + std::to_string(D.cols()) +
@@ -49,6 +52,8 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
     t.name = o.term;
     if (!o.target.empty()) {
       t.d = read_npy(o.target);
+      if (!t.d.allFinite())
+        throw InvalidInputError("--target " + o.target + ": the target d has NaN or infinite entries");
       if (t.d.rows() != D.rows() || t.d.cols() != 3)
         throw InvalidInputError(o.target + ": the target d must be " + std::to_string(D.rows()) +
                                 " by 3 (one row per row of D)");
@@ -113,17 +118,73 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   const EncodeOptions options =
       make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
+  // What the library would refuse only after the work, named by option here.
+  if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
+    throw InvalidInputError("--lambda " + fmt::format("{:g}", o.lambda) + ": must be in [0, 1]");
+  if (!(o.mu >= 0.0 && std::isfinite(o.mu)))
+    throw InvalidInputError("--mu " + fmt::format("{:g}", o.mu) + ": must be finite and >= 0");
+  if (!(o.delta >= 0.0 && std::isfinite(o.delta)))
+    throw InvalidInputError("--delta " + fmt::format("{:g}", o.delta) + ": must be finite and >= 0");
+  if (o.spectrum < 0) throw InvalidInputError("--spectrum " + std::to_string(o.spectrum) + ": must be >= 0");
+  if (o.rows < 0) throw InvalidInputError("--rows " + std::to_string(o.rows) + ": must be >= 0");
+  if (!(o.noise >= 0.0 && std::isfinite(o.noise)))
+    throw InvalidInputError("--noise " + fmt::format("{:g}", o.noise) + ": must be finite and >= 0");
+  if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
+    throw InvalidInputError("--spectrum-tau " + fmt::format("{:g}", o.spectrum_tau) + ": must be in [0, 1)");
+  if (options.weights)
+    check_weights_shape({.options = options.coordinates, .weights = options.weights, .name = o.coords},
+                        seq.points(), o.frames, cage.V.rows(), o.cage);
+  {
+    const Index m = options.weights ? cage.V.rows()
+                                    : unknown_count(options.coordinates.system, cage.V.rows(), cage.F.rows());
+    if (seq.points() < m)
+      throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates: "
+                                          "the fit is underdetermined (a coarser cage or more points)",
+                                          mesh_path, seq.points(), m, o.cage, o.coords));
+  }
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
+  // Every output is checked and staged before the work, and all are moved
+  // into place together at the end: a run that fails (a bad --pack or --gltf
+  // path, an unwritable folder, a crash) leaves the previous outputs as they were.
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  if (!o.pack.empty()) {
+    const std::size_t dot = o.pack.find_last_of('.');
+    if (dot == std::string::npos || o.pack.substr(dot) != ".cager")
+      throw InvalidInputError("--pack " + o.pack + ": the name must end in .cager");
+  }
+  const Index nv = cage.V.rows();
+  const bool with_unknowns = unknown_count(options.coordinates.system, nv, cage.F.rows()) > nv && !options.weights;
+  const std::string cage_path = o.out + "/cage.obj", cages_path = o.out + "/cages.pc2",
+                    unknowns_path = o.out + "/unknowns.npy", report_path = o.out + "/report.json";
+  outputs.stage(cage_path);
+  outputs.stage(cages_path);
+  if (with_unknowns) outputs.stage(unknowns_path);
+  else outputs.remove_on_commit(unknowns_path);  // a previous run's would contradict this report
+  outputs.stage(report_path);
+  if (!o.pack.empty()) outputs.stage(o.pack);
+  if (!o.gltf.empty()) outputs.stage(o.gltf);
+  warn_unremovable(outputs, warnings);
+
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
-  const EncodeResult result =
-      clock.stage("encode", [&] { return encode(noisy ? input : seq, cage.V, cage.F, options); });
+  // A solver failure (a rank-deficient fit) is about these inputs: name them.
+  const EncodeResult result = clock.stage("encode", [&] {
+    try {
+      return encode(noisy ? input : seq, cage.V, cage.F, options);
+    } catch (const SolverError& e) {
+      throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
+    }
+  });
+
+  if (!result.cages.allFinite())
+    throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
+                      "or infinite values; nothing was written");
   // The .cager file is chosen and packed before anything is written, so that
   // a missed error budget stops a --strict run with no output left behind.
-  Warnings warnings(global);
   PackPlan pack;
   if (!o.pack.empty()) {
     pack = clock.stage("pack", [&] {
@@ -132,28 +193,40 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
   }
 
-  clock.stage("write", [&] {
-  make_directory(o.out);
-  write_obj(o.out + "/cage.obj", cage.V, cage.F, "cager reference cage");
-  const Index nv = cage.V.rows();
+  clock.start("write");
+  write_obj(outputs.staged(cage_path), cage.V, cage.F, "cager reference cage");
   Eigen::MatrixXd vertices(nv, result.cages.cols());
   vertices = result.cages.topRows(nv);
-  write_pc2(o.out + "/cages.pc2", vertices, seq.start_frame, 1.0);
-  if (result.cages.rows() > nv) write_npy(o.out + "/unknowns.npy", result.cages);
+  // The input's timing: PC2 counts a sample every kPc2SceneFps / fps scene frames.
+  write_pc2(outputs.staged(cages_path), vertices, seq.start_frame, kPc2SceneFps / seq.fps);
+  std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(cage_path)},
+                                                              {"cages.pc2", outputs.staged(cages_path)}};
+  if (with_unknowns) {
+    write_npy(outputs.staged(unknowns_path), result.cages);
+    written.emplace_back("unknowns.npy", outputs.staged(unknowns_path));
+  }
   if (!o.gltf.empty()) {
     // The cage vertices as a morph-target animation (Green face vectors are
     // not positions: a viewer plays the cage they span).
     Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
-    write_gltf(o.gltf, cages, cage.F);
+    write_gltf(outputs.staged(o.gltf), cages, cage.F);
   }
-  });
+  clock.stop();
   settings.write_ms = clock.ms("write");
 
   nlohmann::json report = encode_report(result, options, settings);
+  // The manifest: what this run wrote, so that decode and transfer can tell
+  // a stale or foreign file in the folder.
+  report.update(encode_manifest(written, seq.fps, seq.start_frame));
+  // An MDD's uneven frame times, which a PC2 cannot hold: decode and transfer
+  // write them back into an MDD output.
+  if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
+    report["frame_times"] = times;
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
-    report["pack"] = clock.stage("pack", [&] { return write_pack(o.pack, pack, noisy ? input : seq); });
+    report["pack"] = clock.stage("pack", [&] { return write_pack(outputs.staged(o.pack), pack, noisy ? input : seq); });
+    report["pack"]["path"] = o.pack;
     say(global, fmt::format("  packed {} bytes into {} ({:.1f}:1 against float32 frames; {} bits, {} levels, add {:.2f}% to the mean L2)\n",
                             report["pack"]["bytes"].get<std::size_t>(), o.pack,
                             report["pack"]["ratio"].get<double>(), report["pack"]["bits"].get<int>(),
@@ -164,13 +237,15 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // The run's own clock: its stages (read, cage, encode, write, pack) and the
   // wall time, beside the library's sub-stages of the encode.
   report["timings_ms"].update(clock.json());
-  write_json(o.out + "/report.json", report);
+  write_json(outputs.staged(report_path), report);
+  outputs.commit();
   say(global, "cager encode\n" + encode_summary(report) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
                                        o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
                                        report["noise"]["linf_max_clean_input"].get<double>())
                          : std::string()) +
-                  "  wrote " + o.out + "/{cage.obj, cages.pc2, report.json}\n");
+                  "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (with_unknowns ? "unknowns.npy, " : "") +
+                  "report.json}\n");
   return report;
 }
 
@@ -184,7 +259,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
                   "a directory or a glob of OBJ frames")
       ->required();
   cmd->add_option("--fps", o->fps, "Frames per second a glTF --frames animation is baked at")
-      ->capture_default_str()->check(CLI::PositiveNumber);
+      ->capture_default_str()->check(positive_number());
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory")->required();

@@ -5,8 +5,13 @@
 #include <cager/io/sequence_io.hpp>
 #include <cager/mesh.hpp>
 
+#include "cli_common.hpp"
+
+#include <nlohmann/json.hpp>
+
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace cager::cli {
 
@@ -17,13 +22,22 @@ struct CoordsChoice {
   std::optional<Eigen::MatrixXd> weights;
   std::string name;  ///< as reported: "mvc", "green", "harmonic" or the .npy path
 };
+/// Errors name the option (`--coords`, `--hc-resolution`) or the weights file;
+/// weights must be finite.
 CoordsChoice parse_coords(const std::string& spec, int hc_resolution);
+
+/// User weights (`--coords W.npy`) against what they weigh: InvalidInputError
+/// naming the file unless they are `points` (of `points_source`) by
+/// `cage_vertices` (of `cage_source`).
+void check_weights_shape(const CoordsChoice& c, Index points, const std::string& points_source,
+                         Index cage_vertices, const std::string& cage_source);
 
 /// Reads an OBJ cage and checks it (closed, consistently outward oriented).
 Mesh read_cage(const std::string& path);
 
 /// Reads a mesh: an OBJ, or the triangles and first baked frame of a glTF
-/// file's mesh (`.gltf`/`.glb`).
+/// file's mesh (`.gltf`/`.glb`). A mesh without vertices is an
+/// InvalidInputError naming the file.
 Mesh read_mesh(const std::string& path);
 
 /// Reads a sequence (glTF baked as `read` says) and checks it against the
@@ -31,7 +45,67 @@ Mesh read_mesh(const std::string& path);
 Sequence read_frames_for(const std::string& frames, const Mesh& mesh, const std::string& mesh_path,
                          const SequenceReadOptions& read = {});
 
+/// The frame times of an MDD file (`.mdd`, any case) when they are not the
+/// even steps (start_frame + t) / fps that `seq` (read from it) carries;
+/// empty otherwise, and for every other container.
+std::vector<double> uneven_frame_times(const std::string& frames, const Sequence& seq);
+
+/// Writes `seq` as write_sequence does, except that an MDD output with
+/// `frame_times` (one per frame) stores those times.
+void write_sequence_timed(const std::string& path, const Sequence& seq, IndexMatrixCRef F,
+                          const std::vector<double>& frame_times);
+
 /// `--reference K`: the frame whose points the cage encloses.
 void check_reference(Index reference, const Sequence& seq);
+
+/// Version of the manifest `encode` writes into report.json (`format_version`).
+inline constexpr int kEncodeFolderVersion = 1;
+
+/// FNV-1a 64-bit hash of a file's bytes, 16 hex digits (IoError naming it).
+std::string file_fnv1a64(const std::string& path);
+
+/// The manifest fields of report.json for the files of one encode run, each
+/// given by its name in the folder and the path it was written to:
+/// `format` ("cager-encode"), `format_version`, `files` (name: {bytes,
+/// fnv1a64}), `cage_fnv1a64`, and the timing `fps`, `start_frame`.
+nlohmann::json encode_manifest(const std::vector<std::pair<std::string, std::string>>& files,
+                               double fps, double start_frame);
+
+/// An encode output folder, read and checked.
+struct EncodeFolder {
+  std::string dir;
+  nlohmann::json report;  ///< report.json
+  Mesh cage;              ///< cage.obj
+  std::string coords;     ///< report.json `coords`: mvc, green, harmonic or the W.npy path
+  CoordinatesOptions coordinates;  ///< system and hc_resolution (mvc for user weights)
+  bool user_weights = false;       ///< encoded with --coords W.npy
+  Sequence vertices;  ///< cages.pc2: #cage vertices by 3T, with its fps and start frame
+  /// unknowns.npy (m by 3T; Green: the vertices then the fitted face vectors),
+  /// when the run that wrote report.json wrote it.
+  std::optional<Eigen::MatrixXd> unknowns;
+  bool manifest = false;  ///< report.json has the file manifest (format_version >= 1)
+  /// report.json `frame_times`: the input MDD's frame times when uneven (else empty).
+  std::vector<double> frame_times;
+  /// Every unknown of each frame: unknowns.npy when present, else the vertices.
+  const Eigen::MatrixXd& cages() const { return unknowns ? *unknowns : vertices.X; }
+};
+
+/// True when `dir` holds a report.json (an encode output folder).
+bool is_encode_folder(const std::string& dir);
+
+/// Reads the folder `cager encode` wrote: report.json, cage.obj, cages.pc2 and
+/// (when listed) unknowns.npy. Every file is checked against the manifest in
+/// report.json: a listed file missing or differing in size or hash, or one of
+/// cage.obj, cages.pc2, unknowns.npy present but not written by the run that
+/// wrote report.json (a stale file of an earlier run), is an error naming the
+/// file and the field; so are shapes that disagree with report.json
+/// (`cage_vertices`, `unknowns`, `frames`) and a malformed field. A report
+/// without a manifest (an older cager) is read with a warning, checked by
+/// shapes only.
+EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings);
+
+/// Checks a user-given cage against the encode folder's: same vertices (to
+/// 1e-9 of the cage's diagonal) and faces; else InvalidInputError naming both.
+void check_same_cage(const Mesh& cage, const std::string& cage_path, const EncodeFolder& folder);
 
 }  // namespace cager::cli

@@ -17,6 +17,7 @@ add_executable(cager_tests
   io/test_obj_sequence.cpp
   io/test_mdd.cpp
   io/test_gltf.cpp
+  io/test_output_set.cpp
   codec/test_cager_file.cpp
   codec/test_decoder.cpp
   codec/test_transfer.cpp
@@ -63,6 +64,7 @@ endfunction()
 cager_cli_test(cli run_cli_tests.cmake)
 cager_cli_test(cli_timing run_cli_timing_tests.cmake)
 cager_cli_test(cli_codec run_cli_codec_tests.cmake)
+cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
