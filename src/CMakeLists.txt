@@ -30,6 +30,7 @@ add_library(cager
   inversion/inversion.cpp
   inversion/terms.cpp
   # measures
+  measures/enclosure.cpp
   measures/measures.cpp
 )
 add_library(cager::cager ALIAS cager)

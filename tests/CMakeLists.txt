@@ -28,6 +28,7 @@ add_executable(cager_tests
   selection/test_maxvol.cpp
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
+  measures/test_enclosure.cpp
   measures/test_measures.cpp
   test_pipeline.cpp
   test_noise.cpp
