@@ -5,6 +5,7 @@
 #include "support/shapes.hpp"
 
 #include <Eigen/Geometry>
+#include <cmath>
 #include <gtest/gtest.h>
 
 namespace {
@@ -129,5 +130,33 @@ TEST(Pipeline, ProgressCanCancel) {
   o.progress = [](std::string_view, double) { return false; };
   EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::Cancelled);
 }
+
+}  // namespace
+
+namespace {
+
+// Small cages (m <= 20 = the default spectrum): the default encode (spectral,
+// s = 20, lambda = 1) must fit the data, not return the term's minimiser.
+class SmallCageDefaults : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SmallCageDefaults, DefaultEncodeRecoversTheGeneratingCages) {
+  const cager::Mesh cage = GetParam() == "cube" ? cager::test::cube() : cager::test::icosphere(0);
+  const Eigen::MatrixXd P_R = cager::test::random_points_in_ball(400, 0.5, 31);
+  const Eigen::MatrixXd F = cager::compute_coordinates(cage.V, cage.F, P_R);
+  const Eigen::MatrixXd cages = cager::test::animate_cage(cage.V, 5, "affine");
+  cager::Sequence seq;
+  seq.X = F * cages;
+  for (cager::Solver solver : {cager::Solver::maxvol, cager::Solver::lsq}) {
+    cager::EncodeOptions o;  // the defaults
+    o.solver = solver;
+    const cager::EncodeResult r = cager::encode(seq, cage.V, cage.F, o);
+    EXPECT_EQ(r.inverse.regularized_directions, 0);
+    EXPECT_LT((r.cages - cages).cwiseAbs().maxCoeff(), 1e-8 * cages.cwiseAbs().maxCoeff());
+    EXPECT_LT(r.measures.l2_max, 1e-10);
+    EXPECT_TRUE(std::isfinite(r.measures.edge_stretch_max));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Cages, SmallCageDefaults, ::testing::Values("cube", "icosahedron"));
 
 }  // namespace

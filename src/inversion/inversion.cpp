@@ -8,6 +8,7 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -97,6 +98,14 @@ void require_full_rank(const Eigen::VectorXd& s, const char* what) {
 
 }  // namespace
 
+Index spectral_directions(Index spectrum, Index m) {
+  // With lambda = 1 a regularized direction takes nothing from the data: the
+  // count is meant for the ill-determined tail of a large cage's spectrum,
+  // and regularizing most (or all) of a small cage's spectrum replaces the
+  // fit by the term's minimiser (all-zero cages for the Laplacian when s >= m).
+  return std::clamp<Index>(m - spectrum, 0, spectrum);
+}
+
 Eigen::VectorXd singular_values(MatrixCRef A) {
   if (A.rows() < A.cols()) return thin_svd(A.transpose(), false).s;
   return thin_svd(A, false).s;
@@ -138,7 +147,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
       for (Index i = 0; i < m; ++i)
         if (svd.s(i) < options.spectrum_tau * svd.s(0)) ++s;
     } else {
-      s = std::min(options.spectrum, m);
+      s = spectral_directions(options.spectrum, m);
     }
   }
   inv.regularized_directions = s;

@@ -209,3 +209,33 @@ TEST(Terms, LaplaciansHaveZeroRowSumsAndKillConstants) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Inversion, SpectralCountLeavesAsManyDirectionsFittedAsRegularized) {
+  EXPECT_EQ(cager::spectral_directions(20, 351), 20);
+  EXPECT_EQ(cager::spectral_directions(20, 40), 20);
+  EXPECT_EQ(cager::spectral_directions(20, 30), 10);
+  EXPECT_EQ(cager::spectral_directions(20, 20), 0);
+  EXPECT_EQ(cager::spectral_directions(20, 8), 0);
+  EXPECT_EQ(cager::spectral_directions(0, 8), 0);
+  for (Index m = 1; m < 100; ++m) {
+    const Index s = cager::spectral_directions(20, m);
+    EXPECT_LE(s, m - s);
+    EXPECT_LE(s, 20);
+  }
+}
+
+TEST(Inversion, DefaultSpectralOnASmallSystemIsThePlainFit) {
+  // m = 8 (a cube cage) under the default s = 20, lambda = 1: the data decides.
+  const cager::Mesh cube = cager::test::cube();
+  const Eigen::MatrixXd A = random_matrix(50, 8, 21);
+  const Eigen::MatrixXd C = random_matrix(8, 3 * 3, 22);
+  const auto term = cager::make_term(cager::TermKind::laplacian, cube.V, cube.F, 8);
+  const cager::InversionOptions o{.regularization = cager::Regularization::spectral};
+  const cager::LinearInverse inv = cager::precompute_inverse(A, term, o);
+  EXPECT_EQ(inv.regularized_directions, 0);
+  EXPECT_LT((cager::apply_inverse(inv, A * C) - C).cwiseAbs().maxCoeff(), 1e-10);
+}
+
+}  // namespace

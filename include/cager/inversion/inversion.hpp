@@ -27,8 +27,12 @@ Regularization parse_regularization(std::string_view name);
 
 struct InversionOptions {
   Regularization regularization = Regularization::none;
-  /// Sub-spectral: how many of the last singular directions are regularized
-  /// (clamped to m).
+  /// Sub-spectral: how many of the last singular directions are regularized,
+  /// at most: never more than leave as many fitted to the data, so
+  /// min(spectrum, m - spectrum) and none when m <= spectrum
+  /// (spectral_directions). The paper's 20 is for cages of hundreds of
+  /// vertices; on a cube (m = 8) it used to regularize every direction, which
+  /// with lambda = 1 ignores the data (the Laplacian's minimiser: all-zero cages).
   Index spectrum = 20;
   /// Sub-spectral, adaptive: when > 0, regularize every direction with
   /// s_k < tau * s_1 instead of a fixed count.
@@ -50,6 +54,12 @@ struct LinearInverse {
   Index regularized_directions = 0;///< |K| of the sub-spectral split
   bool ridge_added = false;        ///< the normal matrix needed the ridge
 };
+
+/// How many of the last of m singular directions the sub-spectral
+/// regularization with `spectrum` regularizes: min(spectrum, m - spectrum),
+/// clamped to [0, spectrum] (0 when m <= spectrum), so that at least as many
+/// directions as are regularized stay fitted to the data.
+Index spectral_directions(Index spectrum, Index m);
 
 /// Thin singular values of A (k by m, k >= m), descending.
 Eigen::VectorXd singular_values(MatrixCRef A);
