@@ -6,7 +6,10 @@
 #include "internal/panel_product.hpp"
 #include "internal/rows.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <limits>
 #include <string>
 
 namespace cager {
@@ -36,6 +39,12 @@ double ms_since(Clock::time_point start) {
   return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
 }
 
+std::string fmt_g(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 void report(const ProgressCallback& progress, std::string_view stage, double f) {
   if (progress && !progress(stage, f)) throw Cancelled(std::string(stage) + ": cancelled");
 }
@@ -54,7 +63,56 @@ Eigen::MatrixXd fitting_matrix(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
   return *weights;
 }
 
+// The cage vertices of every frame decoded alone, by the standard Green
+// deformation. A fitted frame whose cage has a face of zero area has no Green
+// deformation: its error is reported as infinite rather than thrown, since the
+// encode itself is fine.
+SequenceMeasures green_vertex_only_measures(const EncodeResult& r, MatrixCRef X, MatrixCRef C,
+                                            IndexMatrixCRef CF, MatrixCRef P_R) {
+  const Eigen::MatrixXd vertices = r.cages.topRows(C.rows());
+  try {
+    return measure_sequence(r.F, green_unknowns(C, CF, vertices), X, C, CF, P_R);
+  } catch (const InvalidInputError&) {
+    SequenceMeasures m = measure_sequence(r.F, r.cages, X, C, CF, P_R);
+    const double inf = std::numeric_limits<double>::infinity();
+    m.l2.setConstant(inf);
+    m.linf.setConstant(inf);
+    m.l2_mean = m.l2_max = m.linf_mean = m.linf_max = inf;
+    return m;
+  }
+}
+
+std::string percent(double fraction) { return fmt_g(100.0 * fraction) + "%"; }
+
 }  // namespace
+
+std::vector<std::string> quality_warnings(const EncodeResult& r, const QualityThresholds& t) {
+  std::vector<std::string> w;
+  const EnclosureResult& e = r.enclosure;
+  if (e.winding.size() > 0 && e.outside > t.points_outside)
+    w.push_back("the reference cage leaves " + std::to_string(e.outside) + " of " +
+                std::to_string(e.winding.size()) +
+                " reference points outside (winding number <= 1/2), the farthest (point " +
+                std::to_string(e.worst_point) + ") " + percent(e.worst_distance_fraction) +
+                " of the diagonal away: their coordinates are extrapolated");
+  const double cond = r.conditioning.cond_F;
+  if (r.conditioning.sv_F.size() > 0 && !(cond <= t.cond_F))
+    w.push_back("ill-conditioned fit: cond(F) = " + fmt_g(cond) + " (above " + fmt_g(t.cond_F) +
+                "): some cage directions are barely constrained by the points; expect jitter "
+                "(global regularization or another cage)");
+  if (r.measures.l2.size() > 0 && !(r.measures.jitter_ratio <= t.jitter_ratio))
+    w.push_back("jittery cage: jitter ratio " + fmt_g(r.measures.jitter_ratio) + " (above " +
+                fmt_g(t.jitter_ratio) + "): the cage vertices accelerate that many times more "
+                "than the points");
+  if (r.green_vertex_only && r.measures.l2.size() > 0 &&
+      !(r.green_vertex_only->linf_max <=
+        t.green_vertex_only_ratio * std::max(r.measures.linf_max, t.error_floor)))
+    w.push_back("the cage vertices alone do not reproduce this Green encoding: decoded by the "
+                "standard Green deformation (face vectors from each deformed cage) they give Linf max " +
+                percent(r.green_vertex_only->linf_max) + " of the diagonal, against " +
+                percent(r.measures.linf_max) + " with the fitted face vectors; decode the full unknowns");
+  return w;
+}
 
 EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options) {
@@ -133,6 +191,9 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     t0 = Clock::now();
     report(options.progress, "measures", 0.0);
     r.measures = measure_sequence(r.F, r.cages, sequence.X, C, CF, P_R);
+    r.enclosure = enclosure(C, CF, P_R);
+    if (coords.system == CoordinateSystem::green && m == C.rows() + CF.rows())
+      r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
     r.timings.measures = ms_since(t0);
     t0 = Clock::now();
     // With MaxVol the inversion has taken the SVD of F_H and MaxVol has

@@ -1,5 +1,6 @@
 #include <cager/demo.hpp>
 #include <cager/errors.hpp>
+#include <cager/coordinates/green.hpp>
 #include <cager/pipeline.hpp>
 
 #include "support/shapes.hpp"
@@ -158,5 +159,78 @@ TEST_P(SmallCageDefaults, DefaultEncodeRecoversTheGeneratingCages) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Cages, SmallCageDefaults, ::testing::Values("cube", "icosahedron"));
+
+}  // namespace
+
+namespace {
+
+bool mentions(const std::vector<std::string>& warnings, const std::string& word) {
+  for (const auto& w : warnings)
+    if (w.find(word) != std::string::npos) return true;
+  return false;
+}
+
+TEST(Quality, EnclosureOfTheReferencePoints) {
+  Generated g("twist");
+  const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  EXPECT_EQ(r.enclosure.outside, 0);
+  EXPECT_EQ(r.enclosure.winding.size(), g.P_R.rows());
+  EXPECT_FALSE(mentions(cager::quality_warnings(r), "outside"));
+  // The same points against a cage shrunk by 0.8: some are outside.
+  const Eigen::MatrixXd small = 0.8 * g.cage.V;
+  const cager::EncodeResult s = cager::encode(g.seq, small, g.cage.F, {});
+  Index expected = 0;
+  for (Index i = 0; i < g.P_R.rows(); ++i)
+    expected += (g.P_R.row(i).array().abs() > Eigen::Array3d(0.8, 0.8, 1.2).transpose()).any();
+  EXPECT_EQ(s.enclosure.outside, expected);
+  EXPECT_GT(expected, 0);
+  EXPECT_TRUE(mentions(cager::quality_warnings(s), "outside"));
+  EXPECT_FALSE(mentions(cager::quality_warnings(s, {.points_outside = expected}), "outside"));
+}
+
+TEST(Quality, ConditioningAndJitterWarnExactlyAboveTheirThresholds) {
+  Generated g("bend", 8);
+  const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  ASSERT_GT(r.measures.jitter_ratio, 0);
+  EXPECT_TRUE(cager::quality_warnings(r).empty());  // a well-posed synthetic case
+  const double c = r.conditioning.cond_F, j = r.measures.jitter_ratio;
+  EXPECT_TRUE(mentions(cager::quality_warnings(r, {.cond_F = 0.99 * c}), "cond(F)"));
+  EXPECT_FALSE(mentions(cager::quality_warnings(r, {.cond_F = 1.01 * c}), "cond(F)"));
+  EXPECT_TRUE(mentions(cager::quality_warnings(r, {.jitter_ratio = 0.99 * j}), "jitter"));
+  EXPECT_FALSE(mentions(cager::quality_warnings(r, {.jitter_ratio = 1.01 * j}), "jitter"));
+}
+
+TEST(Quality, GreenVertexOnlyDecodeIsMeasuredAndWarned) {
+  cager::EncodeOptions o = plain(cager::Solver::maxvol);
+  o.coordinates.system = cager::CoordinateSystem::green;
+  // A similarity of the cage: the Green deformation is exact, vertices suffice.
+  {
+    Generated g("rigid");
+    const Eigen::MatrixXd F = cager::compute_coordinates(g.cage.V, g.cage.F, g.P_R, o.coordinates);
+    g.seq.X = F * cager::green_unknowns(g.cage.V, g.cage.F, g.cages);
+    const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+    ASSERT_TRUE(r.green_vertex_only.has_value());
+    EXPECT_LT(r.green_vertex_only->linf_max, 1e-8);
+    EXPECT_FALSE(mentions(cager::quality_warnings(r), "Green"));
+  }
+  // Points moved by MVC of a twisted cage: the free face vectors fit them,
+  // the vertices alone through the Green deformation do not.
+  {
+    Generated g("twist");
+    const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+    ASSERT_TRUE(r.green_vertex_only.has_value());
+    const Eigen::MatrixXd Q = cager::decode(g.P_R, g.cage.V, g.cage.F, r.cages.topRows(g.cage.V.rows()),
+                                            o.coordinates);
+    double linf = 0;
+    for (Index t = 0; t < g.seq.frames(); ++t)
+      linf = std::max(linf, (Q.middleCols(3 * t, 3) - g.seq.frame(t)).rowwise().norm().maxCoeff());
+    EXPECT_NEAR(r.green_vertex_only->linf_max, linf / cager::bounding_box_diagonal(g.P_R), 1e-12);
+    EXPECT_GT(r.green_vertex_only->linf_max, 2.0 * r.measures.linf_max);
+    EXPECT_TRUE(mentions(cager::quality_warnings(r), "Green"));
+  }
+  // MVC: nothing to compare.
+  Generated g("twist");
+  EXPECT_FALSE(cager::encode(g.seq, g.cage.V, g.cage.F, {}).green_vertex_only.has_value());
+}
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/terms.hpp>
+#include <cager/measures/enclosure.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
 #include <cager/selection/maxvol.hpp>
@@ -16,6 +17,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace cager {
 
@@ -65,12 +67,49 @@ struct EncodeResult {
   SequenceMeasures measures;           ///< when compute_measures
   StageTimings timings;
   double reference_residual = 0;       ///< max_i ||(F C_R)_i - P_R,i|| / diag (nonzero for HC)
+  /// When compute_measures: the reference points against the reference cage
+  /// (winding numbers, points outside and how far).
+  EnclosureResult enclosure;
+  /// When compute_measures with Green coordinates: the measures of the cage
+  /// vertices alone, decoded by the standard Green deformation (face vectors
+  /// from each deformed cage, green_unknowns), which is not the model encode
+  /// fitted (free face vectors): what a decode of the vertices (cages.pc2)
+  /// rebuilds. Its l2/linf are infinite when a fitted cage has a face of zero
+  /// area (the deformation is undefined there).
+  std::optional<SequenceMeasures> green_vertex_only;
 };
 
 /// Encodes a sequence (X: #P by 3T) against the reference cage (C #V by 3, CF).
 /// The reference points are frame `reference_frame` of the sequence.
 EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options = {});
+
+/// Where an encode is usable but suspect. The defaults come from the provided
+/// datasets (docs/benchmarks.md): their cages give cond(F) from 287 to 1.9e3
+/// (horse-gallop, horse-collapse, samba, elastic-cow), 9.8e5 (dance, still
+/// usable) and 5.5e5 to 1.6e6 with Green coordinates, against 2.9e7
+/// (chicken-crossing) and 3.5e8 (elephant-gallop), whose cages blow up; MVC
+/// and harmonic jitter ratios are 1.4 to 4.1 on the good cages, 32 to 1,600
+/// on those two.
+struct QualityThresholds {
+  /// Reference points the reference cage may leave outside (w <= 1/2).
+  Index points_outside = 0;
+  /// cond(F) above which the fit is called ill-conditioned.
+  double cond_F = 1e7;
+  /// jitter_ratio (cage acceleration over the motion's) above which the cage jitters.
+  double jitter_ratio = 10.0;
+  /// Green: the vertex-only decode's Linf max over the encoding's, above which
+  /// the cage vertices alone are said not to reproduce the animation.
+  double green_vertex_only_ratio = 2.0;
+  /// Errors below this fraction of the diagonal count as exact (no ratio is taken).
+  double error_floor = 1e-6;
+};
+
+/// One sentence per threshold an encode exceeds (empty when none; nothing for
+/// measures that were not computed). The library never prints: the caller
+/// shows them.
+std::vector<std::string> quality_warnings(const EncodeResult& result,
+                                          const QualityThresholds& thresholds = {});
 
 /// Rebuilds the points: F of P_R against (C, CF) times the unknowns of each
 /// frame. `cages` is m by 3T (the unknowns as encoded), or, for Green
