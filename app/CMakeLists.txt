@@ -5,6 +5,7 @@ add_executable(cager_cli
   cli_common.cpp
   inputs.cpp
   report.cpp
+  quality.cpp
   cmd_encode.cpp
   cmd_decode.cpp
   cmd_demo.cpp

@@ -2,6 +2,7 @@
 
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "quality.hpp"
 
 #include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
@@ -268,6 +269,10 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   CageAnimation a = load_cage_animation(o.anim);
   a.coords.progress = make_progress(global);
   const Mesh other = read_mesh(o.mesh);
+  // Raised before anything is written: under --strict a warning is an error.
+  Warnings warnings(global);
+  const EnclosureResult enclosed = enclosure(a.cage.V, a.cage.F, other.V);
+  check_enclosure(warnings, enclosed, "the reference cage of " + o.anim, o.mesh);
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
   Sequence out;
@@ -275,9 +280,9 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   out.fps = a.fps;
   out.start_frame = a.start_frame;
   write_sequence(o.out, out, other.F);
-  say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n  wrote {}\n",
+  say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n{}  wrote {}\n",
                           out.frames(), out.points(), o.mesh, a.cage.V.rows(), to_string(a.coords.system),
-                          ms_since(start), o.out));
+                          ms_since(start), enclosure_summary(enclosed), o.out));
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "quality.hpp"
 
 #include <cager/coordinates/green.hpp>
 #include <cager/codec/decoder.hpp>
@@ -45,6 +46,15 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                             o.cage + " with " + o.coords + " coordinates has " + std::to_string(m) +
                             " unknowns" +
                             (m > cage.V.rows() ? " (or " + std::to_string(cage.V.rows()) + " cage vertices)" : ""));
+  // Raised before anything is written: under --strict a warning is an error.
+  Warnings warnings(global);
+  const EnclosureResult enclosed = enclosure(cage.V, cage.F, mesh.V);
+  check_enclosure(warnings, enclosed, o.cage, o.mesh);
+  if (green_vertices)
+    warnings.warn(o.cages + " holds cage vertices only: they are decoded by the standard Green deformation "
+                  "(face vectors from each deformed cage), not the face vectors encode fitted, so the result "
+                  "is not what encode reconstructed (its report's green_vertex_only); decode the encode "
+                  "folder's unknowns.npy for that");
   Sequence out;
   const FrameDecoder decoder = coords.weights
                                    ? make_frame_decoder(*coords.weights, cage.V)
@@ -57,10 +67,10 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
   write_sequence(o.out, out, mesh.F);
-  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}\n  wrote {}\n",
+  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}\n{}  wrote {}\n",
                           out.frames(), out.points(), cage.V.rows(), ms_since(start),
                           green_vertices ? " (Green deformation: face vectors from the deformed cages)" : "",
-                          o.out));
+                          enclosure_summary(enclosed), o.out));
 }
 
 void add_decode_command(CLI::App& app, GlobalOptions& global) {

@@ -6,6 +6,7 @@
 #endif
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "quality.hpp"
 #include "report.hpp"
 
 #include <cager/errors.hpp>
@@ -119,6 +120,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const bool noisy = o.noise > 0.0;
   const Sequence input = noisy ? add_noise(seq, o.noise, o.seed, o.reference) : Sequence{};
   const EncodeResult result = encode(noisy ? input : seq, cage.V, cage.F, options);
+  // Raised before anything is written: under --strict a warning is an error.
+  Warnings warnings(global);
+  warn_encode_quality(warnings, result, o.cage == "auto" ? "the automatic cage" : o.cage, mesh_path, o.out);
 
   const auto t_write = std::chrono::steady_clock::now();
   make_directory(o.out);
@@ -138,6 +142,8 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   nlohmann::json report = encode_report(result, options, settings);
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
+  add_encode_quality(report, result);
+  report["warnings"] = warnings.json();
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
     report["pack"] = pack_encode_result(o.pack, result, mesh, cage, noisy ? input : seq,
@@ -149,7 +155,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
   write_json(o.out + "/report.json", report);
-  say(global, "cager encode\n" + encode_summary(report) +
+  say(global, "cager encode\n" + encode_summary(report) + encode_quality_summary(result) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
                                        o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
                                        report["noise"]["linf_max_clean_input"].get<double>())

@@ -86,31 +86,31 @@ std::string percent(double fraction) { return fmt_g(100.0 * fraction) + "%"; }
 
 }  // namespace
 
-std::vector<std::string> quality_warnings(const EncodeResult& r, const QualityThresholds& t) {
-  std::vector<std::string> w;
+std::vector<QualityWarning> quality_warnings(const EncodeResult& r, const QualityThresholds& t) {
+  std::vector<QualityWarning> w;
   const EnclosureResult& e = r.enclosure;
   if (e.winding.size() > 0 && e.outside > t.points_outside)
-    w.push_back("the reference cage leaves " + std::to_string(e.outside) + " of " +
+    w.push_back({QualityIssue::points_outside, "the reference cage leaves " + std::to_string(e.outside) + " of " +
                 std::to_string(e.winding.size()) +
                 " reference points outside (winding number <= 1/2), the farthest (point " +
                 std::to_string(e.worst_point) + ") " + percent(e.worst_distance_fraction) +
-                " of the diagonal away: their coordinates are extrapolated");
+                " of the diagonal away: their coordinates are extrapolated"});
   const double cond = r.conditioning.cond_F;
   if (r.conditioning.sv_F.size() > 0 && !(cond <= t.cond_F))
-    w.push_back("ill-conditioned fit: cond(F) = " + fmt_g(cond) + " (above " + fmt_g(t.cond_F) +
+    w.push_back({QualityIssue::ill_conditioned, "ill-conditioned fit: cond(F) = " + fmt_g(cond) + " (above " + fmt_g(t.cond_F) +
                 "): some cage directions are barely constrained by the points; expect jitter "
-                "(global regularization or another cage)");
+                "(global regularization or another cage)"});
   if (r.measures.l2.size() > 0 && !(r.measures.jitter_ratio <= t.jitter_ratio))
-    w.push_back("jittery cage: jitter ratio " + fmt_g(r.measures.jitter_ratio) + " (above " +
+    w.push_back({QualityIssue::jitter, "jittery cage: jitter ratio " + fmt_g(r.measures.jitter_ratio) + " (above " +
                 fmt_g(t.jitter_ratio) + "): the cage vertices accelerate that many times more "
-                "than the points");
+                "than the points"});
   if (r.green_vertex_only && r.measures.l2.size() > 0 &&
       !(r.green_vertex_only->linf_max <=
         t.green_vertex_only_ratio * std::max(r.measures.linf_max, t.error_floor)))
-    w.push_back("the cage vertices alone do not reproduce this Green encoding: decoded by the "
+    w.push_back({QualityIssue::green_vertex_only, "the cage vertices alone do not reproduce this Green encoding: decoded by the "
                 "standard Green deformation (face vectors from each deformed cage) they give Linf max " +
                 percent(r.green_vertex_only->linf_max) + " of the diagonal, against " +
-                percent(r.measures.linf_max) + " with the fitted face vectors; decode the full unknowns");
+                percent(r.measures.linf_max) + " with the fitted face vectors; decode the full unknowns"});
   return w;
 }
 

@@ -62,6 +62,7 @@ function(cager_cli_test name script)
   set_tests_properties(${name} PROPERTIES LABELS "cli")
 endfunction()
 cager_cli_test(cli run_cli_tests.cmake)
+cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)

@@ -164,9 +164,9 @@ INSTANTIATE_TEST_SUITE_P(Cages, SmallCageDefaults, ::testing::Values("cube", "ic
 
 namespace {
 
-bool mentions(const std::vector<std::string>& warnings, const std::string& word) {
+bool mentions(const std::vector<cager::QualityWarning>& warnings, const std::string& word) {
   for (const auto& w : warnings)
-    if (w.find(word) != std::string::npos) return true;
+    if (w.text.find(word) != std::string::npos) return true;
   return false;
 }
 

@@ -105,11 +105,23 @@ struct QualityThresholds {
   double error_floor = 1e-6;
 };
 
-/// One sentence per threshold an encode exceeds (empty when none; nothing for
+enum class QualityIssue {
+  points_outside,     ///< the reference cage leaves reference points outside
+  ill_conditioned,    ///< cond(F) above the threshold
+  jitter,             ///< jitter ratio above the threshold
+  green_vertex_only,  ///< Green: the cage vertices alone do not reproduce the encoding
+};
+
+struct QualityWarning {
+  QualityIssue issue;
+  std::string text;  ///< one sentence with the measured value and the threshold
+};
+
+/// One warning per threshold an encode exceeds (empty when none; nothing for
 /// measures that were not computed). The library never prints: the caller
 /// shows them.
-std::vector<std::string> quality_warnings(const EncodeResult& result,
-                                          const QualityThresholds& thresholds = {});
+std::vector<QualityWarning> quality_warnings(const EncodeResult& result,
+                                             const QualityThresholds& thresholds = {});
 
 /// Rebuilds the points: F of P_R against (C, CF) times the unknowns of each
 /// frame. `cages` is m by 3T (the unknowns as encoded), or, for Green

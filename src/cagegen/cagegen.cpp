@@ -478,27 +478,6 @@ CageGenResult build_cage_for_sequence(const Sequence& sequence, IndexMatrixCRef 
   return build(in, in.V, options);
 }
 
-Eigen::VectorXd winding_numbers(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
-  Eigen::VectorXd w = Eigen::VectorXd::Zero(P.rows());
-  constexpr double kFourPi = 4.0 * 3.14159265358979323846;
-  internal::parallel_for(P.rows(), [&](std::ptrdiff_t i) {
-    const Eigen::Vector3d p = P.row(i).transpose();
-    double sum = 0;
-    for (Index f = 0; f < CF.rows(); ++f) {
-      // Solid angle of a triangle seen from p (Van Oosterom and Strackee 1983).
-      const Eigen::Vector3d a = C.row(CF(f, 0)).transpose() - p;
-      const Eigen::Vector3d b = C.row(CF(f, 1)).transpose() - p;
-      const Eigen::Vector3d c = C.row(CF(f, 2)).transpose() - p;
-      const double la = a.norm(), lb = b.norm(), lc = c.norm();
-      const double num = a.dot(b.cross(c));
-      const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-      sum += 2.0 * std::atan2(num, den);
-    }
-    w(i) = sum / kFourPi;
-  });
-  return w;
-}
-
 CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
   CageValidity r;
   const auto fail = [&](const std::string& why) {

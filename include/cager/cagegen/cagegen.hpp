@@ -24,6 +24,7 @@
 /// packages it uses (Alpha_wrap_3, Surface_mesh_simplification) are GPL; the
 /// core library never depends on it.
 
+#include <cager/measures/enclosure.hpp>  // winding_numbers
 #include <cager/mesh.hpp>
 #include <cager/types.hpp>
 
@@ -126,12 +127,6 @@ CageGenResult build_cage(MatrixCRef V, IndexMatrixCRef F, const CageGenOptions& 
 CageGenResult build_cage_for_sequence(const Sequence& sequence, IndexMatrixCRef F,
                                       Index reference_frame,
                                       const CageGenOptions& options = {});
-
-/// Generalised winding numbers (Jacobson et al. 2013) of the points P (#P by 3)
-/// with respect to the triangle mesh (C, CF): the sum of the signed solid
-/// angles of its faces over 4 pi. 1 inside a closed outward surface, 0
-/// outside, in between near holes. #P vector.
-Eigen::VectorXd winding_numbers(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P);
 
 /// What a valid generated cage must satisfy (SPEC section 7).
 struct CageValidity {

@@ -1,0 +1,132 @@
+# CLI tests of numerically wrong results: cages that do not enclose the mesh,
+# small cages under the default regularization, Green vertex-only decodes,
+# quality warnings and --strict.
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
+
+# run_warns(name expected-regex args...): succeeds and prints the warning on stderr.
+function(run_warns name expect)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
+  elseif(NOT err MATCHES "cager: warning: [^\n]*${expect}")
+    message(SEND_ERROR "[${name}] no warning matching '${expect}':\n${err}")
+  else()
+    message(STATUS "[${name}] ok, warned")
+  endif()
+  set(LAST_OUT "${out}" PARENT_SCOPE)
+endfunction()
+
+# json_number(var file key...): a number of a JSON file.
+function(json_number var file)
+  file(READ "${file}" text)
+  string(JSON value GET "${text}" ${ARGN})
+  set(${var} "${value}" PARENT_SCOPE)
+endfunction()
+
+# expect_less(name a b): a < b (if(LESS) compares numbers as doubles, exponents included).
+function(expect_less name a b)
+  if(NOT a LESS b)
+    message(SEND_ERROR "[${name}] expected ${a} < ${b}")
+  else()
+    message(STATUS "[${name}] ${a} < ${b}")
+  endif()
+endfunction()
+
+# box_obj(path x0 x1 y0 y1 z0 z1): the outward box [x0, x1] x [y0, y1] x [z0, z1],
+# 8 vertices and 12 triangles (vertex 1 + x + 2y + 4z for the corner x, y, z in {0, 1}).
+function(box_obj path x0 x1 y0 y1 z0 z1)
+  set(v "")
+  foreach(z ${z0} ${z1})
+    foreach(y ${y0} ${y1})
+      foreach(x ${x0} ${x1})
+        string(APPEND v "v ${x} ${y} ${z}\n")
+      endforeach()
+    endforeach()
+  endforeach()
+  string(APPEND v "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\n"
+                  "f 3 7 8\nf 3 8 4\nf 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n")
+  file(WRITE "${path}" "${v}")
+endfunction()
+
+run_ok(demo demo -o ${WORK}/demo -q)
+set(IN ${WORK}/demo/input)
+
+# A box cage of 8 vertices around the bar (|x|, |y| <= 0.3, |z| <= 1.5) under
+# the default spectral regularization (s = 20 >= 8): fitted, not zeroed.
+box_obj(${WORK}/box8.obj -0.5 0.5 -0.5 0.5 -1.7 1.7)
+run_ok(small_cage encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj -o ${WORK}/small -q)
+json_number(dirs ${WORK}/small/report.json regularization regularized_directions)
+if(NOT dirs EQUAL 0)
+  message(SEND_ERROR "[small_cage] ${dirs} directions of an 8-vertex cage regularized")
+endif()
+json_number(l2 ${WORK}/small/report.json l2_mean)
+json_number(stretch ${WORK}/small/report.json edge_stretch_max)
+# The bar bends: 8 vertices cannot follow it exactly, but the error is a few
+# percent of the diagonal, not the 150% of all-zero cages.
+expect_less(small_cage_l2 ${l2} 0.1)
+if(stretch STREQUAL "null" OR stretch STREQUAL "")
+  message(SEND_ERROR "[small_cage] edge stretch is not finite")
+endif()
+
+# A cage shorter than the bar (its ends stick out): warned, an error under --strict.
+box_obj(${WORK}/shrunk.obj -0.4 0.4 -0.4 0.4 -1.36 1.36)
+run_warns(encode_outside "outside" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/shrunk.obj -o ${WORK}/outside -q)
+json_number(outside ${WORK}/outside/report.json enclosure points_outside)
+if(NOT outside GREATER 0)
+  message(SEND_ERROR "[encode_outside] report.json says ${outside} points outside")
+endif()
+file(READ ${WORK}/outside/report.json report)
+string(JSON nwarn LENGTH "${report}" warnings)
+if(NOT nwarn GREATER 0)
+  message(SEND_ERROR "[encode_outside] no warnings in report.json")
+endif()
+run_fail(encode_outside_strict "shrunk.obj leaves [0-9]+ of the 852 points of .*bar.obj outside"
+  encode --strict --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/shrunk.obj -o ${WORK}/outside_strict -q)
+if(EXISTS ${WORK}/outside_strict/report.json)
+  message(SEND_ERROR "[encode_outside_strict] wrote a report under --strict")
+endif()
+run_warns(decode_outside "outside" decode --mesh ${IN}/bar.obj --cage ${WORK}/shrunk.obj
+  --cages ${WORK}/outside/cages.pc2 -o ${WORK}/outside/decoded.pc2 -q)
+run_fail(decode_outside_strict "outside" decode --strict --mesh ${IN}/bar.obj --cage ${WORK}/shrunk.obj
+  --cages ${WORK}/outside/cages.pc2 -o ${WORK}/outside/decoded_strict.pc2 -q)
+
+# A cage 100 units away encloses nothing: an error, whatever --strict.
+box_obj(${WORK}/far.obj 99.5 100.5 -0.5 0.5 -1.7 1.7)
+run_fail(encode_far "encloses none" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/far.obj -o ${WORK}/far -q)
+run_fail(decode_far "encloses none" decode --mesh ${IN}/bar.obj --cage ${WORK}/far.obj
+  --cages ${WORK}/outside/cages.pc2 -o ${WORK}/far.pc2 -q)
+
+# transfer: a model entirely outside the reference cage is refused; one
+# sticking out of it is warned about.
+run_ok(encode_demo encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/enc -q)
+box_obj(${WORK}/far_model.obj 99.9 100.1 -0.1 0.1 -0.1 0.1)
+run_fail(transfer_far "encloses none" transfer --anim ${WORK}/enc --mesh ${WORK}/far_model.obj -o ${WORK}/t_far.pc2 -q)
+box_obj(${WORK}/big_model.obj -0.4 0.4 -0.4 0.4 0 2.0)  # its top sticks out
+run_warns(transfer_outside "outside" transfer --anim ${WORK}/enc --mesh ${WORK}/big_model.obj -o ${WORK}/t_big.pc2 -q)
+run_fail(transfer_outside_strict "outside" transfer --strict --anim ${WORK}/enc --mesh ${WORK}/big_model.obj -o ${WORK}/t_big2.pc2 -q)
+run_ok(transfer_inside transfer --anim ${WORK}/enc --mesh ${IN}/bar.obj -o ${WORK}/t_bar.pc2 -q)
+
+# Green: encode measures what the cage vertices alone rebuild and warns,
+# pointing to unknowns.npy; decoding the vertices warns it is the standard
+# Green deformation.
+run_warns(encode_green "unknowns.npy" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+  --coords green -o ${WORK}/green -q)
+json_number(gv ${WORK}/green/report.json green_vertex_only linf_max)
+json_number(gf ${WORK}/green/report.json linf_max)
+expect_less(green_vertex_only_is_worse ${gf} ${gv})
+run_warns(decode_green_vertices "standard Green deformation" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+  --coords green --cages ${WORK}/green/cages.pc2 -o ${WORK}/green/decoded.pc2 -q)
+run_ok(decode_green_unknowns decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+  --coords green --cages ${WORK}/green/unknowns.npy -o ${WORK}/green/decoded_unknowns.pc2 -q)
+
+# Real data: the elephant's provided cage leaves points outside and its fit
+# is ill-conditioned; warned, an error under --strict.
+set(ELE ${DATA}/elephant-gallop)
+if(EXISTS ${ELE}/cage.obj)
+  run_fail(elephant_strict "cage.obj leaves 43 of the 42321 points" encode --strict --mesh ${ELE}/reference.obj
+    --frames ${ELE}/animation.pc2 --cage ${ELE}/cage.obj -o ${WORK}/elephant -q)
+else()
+  message(STATUS "[elephant_strict] skipped: no ${ELE}")
+endif()
