@@ -106,6 +106,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   } else {
     cage = read_cage(o.cage);
   }
+  require_components_enclose(cage.V, cage.F, seq.frame(o.reference), o.cage);
   EncodeSettings settings{.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
                           .term = o.term, .cage_vertices = cage.V.rows(),
                           .cage_faces = cage.F.rows()};

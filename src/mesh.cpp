@@ -1,4 +1,5 @@
 #include <cager/errors.hpp>
+#include <cager/measures/enclosure.hpp>
 #include <cager/mesh.hpp>
 
 #include <Eigen/Geometry>
@@ -79,9 +80,43 @@ double signed_volume(MatrixCRef V, IndexMatrixCRef F) {
   return vol / 6.0;
 }
 
+Eigen::VectorXi connected_components(Index vertices, IndexMatrixCRef F) {
+  // Union-find over the face corners.
+  std::vector<int> parent(static_cast<std::size_t>(vertices));
+  for (std::size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  const auto find = [&](int v) {
+    while (parent[static_cast<std::size_t>(v)] != v) {
+      parent[static_cast<std::size_t>(v)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+      v = parent[static_cast<std::size_t>(v)];
+    }
+    return v;
+  };
+  std::vector<char> used(static_cast<std::size_t>(vertices), 0);
+  for (Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < F.cols(); ++c) {
+      const int v = F(f, c);
+      if (v < 0 || v >= vertices)
+        throw InvalidInputError("connected_components: face " + std::to_string(f) + " references vertex " +
+                                std::to_string(v) + " (" + std::to_string(vertices) + " vertices)");
+      used[static_cast<std::size_t>(v)] = 1;
+      const int a = find(v), b = find(F(f, 0));
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  Eigen::VectorXi label = Eigen::VectorXi::Constant(vertices, -1);
+  std::vector<int> root_label(static_cast<std::size_t>(vertices), -1);
+  int next = 0;
+  for (Index v = 0; v < vertices; ++v) {
+    if (!used[static_cast<std::size_t>(v)]) continue;
+    int& l = root_label[static_cast<std::size_t>(find(static_cast<int>(v)))];
+    if (l < 0) l = next++;
+    label(v) = l;
+  }
+  return label;
+}
+
 CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF) {
   CageCheckResult r;
-  if (C.cols() != 3 || CF.cols() != 3 || C.rows() < 4 || CF.rows() < 4) {
+  if (C.cols() != 3 || CF.cols() != 3 || C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces) {
     r.problem = "a cage needs at least 4 vertices and 4 triangles (got " +
                 std::to_string(C.rows()) + " vertices, " + std::to_string(CF.rows()) +
                 " faces)";
@@ -113,6 +148,18 @@ CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF) {
     }
     for (int k = 0; k < 3; ++k) ++directed[{CF(f, k), CF(f, (k + 1) % 3)}];
   }
+  const Eigen::VectorXi label = connected_components(C.rows(), CF);
+  r.components = label.size() ? label.maxCoeff() + 1 : 0;
+  for (Index v = 0; v < C.rows(); ++v)
+    if (label(v) < 0) {
+      if (r.unreferenced_vertices++ == 0) r.first_unreferenced_vertex = v;
+    }
+  if (r.unreferenced_vertices > 0 && r.problem.empty())
+    r.problem = "vertex " + std::to_string(r.first_unreferenced_vertex) + " is used by no face" +
+                (r.unreferenced_vertices > 1
+                     ? " (nor are " + std::to_string(r.unreferenced_vertices - 1) + " other vertices)"
+                     : std::string()) +
+                ": a cage vertex no face uses is an unknown no point depends on; remove it";
   bool oriented = true;
   for (const auto& [e, count] : directed) {
     const auto rev = directed.find({e.second, e.first});
@@ -129,12 +176,16 @@ CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF) {
   r.consistently_oriented = oriented;
   r.volume = signed_volume(C, CF);
   r.outward = r.volume > 0;
+  r.flat = std::abs(r.volume) <= 1e-10 * diag * diag * diag;
   if (r.problem.empty()) {
     if (!r.closed)
       r.problem = "cage is not closed (" + std::to_string(r.boundary_edges) + " boundary edges, " +
                   std::to_string(r.nonmanifold_edges) + " non-manifold edges)";
     else if (!r.consistently_oriented)
       r.problem = "cage faces are not consistently oriented";
+    else if (r.flat)
+      r.problem = "cage is flat: it encloses no volume (signed volume " + std::to_string(r.volume) +
+                  "; are its vertices coplanar?)";
     else if (!r.outward)
       r.problem = "cage is oriented inward (negative volume); flip its faces";
   }
@@ -144,6 +195,35 @@ CageCheckResult check_cage(MatrixCRef C, IndexMatrixCRef CF) {
 void require_valid_cage(MatrixCRef C, IndexMatrixCRef CF, const std::string& what) {
   const CageCheckResult r = check_cage(C, CF);
   if (!r.ok()) throw InvalidInputError(what + ": " + r.problem);
+}
+
+Index component_enclosing_nothing(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
+  const Eigen::VectorXi label = connected_components(C.rows(), CF);
+  const Index count = label.size() ? label.maxCoeff() + 1 : 0;
+  if (count < 2) return -1;
+  for (Index k = 0; k < count; ++k) {
+    std::vector<Index> faces;
+    for (Index f = 0; f < CF.rows(); ++f)
+      if (label(CF(f, 0)) == k) faces.push_back(f);
+    Eigen::MatrixXi Fk(static_cast<Index>(faces.size()), 3);
+    for (std::size_t i = 0; i < faces.size(); ++i) Fk.row(static_cast<Index>(i)) = CF.row(faces[i]);
+    if (!(winding_numbers(C, Fk, P).array() > 0.5).any()) return k;
+  }
+  return -1;
+}
+
+void require_components_enclose(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const std::string& what) {
+  const Index k = component_enclosing_nothing(C, CF, P);
+  if (k < 0) return;
+  const Eigen::VectorXi label = connected_components(C.rows(), CF);
+  Index first = 0, size = 0;
+  for (Index v = 0; v < label.size(); ++v)
+    if (label(v) == k && size++ == 0) first = v;
+  throw InvalidInputError(what + ": the cage has " + std::to_string(label.maxCoeff() + 1) +
+                          " components and component " + std::to_string(k + 1) + " (" +
+                          std::to_string(size) + " vertices from vertex " + std::to_string(first) +
+                          ") encloses none of the " + std::to_string(P.rows()) +
+                          " points, so they cannot determine its vertices; remove it");
 }
 
 void require_finite(MatrixCRef X, const std::string& what) {

@@ -130,6 +130,9 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   EncodeResult r;
   const Eigen::MatrixXd P_R = sequence.frame(options.reference_frame);
   const double diag = bounding_box_diagonal(P_R);
+  // A component with no point inside leaves its vertices undetermined: say
+  // so here rather than as a rank-deficient selection.
+  require_components_enclose(C, CF, P_R, "encode: reference cage");
 
   // 1. Coordinates.
   auto t0 = Clock::now();

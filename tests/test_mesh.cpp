@@ -1,3 +1,4 @@
+#include <cager/coordinates/coordinates.hpp>
 #include <cager/demo.hpp>
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
@@ -90,6 +91,84 @@ TEST(Demo, SceneIsConsistent) {
   EXPECT_TRUE(((d.shape.V.cwiseAbs().rowwise() - d.cage.V.cwiseAbs().colwise().maxCoeff()).array() < 0).all());
   // And the animation really moves it.
   EXPECT_GT((Eigen::MatrixXd(d.sequence.frame(5)) - d.shape.V).cwiseAbs().maxCoeff(), 0.1);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CageCheck, FlatCageIsNamedFlatNotInward) {
+  // A closed, consistently oriented "pillow": a quad in the plane z = 0, its
+  // top split along one diagonal, its bottom along the other.
+  Eigen::MatrixXd V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  Eigen::MatrixXi F(4, 3);
+  F << 0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2;
+  const auto r = cager::check_cage(V, F);
+  EXPECT_TRUE(r.closed);
+  EXPECT_TRUE(r.consistently_oriented);
+  EXPECT_TRUE(r.flat);
+  EXPECT_FALSE(r.ok());
+  EXPECT_NE(r.problem.find("flat"), std::string::npos) << r.problem;
+  EXPECT_EQ(r.problem.find("inward"), std::string::npos) << r.problem;
+  EXPECT_FALSE(cager::check_cage(cager::test::cube().V, cager::test::cube().F).flat);
+}
+
+TEST(CageCheck, UnreferencedVertexIsNamed) {
+  cager::Mesh c = cager::test::cube();
+  Eigen::MatrixXd V(9, 3);
+  V << c.V, c.V.row(3);  // a duplicate of vertex 3 that no face uses
+  const auto r = cager::check_cage(V, c.F);
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(r.unreferenced_vertices, 1);
+  EXPECT_EQ(r.first_unreferenced_vertex, 8);
+  EXPECT_NE(r.problem.find("vertex 8 is used by no face"), std::string::npos) << r.problem;
+  try {
+    cager::require_valid_cage(V, c.F, "cage.obj");
+    FAIL() << "accepted";
+  } catch (const cager::InvalidInputError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("cage.obj: vertex 8", 0), 0u) << e.what();
+  }
+}
+
+TEST(CageCheck, ComponentsAreCountedAndAnEmptyOneIsNamed) {
+  const cager::Mesh a = cager::test::cube();
+  cager::Mesh b = cager::test::cube();
+  b.V.col(0).array() += 10.0;  // a second cube, far away
+  const cager::Mesh both = cager::concatenate({a, b});
+  const auto r = cager::check_cage(both.V, both.F);
+  EXPECT_TRUE(r.ok()) << r.problem;  // several closed components are a valid cage
+  EXPECT_EQ(r.components, 2);
+  EXPECT_EQ(cager::check_cage(a.V, a.F).components, 1);
+  const Eigen::VectorXi label = cager::connected_components(both.V.rows(), both.F);
+  EXPECT_EQ(label.head(8), Eigen::VectorXi::Zero(8));
+  EXPECT_EQ(label.tail(8), Eigen::VectorXi::Ones(8));
+  const Eigen::MatrixXd inside_a = cager::test::random_points(50, -0.9, 0.9, 3);
+  EXPECT_EQ(cager::component_enclosing_nothing(both.V, both.F, inside_a), 1);
+  EXPECT_EQ(cager::component_enclosing_nothing(a.V, a.F, inside_a), -1);
+  Eigen::MatrixXd in_both(100, 3);
+  in_both << inside_a, inside_a.rowwise() + Eigen::RowVector3d(10, 0, 0);
+  EXPECT_EQ(cager::component_enclosing_nothing(both.V, both.F, in_both), -1);
+  try {
+    cager::require_components_enclose(both.V, both.F, inside_a, "two.obj");
+    FAIL() << "accepted";
+  } catch (const cager::InvalidInputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("two.obj: the cage has 2 components and component 2 (8 vertices from vertex 8)"),
+              std::string::npos) << m;
+  }
+}
+
+TEST(CageCheck, OneMinimumCageForEveryCoordinateSystem) {
+  // A tetrahedron is accepted by all three systems; fewer vertices or faces by none.
+  const cager::Mesh t = cager::test::tetrahedron();
+  const Eigen::MatrixXd P = cager::test::random_points_in_ball(5, 0.1, 4);
+  for (auto system : {cager::CoordinateSystem::mvc, cager::CoordinateSystem::green, cager::CoordinateSystem::harmonic}) {
+    cager::CoordinatesOptions o{.system = system, .hc_resolution = 16};
+    EXPECT_NO_THROW(cager::compute_coordinates(t.V, t.F, P, o));
+    EXPECT_THROW(cager::compute_coordinates(t.V.topRows(3), t.F.topRows(1), P, o), cager::InvalidInputError);
+  }
+  EXPECT_FALSE(cager::check_cage(t.V.topRows(3), t.F.topRows(1)).ok());
 }
 
 }  // namespace

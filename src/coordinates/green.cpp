@@ -20,6 +20,7 @@
 #include <cager/coordinates/green.hpp>
 
 #include <cager/errors.hpp>
+#include <cager/mesh.hpp>
 
 #include "internal/parallel.hpp"
 
@@ -39,7 +40,7 @@ namespace {
 void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
   if (C.cols() != 3 || CF.cols() != 3 || P.cols() != 3)
     throw InvalidInputError("green_coordinates: C, CF and P must have 3 columns");
-  if (C.rows() < 4 || CF.rows() < 4)
+  if (C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces)
     throw InvalidInputError("green_coordinates: the cage needs at least 4 vertices and 4 faces");
   if (!C.allFinite() || !P.allFinite())
     throw InvalidInputError("green_coordinates: C and P must be finite");

@@ -21,6 +21,7 @@
 #include <cager/coordinates/harmonic.hpp>
 
 #include <cager/errors.hpp>
+#include <cager/mesh.hpp>
 
 #include "internal/parallel.hpp"
 
@@ -53,7 +54,7 @@ void report(const ProgressCallback& progress, double fraction) {
 void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const HarmonicOptions& options) {
   if (C.cols() != 3 || CF.cols() != 3 || P.cols() != 3)
     throw InvalidInputError("harmonic_coordinates: C, CF and P must have 3 columns");
-  if (C.rows() < 4 || CF.rows() < 4)
+  if (C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces)
     throw InvalidInputError("harmonic_coordinates: the cage needs at least 4 vertices and 4 faces");
   if (!C.allFinite() || !P.allFinite())
     throw InvalidInputError("harmonic_coordinates: C and P must be finite");

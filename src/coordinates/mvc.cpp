@@ -34,6 +34,7 @@
 
 #include <cager/coordinates/mvc.hpp>
 #include <cager/errors.hpp>
+#include <cager/mesh.hpp>
 
 #include "internal/parallel.hpp"
 
@@ -323,11 +324,12 @@ PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double
 
 void validate(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const MvcOptions& options) {
   const std::string where = "mean_value_coordinates: ";
-  if (C.cols() != 3 || C.rows() < 3)
-    throw InvalidInputError(where + "cage vertices must be #V by 3 with #V >= 3, got " +
+  // The same minimum cage for every coordinate system: a tetrahedron.
+  if (C.cols() != 3 || C.rows() < kMinCageVertices)
+    throw InvalidInputError(where + "cage vertices must be #V by 3 with #V >= 4, got " +
                             std::to_string(C.rows()) + " by " + std::to_string(C.cols()));
-  if (CF.cols() != 3 || CF.rows() < 1)
-    throw InvalidInputError(where + "cage faces must be #T by 3 with #T >= 1, got " +
+  if (CF.cols() != 3 || CF.rows() < kMinCageFaces)
+    throw InvalidInputError(where + "cage faces must be #T by 3 with #T >= 4, got " +
                             std::to_string(CF.rows()) + " by " + std::to_string(CF.cols()));
   if (P.cols() != 3)
     throw InvalidInputError(where + "points must be #P by 3, got " + std::to_string(P.rows()) +

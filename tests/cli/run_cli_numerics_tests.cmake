@@ -50,6 +50,24 @@ function(box_obj path x0 x1 y0 y1 z0 z1)
   file(WRITE "${path}" "${v}")
 endfunction()
 
+# two_boxes_obj(path a.obj b.obj): the disjoint union of two box_obj files.
+function(two_boxes_obj path a b)
+  file(READ "${a}" ta)
+  file(STRINGS "${b}" lines)
+  set(tb "")
+  foreach(line IN LISTS lines)
+    if(line MATCHES "^f ([0-9]+) ([0-9]+) ([0-9]+)$")
+      math(EXPR i "${CMAKE_MATCH_1} + 8")
+      math(EXPR j "${CMAKE_MATCH_2} + 8")
+      math(EXPR k "${CMAKE_MATCH_3} + 8")
+      string(APPEND tb "f ${i} ${j} ${k}\n")
+    else()
+      string(APPEND tb "${line}\n")
+    endif()
+  endforeach()
+  file(WRITE "${path}" "${ta}${tb}")
+endfunction()
+
 run_ok(demo demo -o ${WORK}/demo -q)
 set(IN ${WORK}/demo/input)
 
@@ -130,3 +148,15 @@ if(EXISTS ${ELE}/cage.obj)
 else()
   message(STATUS "[elephant_strict] skipped: no ${ELE}")
 endif()
+
+# Cage checks that name the file and the cause.
+file(READ ${WORK}/box8.obj box8)
+file(WRITE ${WORK}/unreferenced.obj "${box8}v 0.5 0.5 1.7\n")  # a duplicate vertex no face uses
+run_fail(cage_unreferenced "unreferenced.obj: vertex 8 is used by no face" encode --mesh ${IN}/bar.obj
+  --frames ${IN}/bar.pc2 --cage ${WORK}/unreferenced.obj -o ${WORK}/unref -q)
+file(WRITE ${WORK}/flat.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n")
+run_fail(cage_flat "flat.obj: cage is flat" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2
+  --cage ${WORK}/flat.obj -o ${WORK}/flat -q)
+two_boxes_obj(${WORK}/two.obj ${WORK}/box8.obj ${WORK}/far.obj)
+run_fail(cage_two_components "two.obj: the cage has 2 components and component 2 .* encloses none"
+  encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/two.obj -o ${WORK}/two -q)
