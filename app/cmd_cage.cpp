@@ -30,6 +30,10 @@ CageGenResult build_auto_cage(const Mesh& mesh, const Sequence& sequence, Index 
   if (all_frames) return build_cage_for_sequence(sequence, mesh.F, reference, options);
   if (sequence.frames() == 0) return build_cage(mesh.V, mesh.F, options);
   check_reference(reference, sequence);
+  // One source for the reference: the mesh's doubles when the frame is their
+  // float32 rounding (a point cache of them), so that `cage --mesh` and
+  // `encode --cage auto` build the same cage.
+  if (is_float32_rounding(sequence.frame(reference), mesh.V)) return build_cage(mesh.V, mesh.F, options);
   return build_cage(sequence.frame(reference), mesh.F, options);
 }
 

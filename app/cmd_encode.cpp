@@ -87,8 +87,11 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
   const std::string mesh_path = o.mesh.empty() ? o.frames : o.mesh;
   const Mesh mesh = read_mesh(mesh_path);
-  const Sequence seq = read_frames_for(o.frames, mesh, mesh_path, read);
+  Sequence seq = read_frames_for(o.frames, mesh, mesh_path, read);
   check_reference(o.reference, seq);
+  // One source for the reference: the mesh's doubles when the frame is their
+  // float32 rounding, as `cage --mesh` and `decode` use them.
+  const bool exact_reference = use_exact_reference(seq, mesh.V, o.reference);
   // `--cage auto`: build the reference cage from the reference frame.
   Mesh cage;
   nlohmann::json auto_cage;
@@ -144,6 +147,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   nlohmann::json report = encode_report(result, options, settings);
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
   add_encode_quality(report, result);
+  report["reference_points"] = exact_reference ? "mesh" : "frames";
   report["warnings"] = warnings.json();
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
@@ -192,7 +196,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")
       ->capture_default_str();
-  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized")
+  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns)")
       ->capture_default_str();
   cmd->add_option("--spectrum-tau", o->spectrum_tau, "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
       ->capture_default_str();

@@ -62,4 +62,22 @@ void write_sequence(const std::string& path, const Sequence& seq, IndexMatrixCRe
   write_obj_sequence(path, seq.X, F);
 }
 
+bool is_float32_rounding(MatrixCRef frame, MatrixCRef exact) {
+  if (frame.rows() != exact.rows() || frame.cols() != exact.cols()) return false;
+  constexpr double kHalfUlp = 1.0 / (1 << 23);  // float32: 24-bit significand, so 2^-24 rounds; allow 2^-23
+  for (Index j = 0; j < frame.cols(); ++j)
+    for (Index i = 0; i < frame.rows(); ++i) {
+      const double e = exact(i, j), f = frame(i, j);
+      if (!(std::abs(f - e) <= kHalfUlp * std::abs(e) + 1e-37)) return false;
+    }
+  return true;
+}
+
+bool use_exact_reference(Sequence& sequence, MatrixCRef V, Index reference) {
+  if (reference < 0 || reference >= sequence.frames()) return false;
+  if (!is_float32_rounding(sequence.frame(reference), V)) return false;
+  sequence.frame(reference) = V;
+  return true;
+}
+
 }  // namespace cager

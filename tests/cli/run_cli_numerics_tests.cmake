@@ -160,3 +160,26 @@ run_fail(cage_flat "flat.obj: cage is flat" encode --mesh ${IN}/bar.obj --frames
 two_boxes_obj(${WORK}/two.obj ${WORK}/box8.obj ${WORK}/far.obj)
 run_fail(cage_two_components "two.obj: the cage has 2 components and component 2 .* encloses none"
   encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/two.obj -o ${WORK}/two -q)
+
+# `encode --cage auto` and `cage --mesh` build the same cage: the PC2's
+# reference frame is the float32 rounding of the OBJ's vertices, and both use
+# the OBJ's doubles (on elastic-cow the float32 points give another cage).
+set(COW ${DATA}/elastic-cow)
+if(EXISTS ${COW}/reference.obj)
+  run_ok(cage_mesh cage --mesh ${COW}/reference.obj -o ${WORK}/cow_cage.obj -q)
+  run_ok(encode_auto encode --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2 --cage auto
+    -o ${WORK}/cow_auto -q)
+  file(STRINGS ${WORK}/cow_cage.obj a REGEX "^[vf] ")
+  file(STRINGS ${WORK}/cow_auto/cage.obj b REGEX "^[vf] ")
+  if(NOT a STREQUAL b)
+    message(SEND_ERROR "[auto_cage_same] encode --cage auto and cage --mesh built different cages")
+  else()
+    message(STATUS "[auto_cage_same] ok")
+  endif()
+  json_number(src ${WORK}/cow_auto/report.json reference_points)
+  if(NOT src STREQUAL "mesh")
+    message(SEND_ERROR "[auto_cage_same] reference_points is '${src}', expected mesh")
+  endif()
+else()
+  message(STATUS "[auto_cage_same] skipped: no ${COW}")
+endif()

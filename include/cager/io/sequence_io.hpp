@@ -22,6 +22,19 @@ struct SequenceReadOptions {
 /// (`read_obj_sequence`). Extensions are compared case-insensitively.
 Sequence read_sequence(const std::string& path, const SequenceReadOptions& options = {});
 
+/// Whether `frame` is `exact` rounded to float32 (as a point cache or glTF
+/// file of those vertices stores them): every entry within 2^-23 of the
+/// exact value, relatively. Shapes must agree (false otherwise).
+bool is_float32_rounding(MatrixCRef frame, MatrixCRef exact);
+
+/// One source for the reference points: when frame `reference` of the
+/// sequence is the float32 rounding of the mesh's vertices `V` (a PC2 of an
+/// OBJ's animation), replace it by `V`, so that everything built from the
+/// reference (coordinates, the automatic cage, measures) sees the same
+/// doubles as a command given the OBJ alone (`cage --mesh`, `decode`).
+/// \returns whether the frame was replaced.
+bool use_exact_reference(Sequence& sequence, MatrixCRef V, Index reference);
+
 /// `.pc2` → PC2 (sample rate kPc2SceneFps / fps, start frame as given); `.mdd` → MDD
 /// (times (start_frame + t) / fps); `.gltf`/`.glb` → a morph-target animation
 /// with faces F, keys at (start_frame + t) / fps (`write_gltf`); anything else
