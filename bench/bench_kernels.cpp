@@ -3,6 +3,7 @@
 
 #include <cager/coordinates/mvc.hpp>
 #include <cager/io/obj.hpp>
+#include <cager/measures/enclosure.hpp>
 #include <cager/mesh.hpp>
 
 #include <benchmark/benchmark.h>
@@ -103,6 +104,25 @@ void BM_mvc_horse_gallop(benchmark::State& state) {
   state.counters["cage_triangles"] = static_cast<double>(cage.F.rows());
 }
 BENCHMARK(BM_mvc_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Generalized winding numbers of horse-gallop's reference points against its
+// cage: the per-frame cost of a cage validity check.
+void BM_enclosure_horse_gallop(benchmark::State& state) {
+  const std::filesystem::path dir = std::filesystem::path(CAGER_SHARED_DATA_DIR) / "horse-gallop";
+  std::error_code ec;
+  if (!std::filesystem::exists(dir / "cage.obj", ec) ||
+      !std::filesystem::exists(dir / "reference.obj", ec)) {
+    state.SkipWithError("horse-gallop data absent");
+    return;
+  }
+  const cager::Mesh cage = cager::read_obj((dir / "cage.obj").string());
+  const cager::Mesh mesh = cager::read_obj((dir / "reference.obj").string());
+  for (auto _ : state) benchmark::DoNotOptimize(cager::enclosure(cage.V, cage.F, mesh.V));
+  state.SetItemsProcessed(state.iterations() * mesh.V.rows());
+  state.counters["point_faces_per_s"] = benchmark::Counter(
+      static_cast<double>(mesh.V.rows() * cage.F.rows()), benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_enclosure_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 
