@@ -1,5 +1,6 @@
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "quality.hpp"
 
 #include <cager/coordinates/green.hpp>
 #include <cager/codec/decoder.hpp>
@@ -103,6 +104,14 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                             " coordinates has " + std::to_string(m) + " unknowns" +
                             (m > cage.V.rows() ? " (or " + std::to_string(cage.V.rows()) + " cage vertices)" : ""));
   check_weights_shape(coords, mesh.V.rows(), o.mesh, cage.V.rows(), o.cage.empty() ? dir + "/cage.obj" : o.cage);
+  // Raised before anything is written: under --strict a warning is an error.
+  const EnclosureResult enclosed = enclosure(cage.V, cage.F, mesh.V);
+  check_enclosure(warnings, enclosed, o.cage.empty() ? dir + "/cage.obj" : o.cage, o.mesh);
+  if (green_vertices)
+    warnings.warn(o.cages + " holds cage vertices only: they are decoded by the standard Green deformation "
+                  "(face vectors from each deformed cage), not the face vectors encode fitted, so the result "
+                  "is not what encode reconstructed (its report's green_vertex_only); decode the encode "
+                  "folder's unknowns.npy for that");
   Sequence out;
   const FrameDecoder decoder = coords.weights
                                    ? make_frame_decoder(*coords.weights, cage.V)
@@ -116,10 +125,10 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   out.start_frame = cages.start_frame;
   write_sequence_timed(out_path, out, mesh.F, folder ? folder->frame_times : std::vector<double>{});
   outputs.commit();
-  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}{}\n  wrote {}\n",
+  say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}{}\n{}  wrote {}\n",
                           out.frames(), out.points(), cage.V.rows(), ms_since(start),
                           green_vertices ? " (Green deformation: face vectors from the deformed cages)" : "",
-                          note, o.out));
+                          note, enclosure_summary(enclosed), o.out));
 }
 
 void add_decode_command(CLI::App& app, GlobalOptions& global) {

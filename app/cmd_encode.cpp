@@ -6,6 +6,7 @@
 #endif
 #include "commands.hpp"
 #include "inputs.hpp"
+#include "quality.hpp"
 #include "report.hpp"
 
 #include <cager/errors.hpp>
@@ -91,8 +92,11 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
   const std::string mesh_path = o.mesh.empty() ? o.frames : o.mesh;
   const Mesh mesh = clock.stage("read", [&] { return read_mesh(mesh_path); });
-  const Sequence seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, mesh_path, read); });
+  Sequence seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, mesh_path, read); });
   check_reference(o.reference, seq);
+  // One source for the reference: the mesh's doubles when the frame is their
+  // float32 rounding, as `cage --mesh` and `decode` use them.
+  const bool exact_reference = use_exact_reference(seq, mesh.V, o.reference);
   // `--cage auto`: build the reference cage from the reference frame.
   Mesh cage;
   nlohmann::json auto_cage;
@@ -111,6 +115,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   } else {
     cage = clock.stage("read", [&] { return read_cage(o.cage); });
   }
+  require_components_enclose(cage.V, cage.F, seq.frame(o.reference), o.cage);
   EncodeSettings settings{.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
                           .term = o.term, .cage_vertices = cage.V.rows(),
                           .cage_faces = cage.F.rows()};
@@ -179,6 +184,8 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
       throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
     }
   });
+  // Raised before anything is written: under --strict a warning is an error.
+  warn_encode_quality(warnings, result, o.cage == "auto" ? "the automatic cage" : o.cage, mesh_path, o.out);
 
   if (!result.cages.allFinite())
     throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
@@ -223,6 +230,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
     report["frame_times"] = times;
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
+  add_encode_quality(report, result);
+  report["reference_points"] = exact_reference ? "mesh" : "frames";
+  report["warnings"] = warnings.json();
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
     report["pack"] = clock.stage("pack", [&] { return write_pack(outputs.staged(o.pack), pack, noisy ? input : seq); });
@@ -233,13 +243,12 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
                             report["pack"]["levels"].get<std::int64_t>(),
                             100.0 * report["pack"]["l2_mean_increase"].get<double>()));
   }
-  report["warnings"] = warnings.json();
   // The run's own clock: its stages (read, cage, encode, write, pack) and the
   // wall time, beside the library's sub-stages of the encode.
   report["timings_ms"].update(clock.json());
   write_json(outputs.staged(report_path), report);
   outputs.commit();
-  say(global, "cager encode\n" + encode_summary(report) +
+  say(global, "cager encode\n" + encode_summary(report) + encode_quality_summary(result) +
                   (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
                                        o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
                                        report["noise"]["linf_max_clean_input"].get<double>())
@@ -276,7 +285,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")
       ->capture_default_str();
-  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized")
+  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns)")
       ->capture_default_str();
   cmd->add_option("--spectrum-tau", o->spectrum_tau, "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
       ->capture_default_str();

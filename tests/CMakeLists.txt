@@ -18,6 +18,7 @@ add_executable(cager_tests
   io/test_mdd.cpp
   io/test_gltf.cpp
   io/test_output_set.cpp
+  io/test_sequence_io.cpp
   codec/test_cager_file.cpp
   codec/test_decoder.cpp
   codec/test_transfer.cpp
@@ -29,6 +30,7 @@ add_executable(cager_tests
   selection/test_maxvol.cpp
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
+  measures/test_enclosure.cpp
   measures/test_measures.cpp
   test_pipeline.cpp
   test_noise.cpp
@@ -65,6 +67,7 @@ cager_cli_test(cli run_cli_tests.cmake)
 cager_cli_test(cli_timing run_cli_timing_tests.cmake)
 cager_cli_test(cli_codec run_cli_codec_tests.cmake)
 cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
+cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)

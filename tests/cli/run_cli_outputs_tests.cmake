@@ -216,7 +216,8 @@ run_fail(decode-weights-shape "w_fine\\.npy: the weights are 852 by 106" decode 
          --cages ${WORK}/enc_w/cages.pc2 --coords ${WORK}/w_fine.npy -o ${WORK}/x.pc2)
 run_fail(decode-weights-nan "w_nan\\.npy: the weights have a NaN" decode --mesh ${IN}/bar.obj
          --cages ${WORK}/enc_w/cages.pc2 --coords ${WORK}/w_nan.npy -o ${WORK}/x.pc2)
-run_fail(encode-rank-deficient "bar\\.obj in .*cage_unused\\.obj.*rank deficient" encode --mesh ${IN}/bar.obj
+# (once a rank-deficient fit; the cage check now names the vertex first)
+run_fail(encode-unused-vertex "cage_unused\\.obj: vertex [0-9]+ is used by no face" encode --mesh ${IN}/bar.obj
          --frames ${IN}/bar.pc2 --cage ${WORK}/cage_unused.obj -o ${WORK}/x)
 run_fail(encode-few-points "tri\\.obj: 3 points, fewer than the 106 unknowns" encode --mesh ${WORK}/tri.obj
          --frames ${WORK}/tri.obj --cage ${IN}/cage.obj -o ${WORK}/x)

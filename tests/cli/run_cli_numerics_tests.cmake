@@ -1,0 +1,193 @@
+# CLI tests of numerically wrong results: cages that do not enclose the mesh,
+# small cages under the default regularization, Green vertex-only decodes,
+# quality warnings and --strict.
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
+
+# run_warns(name expected-regex args...): succeeds and prints the warning on stderr.
+function(run_warns name expect)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
+  elseif(NOT err MATCHES "cager: warning: [^\n]*${expect}")
+    message(SEND_ERROR "[${name}] no warning matching '${expect}':\n${err}")
+  else()
+    message(STATUS "[${name}] ok, warned")
+  endif()
+  set(LAST_OUT "${out}" PARENT_SCOPE)
+endfunction()
+
+# json_number(var file key...): a number of a JSON file.
+function(json_number var file)
+  file(READ "${file}" text)
+  string(JSON value GET "${text}" ${ARGN})
+  set(${var} "${value}" PARENT_SCOPE)
+endfunction()
+
+# expect_less(name a b): a < b (if(LESS) compares numbers as doubles, exponents included).
+function(expect_less name a b)
+  if(NOT a LESS b)
+    message(SEND_ERROR "[${name}] expected ${a} < ${b}")
+  else()
+    message(STATUS "[${name}] ${a} < ${b}")
+  endif()
+endfunction()
+
+# box_obj(path x0 x1 y0 y1 z0 z1): the outward box [x0, x1] x [y0, y1] x [z0, z1],
+# 8 vertices and 12 triangles (vertex 1 + x + 2y + 4z for the corner x, y, z in {0, 1}).
+function(box_obj path x0 x1 y0 y1 z0 z1)
+  set(v "")
+  foreach(z ${z0} ${z1})
+    foreach(y ${y0} ${y1})
+      foreach(x ${x0} ${x1})
+        string(APPEND v "v ${x} ${y} ${z}\n")
+      endforeach()
+    endforeach()
+  endforeach()
+  string(APPEND v "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\n"
+                  "f 3 7 8\nf 3 8 4\nf 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n")
+  file(WRITE "${path}" "${v}")
+endfunction()
+
+# two_boxes_obj(path a.obj b.obj): the disjoint union of two box_obj files.
+function(two_boxes_obj path a b)
+  file(READ "${a}" ta)
+  file(STRINGS "${b}" lines)
+  set(tb "")
+  foreach(line IN LISTS lines)
+    if(line MATCHES "^f ([0-9]+) ([0-9]+) ([0-9]+)$")
+      math(EXPR i "${CMAKE_MATCH_1} + 8")
+      math(EXPR j "${CMAKE_MATCH_2} + 8")
+      math(EXPR k "${CMAKE_MATCH_3} + 8")
+      string(APPEND tb "f ${i} ${j} ${k}\n")
+    else()
+      string(APPEND tb "${line}\n")
+    endif()
+  endforeach()
+  file(WRITE "${path}" "${ta}${tb}")
+endfunction()
+
+run_ok(demo demo -o ${WORK}/demo -q)
+set(IN ${WORK}/demo/input)
+
+# A box cage of 8 vertices around the bar (|x|, |y| <= 0.3, |z| <= 1.5) under
+# the default spectral regularization (s = 20 >= 8): fitted, not zeroed.
+box_obj(${WORK}/box8.obj -0.5 0.5 -0.5 0.5 -1.7 1.7)
+run_ok(small_cage encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj -o ${WORK}/small -q)
+json_number(dirs ${WORK}/small/report.json regularization regularized_directions)
+if(NOT dirs EQUAL 0)
+  message(SEND_ERROR "[small_cage] ${dirs} directions of an 8-vertex cage regularized")
+endif()
+json_number(l2 ${WORK}/small/report.json l2_mean)
+json_number(stretch ${WORK}/small/report.json edge_stretch_max)
+# The bar bends: 8 vertices cannot follow it exactly, but the error is a few
+# percent of the diagonal, not the 150% of all-zero cages.
+expect_less(small_cage_l2 ${l2} 0.1)
+if(stretch STREQUAL "null" OR stretch STREQUAL "")
+  message(SEND_ERROR "[small_cage] edge stretch is not finite")
+endif()
+
+# A cage shorter than the bar (its ends stick out): warned, an error under --strict.
+box_obj(${WORK}/shrunk.obj -0.4 0.4 -0.4 0.4 -1.36 1.36)
+run_warns(encode_outside "outside" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/shrunk.obj -o ${WORK}/outside -q)
+json_number(outside ${WORK}/outside/report.json enclosure points_outside)
+if(NOT outside GREATER 0)
+  message(SEND_ERROR "[encode_outside] report.json says ${outside} points outside")
+endif()
+file(READ ${WORK}/outside/report.json report)
+string(JSON nwarn LENGTH "${report}" warnings)
+if(NOT nwarn GREATER 0)
+  message(SEND_ERROR "[encode_outside] no warnings in report.json")
+endif()
+run_fail(encode_outside_strict "shrunk.obj leaves [0-9]+ of the 852 points of .*bar.obj outside"
+  encode --strict --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/shrunk.obj -o ${WORK}/outside_strict -q)
+if(EXISTS ${WORK}/outside_strict/report.json)
+  message(SEND_ERROR "[encode_outside_strict] wrote a report under --strict")
+endif()
+run_warns(decode_outside "outside" decode --mesh ${IN}/bar.obj --cage ${WORK}/shrunk.obj
+  --cages ${WORK}/outside/cages.pc2 -o ${WORK}/outside/decoded.pc2 -q)
+run_fail(decode_outside_strict "outside" decode --strict --mesh ${IN}/bar.obj --cage ${WORK}/shrunk.obj
+  --cages ${WORK}/outside/cages.pc2 -o ${WORK}/outside/decoded_strict.pc2 -q)
+
+# A cage 100 units away encloses nothing: an error, whatever --strict.
+box_obj(${WORK}/far.obj 99.5 100.5 -0.5 0.5 -1.7 1.7)
+run_fail(encode_far "encloses none" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/far.obj -o ${WORK}/far -q)
+# (a cages.pc2 outside its encode folder: inside one, the folder's manifest
+# refuses another cage first)
+file(MAKE_DIRECTORY ${WORK}/loose)
+file(COPY ${WORK}/outside/cages.pc2 DESTINATION ${WORK}/loose)
+run_fail(decode_far "encloses none" decode --mesh ${IN}/bar.obj --cage ${WORK}/far.obj
+  --cages ${WORK}/loose/cages.pc2 -o ${WORK}/far.pc2 -q)
+
+# transfer: a model entirely outside the reference cage is refused; one
+# sticking out of it is warned about.
+run_ok(encode_demo encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/enc -q)
+box_obj(${WORK}/far_model.obj 99.9 100.1 -0.1 0.1 -0.1 0.1)
+run_fail(transfer_far "encloses none" transfer --anim ${WORK}/enc --mesh ${WORK}/far_model.obj -o ${WORK}/t_far.pc2 -q)
+box_obj(${WORK}/big_model.obj -0.4 0.4 -0.4 0.4 0 2.0)  # its top sticks out
+run_warns(transfer_outside "outside" transfer --anim ${WORK}/enc --mesh ${WORK}/big_model.obj -o ${WORK}/t_big.pc2 -q)
+run_fail(transfer_outside_strict "outside" transfer --strict --anim ${WORK}/enc --mesh ${WORK}/big_model.obj -o ${WORK}/t_big2.pc2 -q)
+run_ok(transfer_inside transfer --anim ${WORK}/enc --mesh ${IN}/bar.obj -o ${WORK}/t_bar.pc2 -q)
+
+# Green: encode measures what the cage vertices alone rebuild and warns,
+# pointing to unknowns.npy; decoding the vertices warns it is the standard
+# Green deformation.
+run_warns(encode_green "unknowns.npy" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+  --coords green -o ${WORK}/green -q)
+json_number(gv ${WORK}/green/report.json green_vertex_only linf_max)
+json_number(gf ${WORK}/green/report.json linf_max)
+expect_less(green_vertex_only_is_worse ${gf} ${gv})
+# (the vertices alone: a cages.pc2 outside its encode folder, since inside one
+# decode reads the folder's unknowns.npy)
+file(MAKE_DIRECTORY ${WORK}/loose_green)
+file(COPY ${WORK}/green/cages.pc2 DESTINATION ${WORK}/loose_green)
+run_warns(decode_green_vertices "standard Green deformation" decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+  --coords green --cages ${WORK}/loose_green/cages.pc2 -o ${WORK}/green/decoded.pc2 -q)
+run_ok(decode_green_unknowns decode --mesh ${IN}/bar.obj --cage ${IN}/cage.obj
+  --coords green --cages ${WORK}/green/unknowns.npy -o ${WORK}/green/decoded_unknowns.pc2 -q)
+
+# Real data: the elephant's provided cage leaves points outside and its fit
+# is ill-conditioned; warned, an error under --strict.
+set(ELE ${DATA}/elephant-gallop)
+if(EXISTS ${ELE}/cage.obj)
+  run_fail(elephant_strict "cage.obj leaves 43 of the 42321 points" encode --strict --mesh ${ELE}/reference.obj
+    --frames ${ELE}/animation.pc2 --cage ${ELE}/cage.obj -o ${WORK}/elephant -q)
+else()
+  message(STATUS "[elephant_strict] skipped: no ${ELE}")
+endif()
+
+# Cage checks that name the file and the cause.
+file(READ ${WORK}/box8.obj box8)
+file(WRITE ${WORK}/unreferenced.obj "${box8}v 0.5 0.5 1.7\n")  # a duplicate vertex no face uses
+run_fail(cage_unreferenced "unreferenced.obj: vertex 8 is used by no face" encode --mesh ${IN}/bar.obj
+  --frames ${IN}/bar.pc2 --cage ${WORK}/unreferenced.obj -o ${WORK}/unref -q)
+file(WRITE ${WORK}/flat.obj "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n")
+run_fail(cage_flat "flat.obj: cage is flat" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2
+  --cage ${WORK}/flat.obj -o ${WORK}/flat -q)
+two_boxes_obj(${WORK}/two.obj ${WORK}/box8.obj ${WORK}/far.obj)
+run_fail(cage_two_components "two.obj: the cage has 2 components and component 2 .* encloses none"
+  encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/two.obj -o ${WORK}/two -q)
+
+# `encode --cage auto` and `cage --mesh` build the same cage: the PC2's
+# reference frame is the float32 rounding of the OBJ's vertices, and both use
+# the OBJ's doubles (on elastic-cow the float32 points give another cage).
+set(COW ${DATA}/elastic-cow)
+if(EXISTS ${COW}/reference.obj)
+  run_ok(cage_mesh cage --mesh ${COW}/reference.obj -o ${WORK}/cow_cage.obj -q)
+  run_ok(encode_auto encode --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2 --cage auto
+    -o ${WORK}/cow_auto -q)
+  file(STRINGS ${WORK}/cow_cage.obj a REGEX "^[vf] ")
+  file(STRINGS ${WORK}/cow_auto/cage.obj b REGEX "^[vf] ")
+  if(NOT a STREQUAL b)
+    message(SEND_ERROR "[auto_cage_same] encode --cage auto and cage --mesh built different cages")
+  else()
+    message(STATUS "[auto_cage_same] ok")
+  endif()
+  json_number(src ${WORK}/cow_auto/report.json reference_points)
+  if(NOT src STREQUAL "mesh")
+    message(SEND_ERROR "[auto_cage_same] reference_points is '${src}', expected mesh")
+  endif()
+else()
+  message(STATUS "[auto_cage_same] skipped: no ${COW}")
+endif()
