@@ -31,6 +31,7 @@ add_library(cager
   inversion/terms.cpp
   # measures
   measures/enclosure.cpp
+  measures/fast_winding.cpp
   measures/measures.cpp
 )
 add_library(cager::cager ALIAS cager)

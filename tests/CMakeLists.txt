@@ -29,6 +29,7 @@ add_executable(cager_tests
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
   measures/test_enclosure.cpp
+  measures/test_fast_winding.cpp
   measures/test_measures.cpp
   test_pipeline.cpp
   test_noise.cpp

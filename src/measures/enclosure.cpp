@@ -1,20 +1,12 @@
-// Generalized winding numbers (Jacobson et al. 2013) by the solid-angle
-// formula of van Oosterom and Strackee (1983). For a triangle (A, B, C) seen
-// from p, with a = A - p, b = B - p, c = C - p:
-//
-//   tan(Omega / 2) = a . (b x c) / (|a||b||c| + (a.b)|c| + (b.c)|a| + (c.a)|b|)
-//
-// and atan2 of numerator and denominator gives Omega in (-2 pi, 2 pi] with the
-// right branch, so no case analysis is needed, except on a face itself, where
-// Omega jumps from -2 pi to 2 pi: a point on a face counts 0 for that face, so
-// a point on the surface collects half the sphere, w = 1/2. The faces are gathered once into
-// structure-of-arrays form so that the inner loop streams contiguous memory.
+// Generalized winding numbers (Jacobson et al. 2013): the solid-angle sum is
+// in internal/solid_angle.hpp, shared with the validity measures.
 
 #include <cager/errors.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/mesh.hpp>
 
 #include "internal/parallel.hpp"
+#include "internal/solid_angle.hpp"
 
 #include <cmath>
 #include <limits>
@@ -25,50 +17,6 @@
 namespace cager {
 
 namespace {
-
-struct Faces {
-  std::vector<double> ax, ay, az, bx, by, bz, cx, cy, cz;
-  std::size_t size() const { return ax.size(); }
-};
-
-Faces gather_faces(MatrixCRef C, IndexMatrixCRef CF, const char* what) {
-  if (C.cols() != 3 || CF.cols() != 3)
-    throw InvalidInputError(std::string(what) + ": the cage must be #V by 3 and its faces #F by 3");
-  if (CF.size() > 0 && (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows()))
-    throw InvalidInputError(std::string(what) + ": a face index is out of range [0, " +
-                            std::to_string(C.rows()) + ")");
-  Faces f;
-  const auto n = static_cast<std::size_t>(CF.rows());
-  for (auto* v : {&f.ax, &f.ay, &f.az, &f.bx, &f.by, &f.bz, &f.cx, &f.cy, &f.cz}) v->resize(n);
-  for (Index i = 0; i < CF.rows(); ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    f.ax[k] = C(CF(i, 0), 0), f.ay[k] = C(CF(i, 0), 1), f.az[k] = C(CF(i, 0), 2);
-    f.bx[k] = C(CF(i, 1), 0), f.by[k] = C(CF(i, 1), 1), f.bz[k] = C(CF(i, 1), 2);
-    f.cx[k] = C(CF(i, 2), 0), f.cy[k] = C(CF(i, 2), 1), f.cz[k] = C(CF(i, 2), 2);
-  }
-  return f;
-}
-
-double winding_number(const Faces& f, double px, double py, double pz) {
-  double sum = 0.0;
-  const std::size_t n = f.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    const double ax = f.ax[k] - px, ay = f.ay[k] - py, az = f.az[k] - pz;
-    const double bx = f.bx[k] - px, by = f.by[k] - py, bz = f.bz[k] - pz;
-    const double cx = f.cx[k] - px, cy = f.cy[k] - py, cz = f.cz[k] - pz;
-    const double la = std::sqrt(ax * ax + ay * ay + az * az);
-    const double lb = std::sqrt(bx * bx + by * by + bz * bz);
-    const double lc = std::sqrt(cx * cx + cy * cy + cz * cz);
-    const double det = ax * (by * cz - bz * cy) - ay * (bx * cz - bz * cx) + az * (bx * cy - by * cx);
-    const double den = la * lb * lc + (ax * bx + ay * by + az * bz) * lc +
-                       (bx * cx + by * cy + bz * cz) * la + (cx * ax + cy * ay + cz * az) * lb;
-    // On the face's plane (|det| at rounding level) the solid angle is 0
-    // outside the triangle and +-2 pi, by the sign of a rounding error,
-    // inside it: take their mean, 0, so that a point on the surface gets 1/2.
-    if (std::abs(det) > 1e-12 * la * lb * lc) sum += std::atan2(det, den);
-  }
-  return sum / (2.0 * std::numbers::pi);  // sum of Omega / 2, over 4 pi / 2
-}
 
 // Squared distance from p to triangle (a, b, c): Ericson, Real-Time Collision
 // Detection, 5.1.5 (closest point by Voronoi regions).
@@ -109,17 +57,17 @@ void check_points(MatrixCRef P, const char* what) {
 
 Eigen::VectorXd winding_numbers(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
   check_points(P, "winding_numbers");
-  const Faces faces = gather_faces(C, CF, "winding_numbers");
+  const internal::SoaFaces faces = internal::gather_faces(C, CF, "winding_numbers");
   Eigen::VectorXd w(P.rows());
   internal::parallel_for(P.rows(), [&](std::ptrdiff_t i) {
-    w(i) = winding_number(faces, P(i, 0), P(i, 1), P(i, 2));
+    w(i) = internal::exact_winding_number(faces, P(i, 0), P(i, 1), P(i, 2));
   });
   return w;
 }
 
 Eigen::VectorXd distance_to_surface(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
   check_points(P, "distance_to_surface");
-  gather_faces(C, CF, "distance_to_surface");  // checks the indices
+  internal::gather_faces(C, CF, "distance_to_surface");  // checks the indices
   Eigen::VectorXd d(P.rows());
   internal::parallel_for(P.rows(), [&](std::ptrdiff_t i) {
     d(i) = point_distance(C, CF, P.row(i).transpose());
