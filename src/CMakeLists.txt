@@ -33,6 +33,7 @@ add_library(cager
   measures/enclosure.cpp
   measures/fast_winding.cpp
   measures/measures.cpp
+  measures/self_intersection.cpp
 )
 add_library(cager::cager ALIAS cager)
 target_include_directories(cager PUBLIC

@@ -31,6 +31,7 @@ add_executable(cager_tests
   measures/test_enclosure.cpp
   measures/test_fast_winding.cpp
   measures/test_measures.cpp
+  measures/test_self_intersection.cpp
   test_pipeline.cpp
   test_noise.cpp
 )
