@@ -34,6 +34,7 @@ add_library(cager
   measures/fast_winding.cpp
   measures/measures.cpp
   measures/self_intersection.cpp
+  measures/validity.cpp
 )
 add_library(cager::cager ALIAS cager)
 target_include_directories(cager PUBLIC

@@ -32,6 +32,7 @@ add_executable(cager_tests
   measures/test_fast_winding.cpp
   measures/test_measures.cpp
   measures/test_self_intersection.cpp
+  measures/test_validity.cpp
   test_pipeline.cpp
   test_noise.cpp
 )

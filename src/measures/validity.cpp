@@ -1,0 +1,100 @@
+// Per-frame cage validity: winding numbers (fast_winding.hpp), folds and
+// self-intersections (self_intersection.hpp), and the point errors. Every
+// frame is independent, so frames run in parallel and each frame's own work
+// is serial: the result is the same whatever the thread count.
+
+#include <cager/errors.hpp>
+#include <cager/measures/fast_winding.hpp>
+#include <cager/measures/validity.hpp>
+#include <cager/mesh.hpp>
+
+#include "internal/parallel.hpp"
+
+#include <string>
+
+namespace cager {
+
+namespace {
+
+ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, const MatrixCRef* X,
+                        const ValidityOptions& o) {
+  if (cages.cols() % 3 != 0 || Q.cols() != cages.cols())
+    throw InvalidInputError("cage_validity: cages (#V by 3T) and points (#P by 3T) must have the same frames");
+  if (X && (X->rows() != Q.rows() || X->cols() != Q.cols()))
+    throw InvalidInputError("cage_validity: the reference frames must be #P by 3T like the points");
+  if (CF.cols() != 3 || (CF.size() > 0 && (CF.minCoeff() < 0 || CF.maxCoeff() >= cages.rows())))
+    throw InvalidInputError("cage_validity: the faces must be #F by 3 with indices in [0, " +
+                            std::to_string(cages.rows()) + ")");
+  const Index T = cages.cols() / 3;
+  ValidityResult r;
+  for (auto* v : {&r.outside, &r.folded, &r.self_intersections, &r.degenerate_faces, &r.exact_evaluations})
+    v->setZero(T);
+  r.winding_min.setZero(T);
+  r.winding_max.setZero(T);
+  if (X) r.error_max.setZero(T);
+  Eigen::VectorXi worst_point = Eigen::VectorXi::Constant(T, -1);
+
+  auto frame = [&](std::ptrdiff_t t) {
+    const auto C = cages.middleCols(3 * t, 3);
+    const auto P = Q.middleCols(3 * t, 3);
+    const FastWindingResult w = fast_winding_numbers(C, CF, P);
+    int outside = 0, folded = 0;
+    for (Index i = 0; i < w.winding.size(); ++i) {
+      const double wi = w.winding(i);
+      outside += !(wi > o.outside);
+      folded += wi >= o.covered_twice || wi <= o.inverted;
+    }
+    r.outside(t) = outside;
+    r.folded(t) = folded;
+    r.exact_evaluations(t) = static_cast<int>(w.exact_evaluations);
+    if (w.winding.size() > 0) r.winding_min(t) = w.winding.minCoeff(), r.winding_max(t) = w.winding.maxCoeff();
+    if (o.self_intersections) {
+      const SelfIntersectionResult s = self_intersections(C, CF, o.intersection);
+      r.self_intersections(t) = static_cast<int>(s.pairs.rows());
+      r.degenerate_faces(t) = static_cast<int>(s.degenerate_faces);
+    }
+    if (X && Q.rows() > 0) {
+      Index k = 0;
+      r.error_max(t) = (P - X->middleCols(3 * t, 3)).rowwise().norm().maxCoeff(&k);
+      worst_point(t) = static_cast<int>(k);
+    }
+  };
+  if (T == 1)
+    frame(0);
+  else
+    internal::parallel_for_dynamic(T, 1, frame);
+
+  if (T == 0) return r;
+  r.outside_max = r.outside.maxCoeff();
+  r.folded_max = r.folded.maxCoeff();
+  r.self_intersections_max = r.self_intersections.maxCoeff();
+  r.outside_mean = r.outside.cast<double>().mean();
+  r.folded_mean = r.folded.cast<double>().mean();
+  r.self_intersections_mean = r.self_intersections.cast<double>().mean();
+  r.winding_min_all = r.winding_min.minCoeff();
+  r.winding_max_all = r.winding_max.maxCoeff();
+  for (Index t = 0; t < T; ++t)
+    if (r.outside(t) > 0 || r.folded(t) > 0 || r.self_intersections(t) > 0) ++r.frames_invalid;
+  if (X && Q.rows() > 0) {
+    Index t = 0;
+    r.worst_error = r.error_max.maxCoeff(&t);  // the first frame of the largest error
+    r.worst_error_frame = t;
+    r.worst_error_point = worst_point(t);
+    const double diagonal = bounding_box_diagonal(X->leftCols(3));
+    r.worst_error_fraction = diagonal > 0 ? r.worst_error / diagonal : 0.0;
+  }
+  return r;
+}
+
+}  // namespace
+
+ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, const ValidityOptions& options) {
+  return validity(cages, CF, Q, nullptr, options);
+}
+
+ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, MatrixCRef X,
+                             const ValidityOptions& options) {
+  return validity(cages, CF, Q, &X, options);
+}
+
+}  // namespace cager
