@@ -4,6 +4,7 @@ add_executable(cager_bench
   bench_coordinates.cpp
   bench_pipeline.cpp
   bench_codec.cpp
+  bench_validity.cpp
 )
 target_link_libraries(cager_bench PRIVATE cager benchmark::benchmark OpenMP::OpenMP_CXX)
 target_compile_definitions(cager_bench PRIVATE

@@ -47,6 +47,7 @@ gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 add_executable(cager_regression_tests
   regression/test_datasets.cpp
   regression/test_transfer_data.cpp
+  regression/test_validity_data.cpp
 )
 target_link_libraries(cager_regression_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
 # (a PROPERTIES list would be flattened to its first label: see cagegen below)

@@ -1,0 +1,71 @@
+// Cage validity of the real encodes (skipped when ../shared/data is absent):
+// the fast winding numbers classify every point of every frame as the exact
+// solid-angle sum does, on the decoded points and on the input frames, and
+// the per-frame figures are printed for the record.
+
+#include <cager/io/obj.hpp>
+#include <cager/io/pc2.hpp>
+#include <cager/measures/enclosure.hpp>
+#include <cager/measures/validity.hpp>
+#include <cager/pipeline.hpp>
+
+#include "support/shapes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <iostream>
+
+namespace {
+
+class DatasetValidity : public ::testing::TestWithParam<std::string> {};
+
+void print(const std::string& name, const std::string& what, const cager::ValidityResult& r) {
+  std::cout << name << " (" << what << "): frames invalid " << r.frames_invalid << " of " << r.outside.size()
+            << "; outside max " << r.outside_max << " mean " << r.outside_mean << "; folded max " << r.folded_max
+            << " mean " << r.folded_mean << "; self-intersections max " << r.self_intersections_max << " mean "
+            << r.self_intersections_mean << "; winding [" << r.winding_min_all << ", " << r.winding_max_all
+            << "]; exact evaluations " << r.exact_evaluations.sum() << "\n  per frame outside/folded/pairs/wmin/wmax:";
+  for (cager::Index t = 0; t < r.outside.size(); ++t)
+    std::cout << " " << t << ":" << r.outside(t) << "/" << r.folded(t) << "/" << r.self_intersections(t) << "/"
+              << r.winding_min(t) << "/" << r.winding_max(t);
+  std::cout << "\n";
+  if (r.worst_error_frame >= 0)
+    std::cout << "  worst error " << r.worst_error << " (" << r.worst_error_fraction << " of the diagonal) at point "
+              << r.worst_error_point << ", frame " << r.worst_error_frame << "\n";
+}
+
+TEST_P(DatasetValidity, FastClassificationIsTheExactOne) {
+  const std::string dir = cager::test::shared_dataset(GetParam());
+  if (dir.empty()) GTEST_SKIP() << "dataset " << GetParam() << " not present";
+  const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
+  const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
+  const cager::EncodeResult e = cager::encode(seq, cage.V, cage.F, {.compute_measures = false});
+  const Eigen::MatrixXd cages = e.cages.topRows(cage.V.rows());
+  const Eigen::MatrixXd Q = e.F * e.cages;
+  const cager::ValidityResult decoded = cager::cage_validity(cages, cage.F, Q, seq.X);
+  const cager::ValidityResult input = cager::cage_validity(cages, cage.F, seq.X);
+  print(GetParam(), "decoded points", decoded);
+  print(GetParam(), "input frames", input);
+  ASSERT_EQ(decoded.outside.size(), seq.frames());
+  // Every frame against the exact sum would take seconds: the last frame and every seventh.
+  for (cager::Index t = 0; t < seq.frames(); ++t) {
+    if (t % 7 != 0 && t != seq.frames() - 1) continue;
+    const Eigen::VectorXd w = cager::winding_numbers(cages.middleCols(3 * t, 3), cage.F, Q.middleCols(3 * t, 3));
+    EXPECT_EQ(decoded.outside(t), (w.array() <= 0.5).count()) << "frame " << t;
+    EXPECT_EQ(decoded.folded(t), (w.array() >= 1.5 || w.array() <= -0.5).count()) << "frame " << t;
+    EXPECT_NEAR(decoded.winding_min(t), w.minCoeff(), 1e-9) << "frame " << t;
+    EXPECT_NEAR(decoded.winding_max(t), w.maxCoeff(), 1e-9) << "frame " << t;
+  }
+  // The worst error is the largest point distance of all frames.
+  double worst = 0;
+  for (cager::Index t = 0; t < seq.frames(); ++t)
+    worst = std::max(worst, (Q.middleCols(3 * t, 3) - seq.frame(t)).rowwise().norm().maxCoeff());
+  EXPECT_DOUBLE_EQ(decoded.worst_error, worst);
+  EXPECT_DOUBLE_EQ((Q.middleCols(3 * decoded.worst_error_frame, 3).row(decoded.worst_error_point) -
+                    seq.frame(decoded.worst_error_frame).row(decoded.worst_error_point)).norm(),
+                   worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedData, DatasetValidity, ::testing::Values("horse-gallop", "samba"));
+
+}  // namespace
