@@ -27,7 +27,7 @@ ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, cons
                             std::to_string(cages.rows()) + ")");
   const Index T = cages.cols() / 3;
   ValidityResult r;
-  for (auto* v : {&r.outside, &r.folded, &r.self_intersections, &r.degenerate_faces, &r.exact_evaluations})
+  for (auto* v : {&r.outside, &r.folded, &r.covered_twice, &r.inverted, &r.self_intersections, &r.degenerate_faces, &r.exact_evaluations})
     v->setZero(T);
   r.winding_min.setZero(T);
   r.winding_max.setZero(T);
@@ -38,14 +38,17 @@ ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, cons
     const auto C = cages.middleCols(3 * t, 3);
     const auto P = Q.middleCols(3 * t, 3);
     const FastWindingResult w = fast_winding_numbers(C, CF, P);
-    int outside = 0, folded = 0;
+    int outside = 0, twice = 0, inverted = 0;
     for (Index i = 0; i < w.winding.size(); ++i) {
       const double wi = w.winding(i);
       outside += !(wi > o.outside);
-      folded += wi >= o.covered_twice || wi <= o.inverted;
+      twice += wi >= o.covered_twice;
+      inverted += wi <= o.inverted;
     }
     r.outside(t) = outside;
-    r.folded(t) = folded;
+    r.covered_twice(t) = twice;
+    r.inverted(t) = inverted;
+    r.folded(t) = twice + inverted;
     r.exact_evaluations(t) = static_cast<int>(w.exact_evaluations);
     if (w.winding.size() > 0) r.winding_min(t) = w.winding.minCoeff(), r.winding_max(t) = w.winding.maxCoeff();
     if (o.self_intersections) {

@@ -58,6 +58,8 @@ TEST(Validity, AFoldedCageHasSelfIntersectionsAndPointsInFolds) {
   // The two points beyond the far side have w = -1: outside and inverted;
   // the centre and the point towards the moved vertex's old place are swept out.
   EXPECT_EQ(r.folded(1), 2);
+  EXPECT_EQ(r.inverted(1), 2);
+  EXPECT_EQ(r.covered_twice(1), 0);
   EXPECT_EQ(r.outside(1), 4);
   EXPECT_NEAR(r.winding_min(1), -1.0, 1e-12);
   EXPECT_GT(r.self_intersections(1), 0);
@@ -81,6 +83,8 @@ TEST(Validity, CoveredTwiceCountsAsFolded) {
   P << 0.5, 0.1, 0.2, -0.5, 0.1, 0.2, 3, 0, 0;
   const ValidityResult r = cage_validity(V, F, P);
   EXPECT_EQ(r.folded(0), 1);
+  EXPECT_EQ(r.covered_twice(0), 1);
+  EXPECT_EQ(r.inverted(0), 0);
   EXPECT_EQ(r.outside(0), 1);
   EXPECT_NEAR(r.winding_max(0), 2.0, 1e-12);
   EXPECT_GT(r.self_intersections(0), 0);

@@ -29,6 +29,11 @@ void print(const std::string& name, const std::string& what, const cager::Validi
     std::cout << " " << t << ":" << r.outside(t) << "/" << r.folded(t) << "/" << r.self_intersections(t) << "/"
               << r.winding_min(t) << "/" << r.winding_max(t);
   std::cout << "\n";
+  for (const cager::Index t : {cager::Index{18}, r.outside.size() - 1})
+    if (t < r.outside.size())
+      std::cout << "  frame " << t << ": outside " << r.outside(t) << ", covered twice " << r.covered_twice(t)
+                << ", inverted " << r.inverted(t) << ", pairs " << r.self_intersections(t) << ", winding ["
+                << r.winding_min(t) << ", " << r.winding_max(t) << "]\n";
   if (r.worst_error_frame >= 0)
     std::cout << "  worst error " << r.worst_error << " (" << r.worst_error_fraction << " of the diagonal) at point "
               << r.worst_error_point << ", frame " << r.worst_error_frame << "\n";
@@ -52,7 +57,8 @@ TEST_P(DatasetValidity, FastClassificationIsTheExactOne) {
     if (t % 7 != 0 && t != seq.frames() - 1) continue;
     const Eigen::VectorXd w = cager::winding_numbers(cages.middleCols(3 * t, 3), cage.F, Q.middleCols(3 * t, 3));
     EXPECT_EQ(decoded.outside(t), (w.array() <= 0.5).count()) << "frame " << t;
-    EXPECT_EQ(decoded.folded(t), (w.array() >= 1.5 || w.array() <= -0.5).count()) << "frame " << t;
+    EXPECT_EQ(decoded.covered_twice(t), (w.array() >= 1.5).count()) << "frame " << t;
+    EXPECT_EQ(decoded.inverted(t), (w.array() <= -0.5).count()) << "frame " << t;
     EXPECT_NEAR(decoded.winding_min(t), w.minCoeff(), 1e-9) << "frame " << t;
     EXPECT_NEAR(decoded.winding_max(t), w.maxCoeff(), 1e-9) << "frame " << t;
   }

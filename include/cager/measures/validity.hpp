@@ -35,7 +35,9 @@ struct ValidityOptions {
 struct ValidityResult {
   // Per frame (T entries each).
   Eigen::VectorXi outside;             ///< points with w <= options.outside
-  Eigen::VectorXi folded;              ///< points with w >= covered_twice or w <= inverted
+  Eigen::VectorXi folded;              ///< points with w >= covered_twice or w <= inverted (the sum of:)
+  Eigen::VectorXi covered_twice;       ///< points with w >= covered_twice
+  Eigen::VectorXi inverted;            ///< points with w <= inverted
   Eigen::VectorXd winding_min;         ///< smallest w (0 without points)
   Eigen::VectorXd winding_max;         ///< largest w (0 without points)
   Eigen::VectorXi self_intersections;  ///< intersecting face pairs (0 when not asked)
