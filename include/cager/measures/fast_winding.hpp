@@ -17,9 +17,10 @@
 /// Exactness. Each sign is certified by a filter: the 2D determinant
 /// a_y b_z - a_z b_y (a, b relative to the point) is trusted only when its
 /// magnitude exceeds 1e-12 (|a_y b_z| + |a_z b_y|), far above its rounding
-/// error (a few ulps of that sum). When every sign is certified and the
-/// crossing is not within 1e-9 of the face's x extent of the point, the count
-/// is the exact winding number of the point (as given in double precision).
+/// error (a few ulps of that sum). When every sign is certified and no
+/// crossing lies within 1e-9 max_k |x_k - p_x| of the point (x_k the face's
+/// corners), the count is the exact winding number of the point as given in
+/// double precision.
 /// Otherwise (the ray grazes an edge or a vertex, or the point lies on or
 /// next to the surface) the point is evaluated by the exact solid-angle sum
 /// of `winding_numbers`, so the classification w <= 1/2, w >= 3/2, w <= -1/2
