@@ -16,6 +16,33 @@ nlohmann::json to_json(const Eigen::VectorXd& v) {
 
 namespace {
 nlohmann::json finite(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+nlohmann::json to_json_int(const Eigen::VectorXi& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (Index i = 0; i < v.size(); ++i) a.push_back(v(i));
+  return a;
+}
+
+nlohmann::json validity_json(const ValidityResult& v) {
+  return {{"points", "input frames"},
+          {"frames_invalid", v.frames_invalid},
+          {"outside_max", v.outside_max},
+          {"outside_mean", v.outside_mean},
+          {"folded_max", v.folded_max},
+          {"folded_mean", v.folded_mean},
+          {"self_intersections_max", v.self_intersections_max},
+          {"self_intersections_mean", v.self_intersections_mean},
+          {"winding_min", v.winding_min_all},
+          {"winding_max", v.winding_max_all},
+          {"per_frame",
+           {{"outside", to_json_int(v.outside)},
+            {"folded", to_json_int(v.folded)},
+            {"covered_twice", to_json_int(v.covered_twice)},
+            {"inverted", to_json_int(v.inverted)},
+            {"self_intersections", to_json_int(v.self_intersections)},
+            {"winding_min", to_json(v.winding_min)},
+            {"winding_max", to_json(v.winding_max)}}}};
+}
 }  // namespace
 
 nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
@@ -77,12 +104,14 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                      {"factorisation", r.timings.factorisation},
                      {"inversion", r.timings.inversion},
                      {"measures", r.timings.measures},
+                     {"validity", r.timings.validity},
                      {"conditioning", r.timings.conditioning},
                      {"encode", r.timings.total},
                      {"write", s.write_ms},
                      {"total", s.read_ms + r.timings.total + s.write_ms}};
   j["peak_rss_mb"] = peak_rss_mb();
   j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}};
+  if (r.validity.outside.size() > 0) j["validity"] = validity_json(r.validity);
   return j;
 }
 
@@ -93,9 +122,9 @@ std::string format_cell(const nlohmann::json& v, const char* format) {
 std::string encode_table_header() {
   return "| dataset | coords | solver:reg | points | frames | cage V | unknowns | L2 mean | L2 max | Linf mean | "
          "Linf max | jitter ratio | stretch max | stretch p95 | Lap. ratio | ref. residual | cond F | cond F_H | "
-         "swaps | read ms | coords ms | selection ms | factor. ms | inversion ms | measures ms | cond. ms | "
+         "outside max | folds max | self-int. max | swaps | read ms | coords ms | selection ms | factor. ms | inversion ms | measures ms | cond. ms | "
          "encode ms | peak MiB |\n"
-         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
          "---:|---:|---:|---:|---:|---:|---:|\n";
 }
 
@@ -103,14 +132,18 @@ std::string encode_table_row(const std::string& name, const std::string& config,
   const auto& t = r["timings_ms"];
   const auto& c = format_cell;
   const std::string coords = r.contains("coords") && r["coords"].is_string() ? r["coords"].get<std::string>() : "-";
+  const nlohmann::json none;
+  const auto& v = r.contains("validity") ? r["validity"] : none;
+  auto validity = [&](const char* key) { return v.is_object() && v.contains(key) ? c(v[key], "{:.0f}") : "-"; };
   return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | "
-                     "{} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+                     "{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                      name, coords, config, r["points"].get<long>(), r["frames"].get<long>(),
                      r["cage_vertices"].get<long>(), r["unknowns"].get<long>(), c(r["l2_mean"], "{:.3g}"),
                      c(r["l2_max"], "{:.3g}"), c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"),
                      c(r["jitter_ratio"], "{:.3g}"), c(r["edge_stretch_max"], "{:.3g}"),
                      c(r["edge_stretch_p95"], "{:.3g}"), c(r["laplacian_ratio_max"], "{:.3g}"),
                      c(r["reference_residual"], "{:.2g}"), c(r["cond_F"], "{:.3g}"), c(r["cond_FH"], "{:.3g}"),
+                     validity("outside_max"), validity("folded_max"), validity("self_intersections_max"),
                      r["maxvol_iterations"].get<long>(), c(t["read"], "{:.0f}"), c(t["coordinates"], "{:.0f}"),
                      c(t["selection"], "{:.0f}"), c(t["factorisation"], "{:.0f}"), c(t["inversion"], "{:.1f}"),
                      c(t["measures"], "{:.0f}"), c(t["conditioning"], "{:.0f}"), c(t["encode"], "{:.0f}"),
@@ -138,11 +171,21 @@ std::string encode_summary(const nlohmann::json& j) {
     s += fmt::format(": selection gain {:.3g} against F, {:.3g} against F^T F", num(j["cond_gain"]),
                      num(j["cond_gain_normal"]));
   s += "\n";
+  if (j.contains("validity")) {
+    const auto& v = j["validity"];
+    s += fmt::format("  validity (input frames): {} of {} frames invalid; points outside max {} (mean {:.1f}), "
+                     "in folds max {} (mean {:.1f}); self-intersecting face pairs max {} (mean {:.1f}); "
+                     "winding numbers in [{:.3g}, {:.3g}]\n",
+                     v["frames_invalid"].get<long>(), j["frames"].get<long>(), v["outside_max"].get<long>(),
+                     num(v["outside_mean"]), v["folded_max"].get<long>(), num(v["folded_mean"]),
+                     v["self_intersections_max"].get<long>(), num(v["self_intersections_mean"]),
+                     num(v["winding_min"]), num(v["winding_max"]));
+  }
   const auto& t = j["timings_ms"];
   s += fmt::format("  time: read {:.0f} ms, coordinates {:.0f}, selection {:.0f}, factorisation {:.0f}, "
-                   "inversion {:.1f}, measures {:.0f}, total {:.0f} ms; peak memory {:.0f} MiB\n",
+                   "inversion {:.1f}, measures {:.0f}, validity {:.0f}, total {:.0f} ms; peak memory {:.0f} MiB\n",
                    num(t["read"]), num(t["coordinates"]), num(t["selection"]), num(t["factorisation"]),
-                   num(t["inversion"]), num(t["measures"]) + num(t["conditioning"]), num(t["total"]),
+                   num(t["inversion"]), num(t["measures"]) + num(t["conditioning"]), num(t["validity"]), num(t["total"]),
                    num(j["peak_rss_mb"]));
   return s;
 }

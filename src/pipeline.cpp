@@ -196,6 +196,9 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
       r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
     r.timings.measures = ms_since(t0);
     t0 = Clock::now();
+    r.validity = cage_validity(r.cages.topRows(C.rows()), CF, sequence.X);
+    r.timings.validity = ms_since(t0);
+    t0 = Clock::now();
     // With MaxVol the inversion has taken the SVD of F_H and MaxVol has
     // computed B = F F_H^{-1}: conditioning() reuses both.
     KnownSelection known;

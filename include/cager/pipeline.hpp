@@ -8,6 +8,7 @@
 #include <cager/inversion/terms.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/measures/measures.hpp>
+#include <cager/measures/validity.hpp>
 #include <cager/mesh.hpp>
 #include <cager/selection/maxvol.hpp>
 #include <cager/types.hpp>
@@ -53,7 +54,7 @@ struct EncodeOptions {
 /// Wall-clock time per stage, milliseconds.
 struct StageTimings {
   double coordinates = 0, selection = 0, factorisation = 0, inversion = 0, measures = 0,
-         conditioning = 0, total = 0;
+         validity = 0, conditioning = 0, total = 0;
 };
 
 struct EncodeResult {
@@ -70,6 +71,10 @@ struct EncodeResult {
   /// When compute_measures: the reference points against the reference cage
   /// (winding numbers, points outside and how far).
   EnclosureResult enclosure;
+  /// When compute_measures: the deformed cage of every frame (its vertex
+  /// rows) against the input frames: points outside, points in folds,
+  /// self-intersections (no point errors: `measures` has them).
+  ValidityResult validity;
   /// When compute_measures with Green coordinates: the measures of the cage
   /// vertices alone, decoded by the standard Green deformation (face vectors
   /// from each deformed cage, green_unknowns), which is not the model encode
