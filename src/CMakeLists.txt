@@ -32,7 +32,10 @@ add_library(cager
   inversion/terms.cpp
   # measures
   measures/enclosure.cpp
+  measures/fast_winding.cpp
   measures/measures.cpp
+  measures/self_intersection.cpp
+  measures/validity.cpp
 )
 add_library(cager::cager ALIAS cager)
 target_include_directories(cager PUBLIC

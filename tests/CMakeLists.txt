@@ -31,7 +31,10 @@ add_executable(cager_tests
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
   measures/test_enclosure.cpp
+  measures/test_fast_winding.cpp
   measures/test_measures.cpp
+  measures/test_self_intersection.cpp
+  measures/test_validity.cpp
   test_pipeline.cpp
   test_noise.cpp
 )
@@ -46,6 +49,7 @@ gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
 add_executable(cager_regression_tests
   regression/test_datasets.cpp
   regression/test_transfer_data.cpp
+  regression/test_validity_data.cpp
 )
 target_link_libraries(cager_regression_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
 # (a PROPERTIES list would be flattened to its first label: see cagegen below)

@@ -32,7 +32,7 @@ struct EnclosureOptions {
 };
 
 struct EnclosureResult {
-  Eigen::VectorXd winding;      ///< #P generalized winding numbers
+  Eigen::VectorXd winding;      ///< #P generalized winding numbers (fast_winding_numbers: exact classification)
   Index outside = 0;            ///< points with w <= threshold
   Index worst_point = -1;       ///< the outside point farthest from the surface (-1 if none)
   double worst_distance = 0.0;  ///< its distance to the cage surface (model units)
