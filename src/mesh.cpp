@@ -59,7 +59,7 @@ Eigen::MatrixXi edges(IndexMatrixCRef F) {
   for (Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
       const int a = F(f, c), b = F(f, (c + 1) % 3);
-      e.emplace_back(std::min(a, b), std::max(a, b));
+      if (a != b) e.emplace_back(std::min(a, b), std::max(a, b));  // a repeated-vertex triangle has no edge (i, i)
     }
   std::sort(e.begin(), e.end());
   e.erase(std::unique(e.begin(), e.end()), e.end());

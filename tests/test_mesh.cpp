@@ -18,6 +18,17 @@ TEST(Mesh, CubeIsAValidCage) {
   EXPECT_DOUBLE_EQ(cager::bounding_box_diagonal(c.V), std::sqrt(12.0));
 }
 
+TEST(Mesh, EdgesOfARepeatedVertexTriangleAreItsTwoDistinctVertices) {
+  Eigen::MatrixXi F(2, 3);
+  F << 0, 1, 2,  //
+      3, 3, 1;   // f i i j: one edge (1, 3), no (3, 3)
+  const Eigen::MatrixXi E = cager::edges(F);
+  ASSERT_EQ(E.rows(), 4);
+  for (Eigen::Index e = 0; e < E.rows(); ++e) EXPECT_LT(E(e, 0), E(e, 1)) << "edge " << e;
+  EXPECT_EQ(E(3, 0), 1);
+  EXPECT_EQ(E(3, 1), 3);
+}
+
 TEST(Mesh, TestShapesAreValidCages) {
   for (const cager::Mesh& m : {cager::test::tetrahedron(), cager::test::icosphere(2),
                                cager::test::box(1, 2, 3, 2, 3, 4)}) {

@@ -43,7 +43,8 @@ Mesh concatenate(const std::vector<Mesh>& meshes);
 /// Length of the bounding-box diagonal of the points `P` (#P by 3).
 double bounding_box_diagonal(MatrixCRef P);
 
-/// Unique undirected edges of a triangle mesh, #E by 2, sorted (i < j, lexicographic).
+/// Unique undirected edges of a triangle mesh, #E by 2, sorted (i < j, lexicographic);
+/// a triangle with a repeated vertex (f i i j) gives only its edge (i, j).
 Eigen::MatrixXi edges(IndexMatrixCRef F);
 
 /// Signed volume enclosed by a closed triangle mesh (positive when outward oriented).
