@@ -24,3 +24,18 @@ function(run_fail name expect)
     message(STATUS "[${name}] rejected: ${err}")
   endif()
 endfunction()
+
+# run_warns(name expected-regex args...): succeeds and prints a matching
+# warning on stderr.
+function(run_warns name expect)
+  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
+  elseif(NOT err MATCHES "cager: warning: [^\n]*${expect}")
+    message(SEND_ERROR "[${name}] no warning matching '${expect}':\n${err}")
+  else()
+    string(REGEX MATCH "cager: warning: [^\n]*${expect}[^\n]*" line "${err}")
+    message(STATUS "[${name}] warned: ${line}")
+  endif()
+  set(LAST_OUT "${out}" PARENT_SCOPE)
+endfunction()

@@ -5,18 +5,6 @@ file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
 include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
 
-# run_warns(name expected-regex args...): succeeds and prints the warning on stderr.
-function(run_warns name expect)
-  execute_process(COMMAND ${CAGER} ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-  if(NOT rc EQUAL 0)
-    message(SEND_ERROR "[${name}] expected success, got ${rc}\n${out}\n${err}")
-  elseif(NOT err MATCHES "cager: warning: [^\n]*${expect}")
-    message(SEND_ERROR "[${name}] no warning matching '${expect}':\n${err}")
-  else()
-    message(STATUS "[${name}] ok, warned")
-  endif()
-  set(LAST_OUT "${out}" PARENT_SCOPE)
-endfunction()
 
 # json_number(var file key...): a number of a JSON file.
 function(json_number var file)
