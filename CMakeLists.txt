@@ -28,9 +28,27 @@ find_package(TinyGLTF REQUIRED)
 # SuiteSparse 5 has no CMake config: cmake/FindCHOLMOD.cmake.
 find_package(CHOLMOD REQUIRED)
 
-# Flags are set per target through this interface library, never globally.
+# Flags are set per target through these interface libraries, never globally.
+# Warnings apply to cager's own code only: third-party headers come in through
+# imported targets, whose include folders are SYSTEM, so they stay quiet.
+option(CAGER_WERROR "Turn warnings in cager's own code into errors (CI sets it)" OFF)
 add_library(cager_warnings INTERFACE)
 target_compile_options(cager_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(CAGER_WERROR)
+  target_compile_options(cager_warnings INTERFACE -Werror)
+endif()
+
+# AddressSanitizer + UndefinedBehaviorSanitizer for everything that links the
+# library (the CI sanitizer run, and the libFuzzer build of tests/fuzz). Any
+# report aborts: a leak or undefined behaviour is a bug, never a warning.
+option(CAGER_SANITIZE "Build with -fsanitize=address,undefined (g++ or clang)" OFF)
+option(CAGER_LIBFUZZER "Build a libFuzzer binary per parser (clang only; implies CAGER_SANITIZE)" OFF)
+add_library(cager_sanitizers INTERFACE)
+if(CAGER_SANITIZE OR CAGER_LIBFUZZER)
+  target_compile_options(cager_sanitizers INTERFACE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  target_link_options(cager_sanitizers INTERFACE -fsanitize=address,undefined)
+endif()
 
 add_subdirectory(src)
 add_subdirectory(app)

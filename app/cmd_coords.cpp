@@ -40,7 +40,7 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
   const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
   MaxVolResult mv = maxvol(F, {.keep_coefficients = true});
-  const Conditioning cond = conditioning(F, mv.rows, {.B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  const Conditioning cond = conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
   nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
                       {"time_ms", ms}, {"row_sum_error", row_sum},
                       {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},

@@ -128,7 +128,7 @@ nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& 
     MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
     const double maxvol_ms = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
-    const Conditioning k = conditioning(F, mv.rows, {.B = std::move(mv.coefficients)});  // reuses MaxVol's B
+    const Conditioning k = conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
     const double svd_ms = ms_since(t0);
 
     const Index m = F.cols();

@@ -37,7 +37,7 @@ target_include_directories(cager PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cager
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen cager_sanitizers
   PRIVATE OpenMP::OpenMP_CXX cager_warnings)
 # Container codecs and glTF parsing stay private to the library.
 target_link_libraries(cager PRIVATE zstd::libzstd_shared meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF)

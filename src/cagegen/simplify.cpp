@@ -298,8 +298,9 @@ struct HullState {
       const double twice_area = n.norm();
       if (!(twice_area > 0)) continue;
       n /= twice_area;
-      Eigen::Vector4d plane;
-      plane << n, -n.dot(a);
+      // (four scalars, not `plane << n, d`: g++ 12 misreads that AVX block copy
+      // as reading past n and warns -Warray-bounds)
+      const Eigen::Vector4d plane(n.x(), n.y(), n.z(), -n.dot(a));
       const Eigen::Matrix4d K = (0.5 * twice_area) * plane * plane.transpose();
       for (const VertexIndex x : v) {
         quadric[x.idx()] += K;
@@ -319,8 +320,7 @@ struct HullState {
   }
 
   static double evaluate(const Eigen::Matrix4d& Q, const Eigen::Vector3d& x) {
-    Eigen::Vector4d h;
-    h << x, 1.0;
+    const Eigen::Vector4d h(x.x(), x.y(), x.z(), 1.0);  // see initialise_quadrics
     return h.dot(Q * h);
   }
 

@@ -55,7 +55,9 @@ inline Eigen::MatrixXd read_xyz_frames(const InputFile& file, std::uint64_t offs
         x[j] = fx;
         y[j] = fy;
         z[j] = fz;
-        finite &= std::isfinite(fx) & std::isfinite(fy) & std::isfinite(fz);
+        // branch-free: a NaN or an infinity makes the sum non-finite (a sum that
+        // overflows only costs the exact search below, which then finds nothing)
+        finite &= std::isfinite(fx + fy + fz);
       }
       Index first_bad = n;
       for (Index j = 0; !finite && j < n; ++j)
