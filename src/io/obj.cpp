@@ -143,9 +143,14 @@ class ObjParser {
     const bool negative = p < end_ && *p == '-';
     if (p < end_ && (*p == '-' || *p == '+')) ++p;
     const char* digits = p;
+    // At most 18 digits are accumulated (below 10^18 < 2^63); a 19th digit
+    // is refused before it is multiplied in.
     std::int64_t v = 0;
-    while (p < end_ && *p >= '0' && *p <= '9' && p - digits < 19) v = v * 10 + (*p++ - '0');
-    if (p == digits || p - digits > 18) return false;
+    while (p < end_ && *p >= '0' && *p <= '9') {
+      if (p - digits == 18) return false;
+      v = v * 10 + (*p++ - '0');
+    }
+    if (p == digits) return false;
     value = negative ? -v : v;
     p_ = p;
     return true;

@@ -185,6 +185,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadObj{"trailing_slash", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/ 2 3\n", 4, "bad face corner"},
         BadObj{"two_corners", "v 0 0 0\nv 1 0 0\nf 1 2\n", 3, "2 corners"},
         BadObj{"huge_index", "v 0 0 0\nf 1 2 99999999999999999999\n", 2, "bad vertex index"},
+        // 19 digits: more than int64 holds, refused before it overflows
+        BadObj{"nineteen_digit_index", "v 0 0 0\nf 1 1 9999999999999999999\n", 2,
+               "bad vertex index '9999999999999999999'"},
+        BadObj{"nineteen_digit_texture_ref", "v 0 0 0\nf 1/9999999999999999999 1 1\n", 2,
+               "bad face corner"},
+        BadObj{"nineteen_digit_normal_ref", "v 0 0 0\nf 1//-9999999999999999999 1 1\n", 2,
+               "bad face corner"},
         BadObj{"unknown_record", "v 0 0 0\nvx 1 2 3\n", 2, "unknown record 'vx'"},
         BadObj{"binary_garbage", "v 0 0 0\n\x01\x02\xff\n", 2, "unknown record"},
         BadObj{"forward_reference_past_end", "f 1 2 3\nv 0 0 0\nv 1 0 0\n", 1, "out of range"}),
