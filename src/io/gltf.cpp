@@ -3,6 +3,7 @@
 #include <cager/errors.hpp>
 
 #include "internal/atomic_file.hpp"
+#include "io/file_util.hpp"
 
 // tinygltf is a shared library on Debian: its implementation is not compiled here.
 #include <tiny_gltf.h>
@@ -22,6 +23,17 @@ namespace cager {
 namespace {
 
 using Matrix4 = Eigen::Matrix4d;
+
+/// The largest key time accepted, in seconds (see read_gltf).
+constexpr double kMaxKeyTime = 1e7;
+
+/// A frame count for a message: an integer while it is one, else %g.
+std::string count_text(double x) {
+  if (x < 1e15) return std::to_string(static_cast<long long>(x));
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
 
 // Images are irrelevant to geometry: accept them without decoding.
 bool skip_image(tinygltf::Image*, const int, std::string*, std::string*, int, int, const unsigned char*, int,
@@ -289,6 +301,12 @@ std::vector<GltfBaker::Track> GltfBaker::tracks(int animation, Index targets) co
     const Eigen::MatrixXd times = accessor(sampler.input, what + " input");
     if (times.cols() != 1 || times.rows() == 0) fail(what + ": input must be non-empty scalars");
     track.times.assign(times.data(), times.data() + times.rows());
+    // Bounded so that durations and frame counts stay exact in double and in
+    // Index (3e38 s would overflow the frame count's conversion).
+    for (std::size_t k = 0; k < track.times.size(); ++k)
+      if (!(std::abs(track.times[k]) <= kMaxKeyTime))
+        fail(what + ": key time " + std::to_string(track.times[k]) + " at key " + std::to_string(k) +
+             " is not finite or beyond 1e7 s");
     for (std::size_t k = 1; k < track.times.size(); ++k)
       if (!(track.times[k] > track.times[k - 1])) fail(what + ": key times must increase");
     const Eigen::MatrixXd values = accessor(sampler.output, what + " output");
@@ -455,9 +473,23 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
     }
     out.animation_name = model_.animations[static_cast<std::size_t>(options.animation)].name;
   }
-  const Index frames = options.frames > 0 ? options.frames
-                                          : static_cast<Index>(std::floor((last - first) * options.fps + 1e-6)) + 1;
-  if (frames > (Index{1} << 24)) fail("animation too long to bake at this fps");
+  // The count is bounded in double before it becomes an Index, then the
+  // positions' bytes: both before anything per frame is allocated.
+  const double wanted = options.frames > 0 ? static_cast<double>(options.frames)
+                                           : std::floor((last - first) * options.fps + 1e-6) + 1;
+  const std::string span = "animation of " + std::to_string(last - first) + " s at " +
+                           std::to_string(options.fps) + " fps";
+  if (!(wanted <= static_cast<double>(options.max_frames)))
+    fail(span + " bakes " + count_text(wanted) + " frames, more than the maximum of " +
+         std::to_string(options.max_frames) + " (GltfBakeOptions::max_frames)");
+  const Index frames = static_cast<Index>(wanted);
+  std::uint64_t bake_bytes = 0;
+  if (!internal::checked_size(static_cast<std::uint64_t>(n) * 24u, static_cast<std::uint64_t>(frames), 0,
+                              bake_bytes) ||
+      bake_bytes > options.max_bake_bytes)
+    fail(span + ": " + std::to_string(frames) + " frames of " + std::to_string(n) +
+         " points need more than the bake budget of " + std::to_string(options.max_bake_bytes) +
+         " bytes (GltfBakeOptions::max_bake_bytes)");
 
   std::vector<Eigen::Vector3d> rest_t(model_.nodes.size(), Eigen::Vector3d::Zero());
   std::vector<Eigen::Quaterniond> rest_r(model_.nodes.size(), Eigen::Quaterniond::Identity());

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <numbers>
 
 namespace cager {
@@ -260,6 +261,56 @@ TEST(Gltf, CubicSplineTranslationFollowsTheHermiteCurve) {
     const double x = (s * s * s - 2 * s * s + s) * dt * 3 + (-2 * s * s * s + 3 * s * s) * 2;
     EXPECT_NEAR(baked.sequence.frame(f)(0, 0) - as_float(tet.V)(0, 0), x, 1e-6) << f;
   }
+}
+
+/// A tetrahedron translated linearly along x between two key times.
+std::string translated_tetrahedron(float t0, float t1, bool bounds = true) {
+  GltfBuilder b;
+  const int pos = b.vec3(as_float(test::tetrahedron().V));
+  const int times = b.floats({t0, t1}, "SCALAR", bounds);
+  const int out = b.floats({0, 0, 0, 1, 0, 0}, "VEC3", false, 3);
+  b.doc()["meshes"] = {{{"primitives", {{{"attributes", {{"POSITION", pos}}}, {"mode", 0}}}}}};
+  b.doc()["nodes"] = {{{"mesh", 0}}};
+  b.doc()["animations"] = {{{"samplers", {{{"input", times}, {"output", out}}}},
+                            {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "translation"}}}}}}}};
+  return b.gltf();
+}
+
+/// Expects parse_gltf to throw a FormatError naming the file whose message has `fragment`.
+void expect_bake_refused(const std::string& bytes, const GltfBakeOptions& options, const std::string& fragment) {
+  try {
+    parse_gltf(bytes, "long.gltf", options);
+    ADD_FAILURE() << "accepted; expected an error with '" << fragment << "'";
+  } catch (const FormatError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("long.gltf"), std::string::npos) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+  }
+}
+
+TEST(Gltf, LongAnimationsAreRefusedBeforeBaking) {
+  // a few hundred bytes announcing 1e5 s: 2.4 million frames at 24 fps
+  const std::string bytes = translated_tetrahedron(0.f, 1e5f);
+  expect_bake_refused(bytes, {.fps = 24.0}, "2400001 frames, more than the maximum of 1000000");
+  expect_bake_refused(bytes, {.fps = 24.0, .frames = 2'000'000}, "GltfBakeOptions::max_frames");
+  // the byte budget: 4 points by 3 by 8 bytes is 96 bytes a frame
+  expect_bake_refused(bytes, {.fps = 24.0, .frames = 11, .max_bake_bytes = 1000}, "bake budget of 1000 bytes");
+  EXPECT_EQ(parse_gltf(bytes, "long.gltf", {.fps = 24.0, .frames = 10, .max_bake_bytes = 1000}).sequence.frames(),
+            10);
+  // within the bounds the same file bakes
+  EXPECT_EQ(parse_gltf(translated_tetrahedron(0.f, 1.f), "short.gltf", {.fps = 24.0}).sequence.frames(), 25);
+}
+
+TEST(Gltf, NonFiniteOrHugeKeyTimesAreRejected) {
+  // 3e38 s once overflowed the frame count's conversion to an integer
+  expect_bake_refused(translated_tetrahedron(0.f, 3e38f), {.fps = 24.0}, "key time");
+  expect_bake_refused(translated_tetrahedron(-3e38f, 0.f), {.fps = 24.0, .frames = 4}, "at key 0");
+  expect_bake_refused(translated_tetrahedron(0.f, 2e7f), {.fps = 24.0, .frames = 4}, "is not finite or beyond 1e7 s");
+  // (the accessor reader refuses non-finite values first)
+  expect_bake_refused(translated_tetrahedron(0.f, std::numeric_limits<float>::infinity(), false), {.fps = 24.0},
+                      "input: non-finite value");
+  expect_bake_refused(translated_tetrahedron(std::numeric_limits<float>::quiet_NaN(), 1.f, false), {.fps = 24.0},
+                      "input: non-finite value");
 }
 
 Sequence wobbling_sphere(Index frames) {

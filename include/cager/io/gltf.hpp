@@ -13,6 +13,7 @@
 
 #include <cager/mesh.hpp>
 
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -25,6 +26,12 @@ struct GltfBakeOptions {
   Index frames = 0;
   /// Index of the animation to bake (a file without animations gives one frame).
   int animation = 0;
+  /// Bounds on the bake, checked before anything is allocated: a few bytes of
+  /// key times can announce any duration, so a file whose bake would exceed
+  /// either is a FormatError naming it (bake fewer frames, or at a lower fps).
+  Index max_frames = 1'000'000;
+  /// Bytes of the baked positions (8 * 3 * n * frames), 4 GiB by default.
+  std::uint64_t max_bake_bytes = std::uint64_t{1} << 32;
 };
 
 /// A baked glTF animation.
@@ -44,7 +51,9 @@ struct GltfAnimation {
 /// node that instances a mesh, scene order; of mesh 0 if no node does) and
 /// bakes the chosen animation. Throws IoError if the file cannot be read,
 /// FormatError (naming the file) on malformed glTF, missing or out-of-range
-/// accessors, or an animation that cannot be sampled.
+/// accessors, key times that are not finite or beyond 10^7 s (about 116
+/// days), a bake beyond the options' bounds, or an animation that cannot be
+/// sampled.
 GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options = {});
 
 /// The same from the bytes of a `.glb` or `.gltf` file (told apart by the
