@@ -90,7 +90,9 @@ add_executable(cager_fuzz_driver fuzz/fuzz_driver.cpp ${CAGER_FUZZ_TARGETS})
 target_include_directories(cager_fuzz_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(cager_fuzz_driver PRIVATE CAGER_FUZZ_DRIVER)
 target_link_libraries(cager_fuzz_driver PRIVATE cager cager_warnings)
-add_test(NAME fuzz COMMAND cager_fuzz_driver 2000)
+# fuzz/regression/<parser>/ holds inputs that once failed (crashed, overflowed,
+# timed out): each is replayed on every run.
+add_test(NAME fuzz COMMAND cager_fuzz_driver 2000 --regression ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regression)
 set_tests_properties(fuzz PROPERTIES LABELS "fuzz" TIMEOUT 120)
 # With clang: -DCAGER_LIBFUZZER=ON builds cager_fuzz_obj etc. (tests/fuzz/run_fuzz.sh
 # configures such a build, seeds a corpus and runs each one).

@@ -1,10 +1,16 @@
 // Runs every fuzz entry point on a fixed, seeded set of mutations of valid
 // files built in code, so that the parsers are fuzzed in every CI build with
-// any compiler (libFuzzer needs clang). Usage: cager_fuzz_driver [inputs per
-// parser, default 2000]. Exits non-zero if a parser throws anything but a
-// cager::Error, if a valid seed is rejected, or if no mutation is accepted
-// (a harness that rejects everything tests nothing); a crash or a broken
-// invariant aborts.
+// any compiler (libFuzzer needs clang), and replays the committed regression
+// inputs (inputs that once crashed a parser, one folder per parser).
+//
+//   cager_fuzz_driver [inputs per parser, default 2000] [--regression DIR]
+//   cager_fuzz_driver --write-seeds DIR
+//
+// Exits non-zero if a parser throws anything but a cager::Error, if a valid
+// seed is rejected, or if no mutation is accepted (a harness that rejects
+// everything tests nothing); a crash or a broken invariant aborts.
+// --write-seeds writes the seeds as files DIR/<parser>/seed_<k>, the corpus
+// tests/fuzz/run_fuzz.sh starts libFuzzer from.
 
 #include <cager/codec/cager_file.hpp>
 #include <cager/io/gltf.hpp>
@@ -169,6 +175,44 @@ Bytes mutate(const Bytes& seed, std::mt19937_64& rng) {
   return b;
 }
 
+struct Parser {
+  const char* name;
+  Entry entry;
+  std::vector<Bytes> (*seeds)();
+};
+
+const Parser kParsers[] = {{"obj", fuzz_obj, obj_seeds},       {"pc2", fuzz_pc2, pc2_seeds},
+                           {"npy", fuzz_npy, npy_seeds},       {"mdd", fuzz_mdd, mdd_seeds},
+                           {"cager", fuzz_cager, cager_seeds}, {"gltf", fuzz_gltf, gltf_seeds}};
+
+Bytes file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return Bytes{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+/// Replays every file of `dir`/<parser>/ (sorted, so runs are reproducible);
+/// false if a parser throws anything but a cager::Error (a crash aborts).
+bool replay(const Parser& parser, const std::filesystem::path& dir, long& replayed) {
+  const std::filesystem::path folder = dir / parser.name;
+  if (!std::filesystem::is_directory(folder)) return true;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(folder))
+    if (e.is_regular_file()) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    const Bytes input = file_bytes(f);
+    try {
+      parser.entry(input.data(), input.size());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s threw a non-cager exception: %s\n", parser.name, f.string().c_str(),
+                   e.what());
+      return false;
+    }
+    ++replayed;
+  }
+  return true;
+}
+
 /// Runs one parser on its seeds and `count` mutations; false on a failure.
 bool run(const char* name, Entry entry, const std::vector<Bytes>& seeds, long count) {
   for (std::size_t s = 0; s < seeds.size(); ++s)
@@ -202,17 +246,53 @@ bool run(const char* name, Entry entry, const std::vector<Bytes>& seeds, long co
 
 int main(int argc, char** argv) {
   using namespace cager::fuzz;
-  const long count = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 2000;
-  if (count <= 0) {
-    std::fprintf(stderr, "usage: %s [inputs per parser > 0]\n", argv[0]);
-    return 2;
+  long count = 2000;
+  std::string regression, seeds_out;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--regression" && i + 1 < argc) {
+      regression = argv[++i];
+    } else if (arg == "--write-seeds" && i + 1 < argc) {
+      seeds_out = argv[++i];
+    } else {
+      char* end = nullptr;
+      count = std::strtol(argv[i], &end, 10);
+      if (*end != '\0' || count <= 0) {
+        std::fprintf(stderr,
+                     "usage: %s [inputs per parser > 0] [--regression DIR] | --write-seeds DIR\n",
+                     argv[0]);
+        return 2;
+      }
+    }
+  }
+  if (!seeds_out.empty()) {
+    for (const Parser& p : kParsers) {
+      const std::filesystem::path folder = std::filesystem::path(seeds_out) / p.name;
+      std::filesystem::create_directories(folder);
+      const std::vector<Bytes> seeds = p.seeds();
+      for (std::size_t k = 0; k < seeds.size(); ++k) {
+        std::ofstream out(folder / ("seed_" + std::to_string(k)), std::ios::binary | std::ios::trunc);
+        out.write(reinterpret_cast<const char*>(seeds[k].data()), static_cast<std::streamsize>(seeds[k].size()));
+        if (!out) {
+          std::fprintf(stderr, "cannot write %s\n", folder.string().c_str());
+          return 1;
+        }
+      }
+    }
+    return 0;
   }
   bool ok = true;
-  ok &= run("obj", fuzz_obj, obj_seeds(), count);
-  ok &= run("pc2", fuzz_pc2, pc2_seeds(), count);
-  ok &= run("npy", fuzz_npy, npy_seeds(), count);
-  ok &= run("mdd", fuzz_mdd, mdd_seeds(), count);
-  ok &= run("cager", fuzz_cager, cager_seeds(), count);
-  ok &= run("gltf", fuzz_gltf, gltf_seeds(), count);
+  long replayed = 0;
+  for (const Parser& p : kParsers) {
+    ok &= run(p.name, p.entry, p.seeds(), count);
+    if (!regression.empty()) ok &= replay(p, regression, replayed);
+  }
+  if (!regression.empty()) {
+    std::printf("regression inputs replayed: %ld\n", replayed);
+    if (replayed == 0) {
+      std::fprintf(stderr, "no regression input under %s\n", regression.c_str());
+      ok = false;
+    }
+  }
   return ok ? 0 : 1;
 }

@@ -12,11 +12,13 @@ namespace cager::fuzz {
 
 bool fuzz_gltf(const std::uint8_t* data, std::size_t size) {
   try {
-    // a bounded bake: a mutated key time must not ask for millions of frames
+    // the animation's own length (so mutated key times reach the frame count),
+    // under a small bake budget: a lying key time must be refused, not baked
     const GltfAnimation a = parse_gltf(std::string_view(reinterpret_cast<const char*>(data), size),
-                                       "fuzz.gltf", {.fps = 4.0, .frames = 8});
+                                       "fuzz.gltf", {.fps = 4.0, .max_frames = 64, .max_bake_bytes = 1 << 22});
     require(a.sequence.X.allFinite(), "glTF positions finite");
-    require(a.sequence.frames() == 8 && a.sequence.points() == a.mesh.V.rows(), "glTF shapes");
+    require(a.sequence.frames() >= 1 && a.sequence.frames() <= 64 && a.sequence.points() == a.mesh.V.rows(),
+            "glTF shapes");
     require(a.mesh.F.size() == 0 || (a.mesh.F.minCoeff() >= 0 && a.mesh.F.maxCoeff() < a.mesh.V.rows()),
             "glTF face indices in range");
   } catch (const cager::Error&) {

@@ -15,7 +15,9 @@ bool fuzz_pc2(const std::uint8_t* data, std::size_t size) {
     require(32 + std::uint64_t(h.points) * std::uint64_t(h.samples) * 12 == size, "PC2 size");
     const Sequence seq = read_pc2(input.path());
     require(seq.points() == h.points && seq.frames() == h.samples, "PC2 counts");
-    require(seq.X.allFinite(), "PC2 values finite");
+    // (Eigen visits every column even of a matrix without rows: a valid file
+    // of 0 points may announce 2^31 - 1 samples, so check only what exists)
+    require(seq.X.size() == 0 || seq.X.allFinite(), "PC2 values finite");
     if (h.samples > 0) {
       const Index last = h.samples - 1;
       require(read_pc2_frames(input.path(), last, 1) == seq.frame(last), "PC2 streamed frame");
