@@ -221,6 +221,9 @@ struct InfoCommandOptions {
 };
 
 void run_info(const InfoCommandOptions& o, const GlobalOptions&) {
+  // a stream reads /dev/zero or a pipe without end: only a regular file, read to its size
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.in, ec)) throw IoError(o.in + ": not a regular file (or cannot be read)");
   std::ifstream in(o.in, std::ios::binary);
   if (!in) throw IoError(o.in + ": cannot open for reading");
   const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

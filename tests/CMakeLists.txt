@@ -61,6 +61,7 @@ function(cager_cli_test name script)
   set_tests_properties(${name} PROPERTIES LABELS "cli")
 endfunction()
 cager_cli_test(cli run_cli_tests.cmake)
+cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)

@@ -1,5 +1,7 @@
 #include "internal/atomic_file.hpp"
 
+#include "io/file_util.hpp"
+
 #include <cager/errors.hpp>
 
 #include <unistd.h>
@@ -42,13 +44,8 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
   file.commit();
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open for reading: " + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw IoError(path + ": read failed");
-  return std::move(ss).str();
-}
+// One whole-file reader for the library: a stream would read /dev/zero or a
+// pipe until memory runs out.
+std::string read_file(const std::string& path) { return read_whole_file(path); }
 
 }  // namespace cager::internal

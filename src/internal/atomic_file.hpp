@@ -31,7 +31,8 @@ class AtomicOutputFile {
 /// Writes `bytes` to `path` atomically.
 void write_file_atomic(const std::string& path, const std::string& bytes);
 
-/// Reads a whole file (IoError naming it on failure).
+/// Reads a whole file (IoError naming it on failure, or if it is not a regular
+/// file: its size bounds the read). The same as io/file_util.hpp's read_whole_file.
 std::string read_file(const std::string& path);
 
 }  // namespace cager::internal

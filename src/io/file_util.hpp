@@ -20,12 +20,17 @@
 
 namespace cager::internal {
 
-/// A file opened for reading; closes on destruction. Every failure is an
-/// IoError naming the file. Positional reads (pread) let several threads share it.
+/// A regular file opened for reading; closes on destruction. Every failure is
+/// an IoError naming the file. Only regular files: the size a reader checks
+/// headers against, and the most it ever reads, is the one fstat reports, so
+/// /dev/zero, a pipe or a directory is refused rather than read without end.
+/// Positional reads (pread) let several threads share it.
 class InputFile {
  public:
   explicit InputFile(const std::string& path) : path_(path) {
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    // O_NONBLOCK: opening a FIFO would otherwise wait for a writer before
+    // fstat could refuse it (it changes nothing for a regular file).
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
     if (fd_ < 0) throw IoError(path + ": cannot open for reading: " + std::strerror(errno));
     struct stat st {};
     if (::fstat(fd_, &st) != 0) {
@@ -35,7 +40,7 @@ class InputFile {
     }
     if (!S_ISREG(st.st_mode)) {
       ::close(fd_);
-      throw IoError(path + ": not a regular file");
+      throw IoError(path + ": not a regular file (a device, pipe or directory cannot be read as one)");
     }
     size_ = static_cast<std::uint64_t>(st.st_size);
   }

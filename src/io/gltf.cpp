@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 #include <functional>
+#include <vector>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -550,10 +551,37 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
   return out;
 }
 
-GltfAnimation load(const std::string& name, const GltfBakeOptions& options,
+// External buffers (and images, skipped anyway) are read through these
+// instead of tinygltf's stream reader: a uri naming /dev/zero or a pipe must
+// not be read without end. From memory, nothing outside is read at all.
+bool read_external_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void*) {
+  try {
+    const std::string bytes = internal::read_whole_file(path);
+    out->assign(bytes.begin(), bytes.end());
+    return true;
+  } catch (const Error& e) {
+    if (err) *err += e.what();
+    return false;
+  }
+}
+bool refuse_external_file(std::vector<unsigned char>*, std::string* err, const std::string& path, void*) {
+  if (err) *err += "external file '" + path + "' is not resolved when parsing from memory";
+  return false;
+}
+// (tinygltf's own test opens the file, and opening a FIFO waits for a writer)
+bool file_exists(const std::string& path, void*) {
+  std::error_code ec;
+  return std::filesystem::exists(path, ec);
+}
+std::string keep_path(const std::string& path, void*) { return path; }
+
+GltfAnimation load(const std::string& name, const GltfBakeOptions& options, bool external_files,
                    const std::function<bool(tinygltf::TinyGLTF&, tinygltf::Model&, std::string&, std::string&)>& parse) {
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(skip_image, nullptr);
+  loader.SetFsCallbacks({&file_exists, &keep_path,
+                         external_files ? &read_external_file : &refuse_external_file, &tinygltf::WriteWholeFile,
+                         nullptr});
   tinygltf::Model model;
   std::string err, warn;
   if (!parse(loader, model, err, warn)) throw FormatError(name, "glTF: " + (err.empty() ? warn : err));
@@ -611,10 +639,10 @@ int add_vec3(tinygltf::Model& model, const Eigen::MatrixXd& P, int target) {
 }  // namespace
 
 GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options) {
-  const std::string bytes = internal::read_file(path);
+  const std::string bytes = internal::read_whole_file(path);
   if (bytes.size() > std::numeric_limits<unsigned int>::max()) throw FormatError(path, "file too large");
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
-  return load(path, options, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& err, std::string& warn) {
+  return load(path, options, true, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& err, std::string& warn) {
     if (is_glb(bytes))
       return loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                          static_cast<unsigned int>(bytes.size()), base_dir);
@@ -625,7 +653,7 @@ GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options)
 
 GltfAnimation parse_gltf(std::string_view bytes, const std::string& name, const GltfBakeOptions& options) {
   if (bytes.size() > std::numeric_limits<unsigned int>::max()) throw FormatError(name, "file too large");
-  return load(name, options, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& err, std::string& warn) {
+  return load(name, options, false, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& err, std::string& warn) {
     if (is_glb(bytes))
       return loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                          static_cast<unsigned int>(bytes.size()), "");

@@ -9,8 +9,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <numbers>
@@ -311,6 +314,38 @@ TEST(Gltf, NonFiniteOrHugeKeyTimesAreRejected) {
                       "input: non-finite value");
   expect_bake_refused(translated_tetrahedron(std::numeric_limits<float>::quiet_NaN(), 1.f, false), {.fps = 24.0},
                       "input: non-finite value");
+}
+
+TEST(Gltf, ExternalBuffersAreReadOnlyFromRegularFiles) {
+  test::ScratchDir dir;
+  ASSERT_EQ(::mkfifo(dir.file("pipe.bin").c_str(), 0600), 0);
+  const std::string positions(36, '\0');  // three points at the origin
+  test::write_bytes(dir.file("points.bin"), positions);
+  auto gltf_with_buffer = [](const std::string& uri) {
+    json d = {{"asset", {{"version", "2.0"}}},
+              {"buffers", {{{"byteLength", 36}, {"uri", uri}}}},
+              {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}}}},
+              {"accessors", {{{"bufferView", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
+                              {"min", {0, 0, 0}}, {"max", {0, 0, 0}}}}},
+              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"mode", 0}}}}}}},
+              {"nodes", {{{"mesh", 0}}}}};
+    return d.dump();
+  };
+  test::write_bytes(dir.file("ok.gltf"), gltf_with_buffer("points.bin"));
+  EXPECT_EQ(read_gltf(dir.file("ok.gltf")).mesh.V.rows(), 3);
+  // a FIFO (opening it with a stream waits for a writer) and a device
+  std::filesystem::create_symlink("/dev/zero", dir.path() / "zero.bin");
+  for (const std::string uri : {"pipe.bin", "zero.bin"}) {
+    test::write_bytes(dir.file("bad.gltf"), gltf_with_buffer(uri));
+    try {
+      read_gltf(dir.file("bad.gltf"));
+      ADD_FAILURE() << "accepted a buffer from " << uri;
+    } catch (const FormatError& e) {
+      EXPECT_NE(std::string(e.what()).find("not a regular file"), std::string::npos) << uri << ": " << e.what();
+    }
+  }
+  // from memory nothing outside is read
+  EXPECT_THROW(parse_gltf(gltf_with_buffer(dir.file("points.bin")), "mem.gltf"), FormatError);
 }
 
 Sequence wobbling_sphere(Index frames) {
