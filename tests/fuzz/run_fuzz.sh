@@ -8,6 +8,7 @@
 #   -n RUNS     executions per parser (default 1000000; 0: no limit, see -t)
 #   -t SECONDS  time limit per parser (default 0: no limit, see -n)
 #   -b DIR      the clang build (default build-fuzz); configured if absent
+#               (scripts/sanitize.sh's build-asan has the fuzz targets too)
 #   PARSER      any of obj pc2 mdd npy gltf cager (default all six)
 #
 # Each parser keeps its corpus in DIR/fuzz/<parser>/corpus, so later runs
@@ -17,7 +18,7 @@
 # the small files of `cager demo`. A failing input is left in
 # DIR/fuzz/<parser>/ as crash-*, leak-*, timeout-* or oom-*; replay it with
 # DIR/tests/cager_fuzz_<parser> FILE. Needs clang and libclang-rt-14-dev
-# (scripts/install_fuzz_deps.sh).
+# (scripts/install_deps.sh --sanitizers).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -46,7 +47,8 @@ if [ ! -f "$build/CMakeCache.txt" ]; then
   # -O1 -g: fast enough to fuzz, and reports with line numbers.
   CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" "${launcher[@]}" \
-    -DCAGER_LIBFUZZER=ON -DCAGER_BUILD_CAGEGEN=OFF -DCAGER_BUILD_BENCH=OFF >/dev/null
+    -DCAGER_LIBFUZZER=ON -DCAGER_WERROR="${CAGER_WERROR:-OFF}" -DCAGER_BUILD_CAGEGEN=OFF \
+    -DCAGER_BUILD_BENCH=OFF >/dev/null
 fi
 targets=(cager_fuzz_driver)
 for p in "${parsers[@]}"; do targets+=("cager_fuzz_$p"); done
