@@ -52,7 +52,10 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
   const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
   MaxVolResult mv = clock.stage("maxvol selection", [&] {
-    return maxvol(F, {.delta = MaxVolOptions{}.delta, .max_iterations = 0, .keep_coefficients = true, .progress = clock.progress()});
+    return maxvol(F, {.delta = MaxVolOptions{}.delta,
+                   .max_iterations = 0,
+                   .keep_coefficients = true,
+                   .progress = clock.progress()});
   });
   const Conditioning cond = clock.stage("conditioning", [&] {
     return conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B

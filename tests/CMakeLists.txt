@@ -72,6 +72,7 @@ cager_cli_test(cli_timing run_cli_timing_tests.cmake)
 cager_cli_test(cli_codec run_cli_codec_tests.cmake)
 cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
 cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
+cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
@@ -101,20 +102,21 @@ add_executable(cager_fuzz_driver fuzz/fuzz_driver.cpp ${CAGER_FUZZ_TARGETS})
 target_include_directories(cager_fuzz_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(cager_fuzz_driver PRIVATE CAGER_FUZZ_DRIVER)
 target_link_libraries(cager_fuzz_driver PRIVATE cager cager_warnings)
-add_test(NAME fuzz COMMAND cager_fuzz_driver 2000)
+# fuzz/regression/<parser>/ holds inputs that once failed (crashed, overflowed,
+# timed out): each is replayed on every run.
+add_test(NAME fuzz COMMAND cager_fuzz_driver 2000 --regression ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regression)
 set_tests_properties(fuzz PROPERTIES LABELS "fuzz" TIMEOUT 120)
-# With clang: -DCAGER_LIBFUZZER=ON builds cager_fuzz_obj etc. (run them by hand).
-option(CAGER_LIBFUZZER "Build a libFuzzer binary per parser (clang only)" OFF)
+# With clang: -DCAGER_LIBFUZZER=ON builds cager_fuzz_obj etc. (tests/fuzz/run_fuzz.sh
+# configures such a build, seeds a corpus and runs each one).
 if(CAGER_LIBFUZZER)
-  target_compile_options(cager PRIVATE -fsanitize=fuzzer-no-link,address,undefined)
-  target_link_options(cager INTERFACE -fsanitize=address,undefined)
+  target_compile_options(cager PRIVATE -fsanitize=fuzzer-no-link)
   foreach(source ${CAGER_FUZZ_TARGETS})
     get_filename_component(name ${source} NAME_WE)
     add_executable(cager_${name} ${source})
     target_include_directories(cager_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-    target_compile_options(cager_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_options(cager_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-    target_link_libraries(cager_${name} PRIVATE cager)
+    target_compile_options(cager_${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(cager_${name} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(cager_${name} PRIVATE cager cager_warnings)
   endforeach()
 endif()
 
