@@ -25,9 +25,8 @@ struct CoordsCommandOptions {
 void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   RunClock clock(global);
-  const auto [mesh, cage] = clock.stage("read", [&] {
-    return std::pair{read_mesh(o.mesh), read_cage(o.cage)};
-  });
+  const Mesh mesh = clock.stage("read", [&] { return read_mesh(o.mesh); });
+  const Mesh cage = clock.stage("read", [&] { return read_cage(o.cage); });
   CoordsChoice c = parse_coords(o.coords, o.hc_resolution);
   if (c.weights) throw InvalidInputError("--coords: give a coordinate system (mvc, green, harmonic), not a weights file");
   const Index m = unknown_count(c.options.system, cage.V.rows(), cage.F.rows());
