@@ -53,6 +53,12 @@ target_link_libraries(cager PRIVATE CHOLMOD::CHOLMOD)
 # kernels. PUBLIC: Eigen's alignment assumptions must agree in every
 # translation unit that shares matrices with the library.
 target_compile_options(cager PUBLIC -march=x86-64-v3)
+# Eigen's own OpenMP threading off: cager parallelises its work itself (fixed
+# row panels, loops over points and frames), and Eigen's threaded GEMM inside
+# that gave wrong least-squares cages under clang/libomp with 2 threads and
+# thread-count-dependent round-off everywhere. PUBLIC, so that every
+# translation unit instantiates Eigen's product templates the same way.
+target_compile_definitions(cager PUBLIC EIGEN_DONT_PARALLELIZE)
 
 if(CAGER_BUILD_CAGEGEN)
   add_subdirectory(cagegen)
