@@ -23,6 +23,7 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
+#include "internal/cage_checks.hpp"
 #include "internal/parallel.hpp"
 
 #include <Eigen/CholmodSupport>
@@ -52,14 +53,7 @@ void report(const ProgressCallback& progress, double fraction) {
 }
 
 void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const HarmonicOptions& options) {
-  if (C.cols() != 3 || CF.cols() != 3 || P.cols() != 3)
-    throw InvalidInputError("harmonic_coordinates: C, CF and P must have 3 columns");
-  if (C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces)
-    throw InvalidInputError("harmonic_coordinates: the cage needs at least 4 vertices and 4 faces");
-  if (!C.allFinite() || !P.allFinite())
-    throw InvalidInputError("harmonic_coordinates: C and P must be finite");
-  if (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows())
-    throw InvalidInputError("harmonic_coordinates: face index out of range");
+  internal::check_cage_and_points("harmonic_coordinates", C, CF, P);
   if (options.resolution < 4 || options.resolution > 4096)
     throw InvalidInputError("harmonic_coordinates: resolution must be in [4, 4096], got " +
                             std::to_string(options.resolution));
@@ -187,24 +181,24 @@ Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vecto
   const Eigen::Vector3d bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
   if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
+  // The closest point is on an edge when the barycentric coordinate of the
+  // opposite vertex is <= 0 and the projection falls between the edge's
+  // ends; the fraction along the edge is then near / (near - far).
+  double t = 0;
+  auto on_edge = [&t](double opposite, double near, double far) {
+    if (!(opposite <= 0 && near >= 0 && far <= 0)) return false;
+    t = near / (near - far);
+    return true;
+  };
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    return {1 - v, v, 0};
-  }
+  if (on_edge(vc, d1, d3)) return {1 - t, t, 0};
   const Eigen::Vector3d cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
   if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    return {1 - w, 0, w};
-  }
+  if (on_edge(vb, d2, d6)) return {1 - t, 0, t};
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return {0, 1 - w, w};
-  }
+  if (on_edge(va, d4 - d3, d6 - d5)) return {0, 1 - t, t};
   const double denom = 1.0 / (va + vb + vc);
   const double v = vb * denom, w = vc * denom;
   return {1 - v - w, v, w};
@@ -263,61 +257,81 @@ class ClosestPoint {
 // value; it only bounds the diagonal (1/theta), the equations stay exact.
 constexpr double kMinTheta = 1e-9;
 
-}  // namespace
-
-HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
-                                            const HarmonicOptions& options) {
-  check_inputs(C, CF, P, options);
-  HarmonicResult result;
-  const Index nv = C.rows();
-
-  // 1-2. Grid, crossings and the inside test.
-  auto start = Clock::now();
-  const Grid grid = make_grid(C, options.resolution);
-  result.grid_size = {static_cast<int>(grid.n[0]), static_cast<int>(grid.n[1]),
-                      static_cast<int>(grid.n[2])};
-  result.cell_size = grid.h;
-  std::vector<Eigen::Vector3d> Xg(static_cast<std::size_t>(nv));
-  for (Index i = 0; i < nv; ++i)
+/// Stages 1-2: the crossings of every grid line with the cage, per axis.
+std::array<LineCrossings, 3> grid_crossings(const Grid& grid, MatrixCRef C, IndexMatrixCRef CF) {
+  std::vector<Eigen::Vector3d> Xg(static_cast<std::size_t>(C.rows()));
+  for (Index i = 0; i < C.rows(); ++i)
     Xg[static_cast<std::size_t>(i)] = (C.row(i).transpose() - grid.origin) / grid.h;
   std::array<LineCrossings, 3> crossings;
   for (int axis = 0; axis < 3; ++axis) crossings[axis] = line_crossings(grid, Xg, CF, axis);
+  return crossings;
+}
 
-  // A node is inside when the signed count of crossings beyond it along +x
-  // (the winding number of the cage along that ray) is not zero.
-  constexpr Index kOutside = -1;
-  std::vector<Index> unknown(static_cast<std::size_t>(grid.nodes()), kOutside);
-  Index interior = 0;
+constexpr Index kOutside = -1;
+
+/// The unknowns of the grid: the row of each node inside the cage, in node
+/// order, kOutside for the others.
+struct InteriorNodes {
+  std::vector<Index> unknown;  // per node
+  Index count = 0;
+};
+
+/// A node is inside when the signed count of crossings beyond it along +x
+/// (the winding number of the cage along that ray) is not zero.
+InteriorNodes number_interior_nodes(const Grid& grid, const LineCrossings& x_lines) {
+  InteriorNodes nodes;
+  nodes.unknown.assign(static_cast<std::size_t>(grid.nodes()), kOutside);
   for (Index k = 0; k < grid.n[2]; ++k)
     for (Index j = 0; j < grid.n[1]; ++j) {
-      const auto& line = crossings[0][static_cast<std::size_t>(grid.line(0, {0, j, k}))];
+      const auto& line = x_lines[static_cast<std::size_t>(grid.line(0, {0, j, k}))];
       int winding = 0;
       std::size_t next = line.size();  // crossings [next, end) lie beyond node i
       for (Index i = grid.n[0] - 1; i >= 0; --i) {
         while (next > 0 && line[next - 1].t > static_cast<double>(i)) winding += line[--next].sign;
-        if (winding != 0) unknown[static_cast<std::size_t>(grid.node(i, j, k))] = interior++;
+        if (winding != 0) nodes.unknown[static_cast<std::size_t>(grid.node(i, j, k))] = nodes.count++;
       }
     }
   // Renumber in node order (the sweep above ran backwards along x).
-  {
-    Index next = 0;
-    for (auto& u : unknown)
-      if (u != kOutside) u = next++;
-  }
-  result.interior_nodes = interior;
-  if (interior == 0)
-    throw InvalidInputError("harmonic_coordinates: no grid node inside the cage (resolution " +
-                            std::to_string(options.resolution) + " is too coarse)");
-  const ClosestPoint closest(C, CF);
+  Index next = 0;
+  for (auto& u : nodes.unknown)
+    if (u != kOutside) u = next++;
+  return nodes;
+}
 
-  // 3. Assembly, one row per interior node.
-  std::vector<Eigen::Triplet<double>> a_entries, b_entries;
-  a_entries.reserve(static_cast<std::size_t>(7 * interior));
+/// The crossing nearest to the node at x on the grid edge toward its
+/// neighbour at x + dir, or null when the edge is not cut.
+const Crossing* edge_cut(const std::vector<Crossing>& line, double x, int dir) {
+  if (dir > 0) {
+    auto it = std::lower_bound(line.begin(), line.end(), x,
+                               [](const Crossing& c, double t) { return c.t < t; });
+    return it != line.end() && it->t <= x + 1 ? &*it : nullptr;
+  }
+  auto it = std::upper_bound(line.begin(), line.end(), x,
+                             [](double t, const Crossing& c) { return t < c.t; });
+  return it != line.begin() && std::prev(it)->t >= x - 1 ? &*std::prev(it) : nullptr;
+}
+
+Eigen::Vector3d node_position(const Grid& grid, const std::array<Index, 3>& idx) {
+  return grid.origin + grid.h * Eigen::Vector3d(static_cast<double>(idx[0]), static_cast<double>(idx[1]),
+                                                static_cast<double>(idx[2]));
+}
+
+/// Stage 3: the grid Laplacian A on the interior nodes and the right-hand
+/// sides B (one column per cage vertex) that the cut edges bring.
+struct Laplacian {
+  Eigen::SparseMatrix<double> A, B;
   Index cut_edges = 0;
+};
+
+Laplacian assemble(const Grid& grid, const std::array<LineCrossings, 3>& crossings, const InteriorNodes& nodes,
+                   const ClosestPoint& closest, IndexMatrixCRef CF, Index nv) {
+  std::vector<Eigen::Triplet<double>> a_entries, b_entries;
+  a_entries.reserve(static_cast<std::size_t>(7 * nodes.count));
+  Laplacian out;
   for (Index k = 0; k < grid.n[2]; ++k)
     for (Index j = 0; j < grid.n[1]; ++j)
       for (Index i = 0; i < grid.n[0]; ++i) {
-        const Index row = unknown[static_cast<std::size_t>(grid.node(i, j, k))];
+        const Index row = nodes.unknown[static_cast<std::size_t>(grid.node(i, j, k))];
         if (row == kOutside) continue;
         const std::array<Index, 3> idx = {i, j, k};
         double diagonal = 0;
@@ -325,28 +339,16 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
           const auto& line = crossings[axis][static_cast<std::size_t>(grid.line(axis, idx))];
           const double x = static_cast<double>(idx[axis]);
           for (int dir : {-1, 1}) {
-            // The crossing nearest to the node on the grid edge toward its neighbour.
-            const Crossing* cut = nullptr;
-            if (dir > 0) {
-              auto it = std::lower_bound(line.begin(), line.end(), x,
-                                         [](const Crossing& c, double t) { return c.t < t; });
-              if (it != line.end() && it->t <= x + 1) cut = &*it;
-            } else {
-              auto it = std::upper_bound(line.begin(), line.end(), x,
-                                         [](double t, const Crossing& c) { return t < c.t; });
-              if (it != line.begin() && std::prev(it)->t >= x - 1) cut = &*std::prev(it);
-            }
+            const Crossing* cut = edge_cut(line, x, dir);
             std::array<Index, 3> nb = idx;
             nb[axis] += dir;
-            const Index neighbour =
-                unknown[static_cast<std::size_t>(grid.node(nb[0], nb[1], nb[2]))];
+            const Index neighbour = nodes.unknown[static_cast<std::size_t>(grid.node(nb[0], nb[1], nb[2]))];
             if (cut != nullptr) {
               const double theta = std::max(kMinTheta, std::abs(cut->t - x));
               diagonal += 1.0 / theta;
               for (int l = 0; l < 3; ++l)
-                if (cut->bary[l] != 0)
-                  b_entries.emplace_back(row, CF(cut->face, l), cut->bary[l] / theta);
-              ++cut_edges;
+                if (cut->bary[l] != 0) b_entries.emplace_back(row, CF(cut->face, l), cut->bary[l] / theta);
+              ++out.cut_edges;
             } else if (neighbour != kOutside) {
               diagonal += 1.0;
               a_entries.emplace_back(row, neighbour, -1.0);
@@ -354,33 +356,36 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
               // The inside test and the crossings disagree (a crossing lost to
               // round-off at a grazing edge): the surface is taken at the
               // neighbour, with the hat functions at its closest cage point.
-              const Eigen::Vector3d at =
-                  grid.origin + grid.h * Eigen::Vector3d(static_cast<double>(nb[0]),
-                                                         static_cast<double>(nb[1]),
-                                                         static_cast<double>(nb[2]));
-              const Hat hat = closest.hat(at);
+              const Hat hat = closest.hat(node_position(grid, nb));
               diagonal += 1.0;
               for (int l = 0; l < 3; ++l)
                 if (hat.weight[l] != 0) b_entries.emplace_back(row, hat.vertex[l], hat.weight[l]);
-              ++cut_edges;
+              ++out.cut_edges;
             }
           }
         }
         a_entries.emplace_back(row, row, diagonal);
       }
-  result.boundary_crossings = cut_edges;
-  Eigen::SparseMatrix<double> A(interior, interior), B(interior, nv);
-  A.setFromTriplets(a_entries.begin(), a_entries.end());
-  B.setFromTriplets(b_entries.begin(), b_entries.end());
-  a_entries = {};
-  b_entries = {};
+  out.A.resize(nodes.count, nodes.count);
+  out.B.resize(nodes.count, nv);
+  out.A.setFromTriplets(a_entries.begin(), a_entries.end());
+  out.B.setFromTriplets(b_entries.begin(), b_entries.end());
+  return out;
+}
 
-  // Trilinear weights of the points on the grid nodes: S on the unknowns,
-  // E on the cage vertices (nodes outside the cage, points beyond the grid).
-  std::vector<Eigen::Triplet<double>> s_entries, e_entries;
-  s_entries.reserve(static_cast<std::size_t>(8 * P.rows()));
+/// Trilinear weights of the points on the grid nodes: S on the unknowns, and
+/// the entries that wait for hat functions (nodes outside the cage, points
+/// beyond the grid).
+struct PointWeights {
+  std::vector<Eigen::Triplet<double>> s_entries;
+  std::vector<Eigen::Triplet<double>> e_entries;  // column -1 - i: the node outside_nodes[i]
   std::vector<Index> outside_nodes;  // outside nodes the points need, with duplicates
   std::vector<Index> far_points;     // points beyond the grid
+};
+
+PointWeights trilinear_weights(const Grid& grid, const InteriorNodes& nodes, MatrixCRef P) {
+  PointWeights out;
+  out.s_entries.reserve(static_cast<std::size_t>(8 * P.rows()));
   for (Index p = 0; p < P.rows(); ++p) {
     const Eigen::Vector3d g = (P.row(p).transpose() - grid.origin) / grid.h;
     std::array<Index, 3> cell;
@@ -393,7 +398,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
       frac[a] = g[a] - fl;
     }
     if (!in_grid) {
-      far_points.push_back(p);
+      out.far_points.push_back(p);
       continue;
     }
     for (int corner = 0; corner < 8; ++corner) {
@@ -405,53 +410,39 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
         w *= up ? frac[a] : 1.0 - frac[a];
       }
       const Index node = grid.node(at[0], at[1], at[2]);
-      const Index u = unknown[static_cast<std::size_t>(node)];
+      const Index u = nodes.unknown[static_cast<std::size_t>(node)];
       if (w == 0) continue;
       if (u != kOutside) {
-        s_entries.emplace_back(p, u, w);
+        out.s_entries.emplace_back(p, u, w);
       } else {
-        // Resolved below, once per distinct node.
-        outside_nodes.push_back(node);
-        e_entries.emplace_back(p, -1 - static_cast<Index>(outside_nodes.size() - 1), w);
+        // Resolved by hat_weights, once per distinct node.
+        out.outside_nodes.push_back(node);
+        out.e_entries.emplace_back(p, -1 - static_cast<Index>(out.outside_nodes.size() - 1), w);
       }
     }
   }
-  result.setup_ms = elapsed_ms(start);
-  report(options.progress, 0.1);
+  return out;
+}
 
-  // 4. Factorisation. CHOLMOD's supernodal LL^T rather than Eigen's
-  // simplicial LDL^T: the #V right-hand sides then go through dense (BLAS 3)
-  // triangular solves on the supernodes, which made the solves, the largest
-  // stage at the default resolution, about twice as fast, and the
-  // factorisation itself a third faster.
-  start = Clock::now();
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> solver;
-  solver.compute(A);
-  if (solver.info() != Eigen::Success)
-    throw SolverError("harmonic_coordinates: the factorisation of the grid Laplacian failed");
-  result.factorization_ms = elapsed_ms(start);
-  report(options.progress, 0.2);
-
-  // Solves, block by block; each block goes straight into W through S.
-  start = Clock::now();
-  Eigen::SparseMatrix<double> S(P.rows(), interior);
-  S.setFromTriplets(s_entries.begin(), s_entries.end());
-  s_entries = {};
-  result.W.setZero(P.rows(), nv);
-  double interpolation_ms = elapsed_ms(start), solve_ms = 0;
+/// Stage 4, the solves: block by block, each block goes straight into W
+/// through S. Fills W, solver_residual and solve_ms; returns the time spent
+/// interpolating.
+double solve_blocks(const Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>& solver, const Laplacian& system,
+                    const Eigen::SparseMatrix<double>& S, const HarmonicOptions& options, HarmonicResult& result) {
+  const Index nv = system.B.cols();
+  double interpolation_ms = 0, solve_ms = 0;
   const Index block = std::min(options.block_size, nv);
   for (Index c0 = 0; c0 < nv; c0 += block) {
     const Index bs = std::min(block, nv - c0);
-    start = Clock::now();
-    const Eigen::MatrixXd rhs = B.middleCols(c0, bs);
+    auto start = Clock::now();
+    const Eigen::MatrixXd rhs = system.B.middleCols(c0, bs);
     const Eigen::MatrixXd X = solver.solve(rhs);
     if (solver.info() != Eigen::Success)
       throw SolverError("harmonic_coordinates: the triangular solves failed");
-    const Eigen::MatrixXd R = A * X - rhs;
+    const Eigen::MatrixXd R = system.A * X - rhs;
     for (Index c = 0; c < bs; ++c) {
       const double scale = std::max(rhs.col(c).cwiseAbs().maxCoeff(), 1e-300);
-      result.solver_residual =
-          std::max(result.solver_residual, R.col(c).cwiseAbs().maxCoeff() / scale);
+      result.solver_residual = std::max(result.solver_residual, R.col(c).cwiseAbs().maxCoeff() / scale);
     }
     solve_ms += elapsed_ms(start);
     start = Clock::now();
@@ -460,11 +451,14 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
     report(options.progress, 0.2 + 0.7 * static_cast<double>(c0 + bs) / static_cast<double>(nv));
   }
   result.solve_ms = solve_ms;
+  return interpolation_ms;
+}
 
-  // 5. The hat functions at the closest cage points of the outside nodes the
-  // points touch, and of the points beyond the grid.
-  start = Clock::now();
-  std::vector<Index> distinct = outside_nodes;
+/// Stage 5: the hat functions at the closest cage points of the outside nodes
+/// the points touch, and of the points beyond the grid, as a #P by #V matrix.
+Eigen::SparseMatrix<double> hat_weights(const Grid& grid, const ClosestPoint& closest, const PointWeights& weights,
+                                        MatrixCRef P, Index nv) {
+  std::vector<Index> distinct = weights.outside_nodes;
   std::sort(distinct.begin(), distinct.end());
   distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
   std::vector<Hat> node_hat(distinct.size());
@@ -474,19 +468,17 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
     node /= grid.n[0];
     const Index j = node % grid.n[1];
     const Index k = node / grid.n[1];
-    node_hat[static_cast<std::size_t>(s)] = closest.hat(
-        grid.origin + grid.h * Eigen::Vector3d(static_cast<double>(i), static_cast<double>(j),
-                                               static_cast<double>(k)));
+    node_hat[static_cast<std::size_t>(s)] = closest.hat(node_position(grid, {i, j, k}));
   });
+  const std::vector<Index>& far_points = weights.far_points;
   std::vector<Hat> far_hat(far_points.size());
   internal::parallel_for(static_cast<std::ptrdiff_t>(far_points.size()), [&](std::ptrdiff_t s) {
-    far_hat[static_cast<std::size_t>(s)] =
-        closest.hat(P.row(far_points[static_cast<std::size_t>(s)]).transpose());
+    far_hat[static_cast<std::size_t>(s)] = closest.hat(P.row(far_points[static_cast<std::size_t>(s)]).transpose());
   });
   std::vector<Eigen::Triplet<double>> hat_entries;
-  hat_entries.reserve(3 * (e_entries.size() + far_points.size()));
-  for (const auto& e : e_entries) {
-    const Index node = outside_nodes[static_cast<std::size_t>(-1 - e.col())];
+  hat_entries.reserve(3 * (weights.e_entries.size() + far_points.size()));
+  for (const auto& e : weights.e_entries) {
+    const Index node = weights.outside_nodes[static_cast<std::size_t>(-1 - e.col())];
     const auto s = std::lower_bound(distinct.begin(), distinct.end(), node) - distinct.begin();
     const Hat& hat = node_hat[static_cast<std::size_t>(s)];
     for (int l = 0; l < 3; ++l)
@@ -498,7 +490,59 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
         hat_entries.emplace_back(far_points[s], far_hat[s].vertex[l], far_hat[s].weight[l]);
   Eigen::SparseMatrix<double> E(P.rows(), nv);
   E.setFromTriplets(hat_entries.begin(), hat_entries.end());
-  result.W += E;
+  return E;
+}
+
+}  // namespace
+
+HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
+                                            const HarmonicOptions& options) {
+  check_inputs(C, CF, P, options);
+  HarmonicResult result;
+  const Index nv = C.rows();
+
+  // 1-2. Grid, crossings and the inside test; 3. assembly; the points' weights.
+  auto start = Clock::now();
+  const Grid grid = make_grid(C, options.resolution);
+  result.grid_size = {static_cast<int>(grid.n[0]), static_cast<int>(grid.n[1]), static_cast<int>(grid.n[2])};
+  result.cell_size = grid.h;
+  const std::array<LineCrossings, 3> crossings = grid_crossings(grid, C, CF);
+  const InteriorNodes nodes = number_interior_nodes(grid, crossings[0]);
+  result.interior_nodes = nodes.count;
+  if (nodes.count == 0)
+    throw InvalidInputError("harmonic_coordinates: no grid node inside the cage (resolution " +
+                            std::to_string(options.resolution) + " is too coarse)");
+  const ClosestPoint closest(C, CF);
+  const Laplacian system = assemble(grid, crossings, nodes, closest, CF, nv);
+  result.boundary_crossings = system.cut_edges;
+  PointWeights weights = trilinear_weights(grid, nodes, P);
+  result.setup_ms = elapsed_ms(start);
+  report(options.progress, 0.1);
+
+  // 4. Factorisation. CHOLMOD's supernodal LL^T rather than Eigen's
+  // simplicial LDL^T: the #V right-hand sides then go through dense (BLAS 3)
+  // triangular solves on the supernodes, which made the solves, the largest
+  // stage at the default resolution, about twice as fast, and the
+  // factorisation itself a third faster.
+  start = Clock::now();
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> solver;
+  solver.compute(system.A);
+  if (solver.info() != Eigen::Success)
+    throw SolverError("harmonic_coordinates: the factorisation of the grid Laplacian failed");
+  result.factorization_ms = elapsed_ms(start);
+  report(options.progress, 0.2);
+
+  start = Clock::now();
+  Eigen::SparseMatrix<double> S(P.rows(), nodes.count);
+  S.setFromTriplets(weights.s_entries.begin(), weights.s_entries.end());
+  weights.s_entries = {};
+  result.W.setZero(P.rows(), nv);
+  double interpolation_ms = elapsed_ms(start);
+  interpolation_ms += solve_blocks(solver, system, S, options, result);
+
+  // 5. The hat functions where the grid does not reach.
+  start = Clock::now();
+  result.W += hat_weights(grid, closest, weights, P, nv);
   result.interpolation_ms = interpolation_ms + elapsed_ms(start);
   report(options.progress, 1.0);
   return result;
