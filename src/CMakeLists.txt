@@ -16,6 +16,7 @@ add_library(cager
   io/sequence_io.cpp
   io/mdd.cpp
   io/gltf.cpp
+  io/gltf_write.cpp
   # codec
   codec/cager_file.cpp
   codec/decoder.cpp

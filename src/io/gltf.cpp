@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <type_traits>
 
 namespace cager {
 namespace {
@@ -70,6 +71,37 @@ class GltfBaker {
   std::vector<Track> tracks(int animation, Index targets) const;
   Eigen::VectorXd sample(const Track& track, double t) const;
 
+  // The stages of bake().
+  struct Morphs {
+    std::vector<Eigen::MatrixXd> targets;  // n by 3 displacements
+    Eigen::VectorXd default_weights;
+  };
+  struct Skinning {
+    const tinygltf::Skin* skin = nullptr;
+    std::vector<Matrix4> inverse_bind;
+    std::vector<std::pair<std::vector<std::uint32_t>, Eigen::MatrixXd>> influences;  // joints, weights per set
+  };
+  struct Pose {
+    std::vector<Eigen::Vector3d> T;
+    std::vector<Eigen::Quaterniond> R;
+    std::vector<Eigen::Vector3d> S;
+  };
+  // What every frame is baked from.
+  struct Frame {
+    Eigen::MatrixXd base;  // n by 3 POSITION
+    Morphs morphs;
+    Skinning skinning;
+    std::vector<Track> tracks;
+    Pose rest;
+    std::vector<char> animated;  // per node: a track moves it
+  };
+  Eigen::MatrixXi faces(const tinygltf::Primitive& prim, Index n) const;
+  Morphs morphs(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim, Index n) const;
+  Skinning skinning(const tinygltf::Primitive& prim, Index n) const;
+  Index frame_count(const GltfBakeOptions& options, double first, double last, Index n) const;
+  Pose rest_pose() const;
+  void bake_frame(double t, const Frame& in, std::vector<Matrix4>& local, Eigen::Ref<Eigen::MatrixXd> frame) const;
+
   const tinygltf::Model& model_;
   const std::string& name_;
   int node_ = -1;  // node instancing the mesh, -1 when none does
@@ -89,30 +121,30 @@ int GltfBaker::components(int type) const {
   }
 }
 
+/// An integer component; normalised, c / max of its type (clamped at -1 for
+/// the signed types, whose lowest value is one below -max).
+template <typename T>
+double integer_component(const unsigned char* p, bool normalized) {
+  T raw;
+  std::memcpy(&raw, p, sizeof raw);
+  const double v = raw;
+  if (!normalized) return v;
+  const double scaled = v / static_cast<double>(std::numeric_limits<T>::max());
+  return std::is_signed_v<T> ? std::max(scaled, -1.0) : scaled;
+}
+
 double GltfBaker::component(const unsigned char* p, int type, bool normalized) const {
-  auto load = [p](auto v) {
-    std::memcpy(&v, p, sizeof v);
-    return v;
-  };
   switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: {
-      const double v = load(std::int8_t{});
-      return normalized ? std::max(v / 127.0, -1.0) : v;
+    case TINYGLTF_COMPONENT_TYPE_BYTE: return integer_component<std::int8_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return integer_component<std::uint8_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_SHORT: return integer_component<std::int16_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return integer_component<std::uint16_t>(p, normalized);
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return integer_component<std::uint32_t>(p, false);
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+      float v;
+      std::memcpy(&v, p, sizeof v);
+      return v;
     }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: {
-      const double v = load(std::uint8_t{});
-      return normalized ? v / 255.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_SHORT: {
-      const double v = load(std::int16_t{});
-      return normalized ? std::max(v / 32767.0, -1.0) : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-      const double v = load(std::uint16_t{});
-      return normalized ? v / 65535.0 : v;
-    }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: return load(std::uint32_t{});
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: return load(float{});
     default: fail("unsupported component type " + std::to_string(type));
   }
 }
@@ -369,19 +401,8 @@ Eigen::VectorXd GltfBaker::sample(const Track& track, double t) const {
   return (1 - s) * a + s * b;
 }
 
-GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
-  if (!(options.fps > 0) || !std::isfinite(options.fps)) throw InvalidInputError("glTF bake: fps must be positive");
-  if (options.frames < 0) throw InvalidInputError("glTF bake: frames must be >= 0");
-  compute_parents();
-  find_mesh_node();
-  const tinygltf::Mesh& mesh = model_.meshes[static_cast<std::size_t>(mesh_)];
-  const tinygltf::Primitive& prim = mesh.primitives[static_cast<std::size_t>(primitive_)];
-
-  const Eigen::MatrixXd base = accessor(prim.attributes.at("POSITION"), "POSITION");
-  if (base.cols() != 3) fail("POSITION must be VEC3");
-  const Index n = base.rows();
-
-  // faces, in stored order
+/// The primitive's triangles, in stored order (strips and fans triangulated).
+Eigen::MatrixXi GltfBaker::faces(const tinygltf::Primitive& prim, Index n) const {
   std::vector<std::uint32_t> idx;
   if (prim.indices >= 0) {
     idx = integers(prim.indices, "indices");
@@ -402,13 +423,16 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
   } else if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
     for (std::size_t i = 1; i + 1 < idx.size(); ++i) tris.push_back({idx[i], idx[i + 1], idx[0]});
   }
-  GltfAnimation out;
-  out.mesh.F.resize(static_cast<Index>(tris.size()), 3);
+  Eigen::MatrixXi F(static_cast<Index>(tris.size()), 3);
   for (std::size_t t = 0; t < tris.size(); ++t)
-    for (int c = 0; c < 3; ++c) out.mesh.F(static_cast<Index>(t), c) = static_cast<int>(tris[t][static_cast<std::size_t>(c)]);
+    for (int c = 0; c < 3; ++c) F(static_cast<Index>(t), c) = static_cast<int>(tris[t][static_cast<std::size_t>(c)]);
+  return F;
+}
 
-  // morph targets
-  std::vector<Eigen::MatrixXd> targets;
+/// The morph targets' POSITION displacements (n by 3 each, zero when a target has none)
+/// and the default weights of the mesh's node, or of the mesh.
+GltfBaker::Morphs GltfBaker::morphs(const tinygltf::Mesh& mesh, const tinygltf::Primitive& prim, Index n) const {
+  Morphs out;
   for (std::size_t k = 0; k < prim.targets.size(); ++k) {
     const auto it = prim.targets[k].find("POSITION");
     Eigen::MatrixXd d = Eigen::MatrixXd::Zero(n, 3);
@@ -416,66 +440,57 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
       d = accessor(it->second, "morph target " + std::to_string(k) + " POSITION");
       if (d.rows() != n || d.cols() != 3) fail("morph target " + std::to_string(k) + " has the wrong size");
     }
-    targets.push_back(std::move(d));
+    out.targets.push_back(std::move(d));
   }
-  const auto target_count = static_cast<Index>(targets.size());
-  out.morph_targets = target_count;
-  Eigen::VectorXd default_weights = Eigen::VectorXd::Zero(target_count);
+  const auto target_count = static_cast<Index>(out.targets.size());
+  out.default_weights = Eigen::VectorXd::Zero(target_count);
   const std::vector<double>& stored =
       node_ >= 0 && !model_.nodes[static_cast<std::size_t>(node_)].weights.empty()
           ? model_.nodes[static_cast<std::size_t>(node_)].weights
           : mesh.weights;
   for (Index k = 0; k < std::min<Index>(target_count, static_cast<Index>(stored.size())); ++k)
-    default_weights(k) = stored[static_cast<std::size_t>(k)];
+    out.default_weights(k) = stored[static_cast<std::size_t>(k)];
+  return out;
+}
 
-  // skin
-  const tinygltf::Skin* skin = nullptr;
-  std::vector<Matrix4> inverse_bind;
-  std::vector<std::pair<std::vector<std::uint32_t>, Eigen::MatrixXd>> influences;  // joints, weights per set
-  if (node_ >= 0 && model_.nodes[static_cast<std::size_t>(node_)].skin >= 0) {
-    const int s = model_.nodes[static_cast<std::size_t>(node_)].skin;
-    if (s >= static_cast<int>(model_.skins.size())) fail("skin out of range");
-    skin = &model_.skins[static_cast<std::size_t>(s)];
-    for (int j : skin->joints)
-      if (j < 0 || j >= static_cast<int>(model_.nodes.size())) fail("skin joint out of range");
-    const std::size_t joints = skin->joints.size();
-    inverse_bind.assign(joints, Matrix4::Identity());
-    if (skin->inverseBindMatrices >= 0) {
-      const Eigen::MatrixXd ibm = accessor(skin->inverseBindMatrices, "inverseBindMatrices");
-      if (ibm.cols() != 16 || ibm.rows() < static_cast<Index>(joints)) fail("inverseBindMatrices has the wrong size");
-      for (std::size_t j = 0; j < joints; ++j)
-        for (int i = 0; i < 16; ++i) inverse_bind[j](i % 4, i / 4) = ibm(static_cast<Index>(j), i);
-    }
-    for (int set = 0;; ++set) {
-      const auto ji = prim.attributes.find("JOINTS_" + std::to_string(set));
-      const auto wi = prim.attributes.find("WEIGHTS_" + std::to_string(set));
-      if (ji == prim.attributes.end() || wi == prim.attributes.end()) break;
-      std::vector<std::uint32_t> j = integers(ji->second, "JOINTS_" + std::to_string(set));
-      Eigen::MatrixXd w = accessor(wi->second, "WEIGHTS_" + std::to_string(set));
-      if (j.size() != static_cast<std::size_t>(4 * n) || w.rows() != n || w.cols() != 4)
-        fail("JOINTS/WEIGHTS_" + std::to_string(set) + " must be VEC4 per vertex");
-      for (std::uint32_t v : j)
-        if (v >= joints) fail("joint index " + std::to_string(v) + " out of range");
-      influences.emplace_back(std::move(j), std::move(w));
-    }
-    if (influences.empty()) fail("skinned mesh without JOINTS_0/WEIGHTS_0");
-    out.skinned = true;
+/// The skin of the mesh's node, its inverse bind matrices and every
+/// JOINTS_k/WEIGHTS_k set; no skin when the node has none.
+GltfBaker::Skinning GltfBaker::skinning(const tinygltf::Primitive& prim, Index n) const {
+  Skinning out;
+  if (node_ < 0 || model_.nodes[static_cast<std::size_t>(node_)].skin < 0) return out;
+  const int s = model_.nodes[static_cast<std::size_t>(node_)].skin;
+  if (s >= static_cast<int>(model_.skins.size())) fail("skin out of range");
+  out.skin = &model_.skins[static_cast<std::size_t>(s)];
+  for (int j : out.skin->joints)
+    if (j < 0 || j >= static_cast<int>(model_.nodes.size())) fail("skin joint out of range");
+  const std::size_t joints = out.skin->joints.size();
+  out.inverse_bind.assign(joints, Matrix4::Identity());
+  if (out.skin->inverseBindMatrices >= 0) {
+    const Eigen::MatrixXd ibm = accessor(out.skin->inverseBindMatrices, "inverseBindMatrices");
+    if (ibm.cols() != 16 || ibm.rows() < static_cast<Index>(joints)) fail("inverseBindMatrices has the wrong size");
+    for (std::size_t j = 0; j < joints; ++j)
+      for (int i = 0; i < 16; ++i) out.inverse_bind[j](i % 4, i / 4) = ibm(static_cast<Index>(j), i);
   }
+  for (int set = 0;; ++set) {
+    const auto ji = prim.attributes.find("JOINTS_" + std::to_string(set));
+    const auto wi = prim.attributes.find("WEIGHTS_" + std::to_string(set));
+    if (ji == prim.attributes.end() || wi == prim.attributes.end()) break;
+    std::vector<std::uint32_t> j = integers(ji->second, "JOINTS_" + std::to_string(set));
+    Eigen::MatrixXd w = accessor(wi->second, "WEIGHTS_" + std::to_string(set));
+    if (j.size() != static_cast<std::size_t>(4 * n) || w.rows() != n || w.cols() != 4)
+      fail("JOINTS/WEIGHTS_" + std::to_string(set) + " must be VEC4 per vertex");
+    for (std::uint32_t v : j)
+      if (v >= joints) fail("joint index " + std::to_string(v) + " out of range");
+    out.influences.emplace_back(std::move(j), std::move(w));
+  }
+  if (out.influences.empty()) fail("skinned mesh without JOINTS_0/WEIGHTS_0");
+  return out;
+}
 
-  // time grid
-  const std::vector<Track> all = tracks(options.animation, target_count);
-  double first = 0, last = 0;
-  if (!all.empty()) {
-    first = std::numeric_limits<double>::infinity();
-    last = -first;
-    for (const Track& tr : all) {
-      first = std::min(first, tr.times.front());
-      last = std::max(last, tr.times.back());
-    }
-    out.animation_name = model_.animations[static_cast<std::size_t>(options.animation)].name;
-  }
-  // The count is bounded in double before it becomes an Index, then the
-  // positions' bytes: both before anything per frame is allocated.
+/// The frames to bake from `first` to `last` seconds: bounded in double
+/// before it becomes an Index, then the positions' bytes, both before
+/// anything per frame is allocated.
+Index GltfBaker::frame_count(const GltfBakeOptions& options, double first, double last, Index n) const {
   const double wanted = options.frames > 0 ? static_cast<double>(options.frames)
                                            : std::floor((last - first) * options.fps + 1e-6) + 1;
   const std::string span = "animation of " + std::to_string(last - first) + " s at " +
@@ -491,61 +506,105 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
     fail(span + ": " + std::to_string(frames) + " frames of " + std::to_string(n) +
          " points need more than the bake budget of " + std::to_string(options.max_bake_bytes) +
          " bytes (GltfBakeOptions::max_bake_bytes)");
+  return frames;
+}
 
-  std::vector<Eigen::Vector3d> rest_t(model_.nodes.size(), Eigen::Vector3d::Zero());
-  std::vector<Eigen::Quaterniond> rest_r(model_.nodes.size(), Eigen::Quaterniond::Identity());
-  std::vector<Eigen::Vector3d> rest_s(model_.nodes.size(), Eigen::Vector3d::Ones());
+/// Every node's rest translation, rotation and scale.
+GltfBaker::Pose GltfBaker::rest_pose() const {
+  Pose rest{std::vector<Eigen::Vector3d>(model_.nodes.size(), Eigen::Vector3d::Zero()),
+            std::vector<Eigen::Quaterniond>(model_.nodes.size(), Eigen::Quaterniond::Identity()),
+            std::vector<Eigen::Vector3d>(model_.nodes.size(), Eigen::Vector3d::Ones())};
   for (std::size_t i = 0; i < model_.nodes.size(); ++i) {
     const tinygltf::Node& nd = model_.nodes[i];
-    if (nd.translation.size() == 3) rest_t[i] = Eigen::Vector3d(nd.translation[0], nd.translation[1], nd.translation[2]);
-    if (nd.rotation.size() == 4) rest_r[i] = Eigen::Quaterniond(nd.rotation[3], nd.rotation[0], nd.rotation[1], nd.rotation[2]);
-    if (nd.scale.size() == 3) rest_s[i] = Eigen::Vector3d(nd.scale[0], nd.scale[1], nd.scale[2]);
+    if (nd.translation.size() == 3) rest.T[i] = Eigen::Vector3d(nd.translation[0], nd.translation[1], nd.translation[2]);
+    if (nd.rotation.size() == 4) rest.R[i] = Eigen::Quaterniond(nd.rotation[3], nd.rotation[0], nd.rotation[1], nd.rotation[2]);
+    if (nd.scale.size() == 3) rest.S[i] = Eigen::Vector3d(nd.scale[0], nd.scale[1], nd.scale[2]);
   }
-  std::vector<char> animated(model_.nodes.size(), 0);
-  for (const Track& tr : all)
-    if (tr.path != "weights") animated[static_cast<std::size_t>(tr.node)] = 1;
+  return rest;
+}
+
+/// The mesh's points at time t, world space, into frame.
+void GltfBaker::bake_frame(double t, const Frame& in, std::vector<Matrix4>& local,
+                           Eigen::Ref<Eigen::MatrixXd> frame) const {
+  Pose pose = in.rest;
+  Eigen::VectorXd weights = in.morphs.default_weights;
+  for (const Track& tr : in.tracks) {
+    const Eigen::VectorXd v = sample(tr, t);
+    const auto node = static_cast<std::size_t>(tr.node);
+    if (tr.path == "translation") pose.T[node] = v;
+    else if (tr.path == "scale") pose.S[node] = v;
+    else if (tr.path == "rotation") pose.R[node] = Eigen::Quaterniond(v(3), v(0), v(1), v(2));
+    else if (tr.path == "weights" && tr.node == node_) weights = v;
+  }
+  for (std::size_t i = 0; i < model_.nodes.size(); ++i)
+    local[i] = local_matrix(model_.nodes[i], pose.T[i], pose.R[i], pose.S[i], in.animated[i] != 0);
+
+  Eigen::MatrixXd P = in.base;
+  for (Index k = 0; k < static_cast<Index>(in.morphs.targets.size()); ++k)
+    if (weights(k) != 0) P += weights(k) * in.morphs.targets[static_cast<std::size_t>(k)];
+
+  if (in.skinning.skin) {
+    const Skinning& skin = in.skinning;
+    std::vector<Matrix4> joint(skin.skin->joints.size());
+    for (std::size_t j = 0; j < joint.size(); ++j) joint[j] = global(skin.skin->joints[j], local) * skin.inverse_bind[j];
+    for (Index i = 0; i < P.rows(); ++i) {
+      Matrix4 M = Matrix4::Zero();
+      for (const auto& [js, ws] : skin.influences)
+        for (int c = 0; c < 4; ++c)
+          if (ws(i, c) != 0) M += ws(i, c) * joint[js[static_cast<std::size_t>(4 * i + c)]];
+      frame.row(i) = (M.topLeftCorner<3, 3>() * P.row(i).transpose() + M.topRightCorner<3, 1>()).transpose();
+    }
+  } else {
+    const Matrix4 M = node_ >= 0 ? global(node_, local) : Matrix4::Identity();
+    frame = ((P * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose());
+  }
+}
+
+GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
+  if (!(options.fps > 0) || !std::isfinite(options.fps)) throw InvalidInputError("glTF bake: fps must be positive");
+  if (options.frames < 0) throw InvalidInputError("glTF bake: frames must be >= 0");
+  compute_parents();
+  find_mesh_node();
+  const tinygltf::Mesh& mesh = model_.meshes[static_cast<std::size_t>(mesh_)];
+  const tinygltf::Primitive& prim = mesh.primitives[static_cast<std::size_t>(primitive_)];
+
+  Frame in;
+  in.base = accessor(prim.attributes.at("POSITION"), "POSITION");
+  if (in.base.cols() != 3) fail("POSITION must be VEC3");
+  const Index n = in.base.rows();
+  GltfAnimation out;
+  out.mesh.F = faces(prim, n);
+  in.morphs = morphs(mesh, prim, n);
+  const auto target_count = static_cast<Index>(in.morphs.targets.size());
+  out.morph_targets = target_count;
+  in.skinning = skinning(prim, n);
+  out.skinned = in.skinning.skin != nullptr;
+
+  // The time grid: from the earliest key of any track to the latest.
+  in.tracks = tracks(options.animation, target_count);
+  double first = 0, last = 0;
+  if (!in.tracks.empty()) {
+    first = std::numeric_limits<double>::infinity();
+    last = -first;
+    for (const Track& tr : in.tracks) {
+      first = std::min(first, tr.times.front());
+      last = std::max(last, tr.times.back());
+    }
+    out.animation_name = model_.animations[static_cast<std::size_t>(options.animation)].name;
+  }
+  const Index frames = frame_count(options, first, last, n);
+
+  in.rest = rest_pose();
+  in.animated.assign(model_.nodes.size(), 0);
+  for (const Track& tr : in.tracks)
+    if (tr.path != "weights") in.animated[static_cast<std::size_t>(tr.node)] = 1;
 
   out.sequence.X.resize(n, 3 * frames);
   out.sequence.fps = options.fps;
   out.sequence.start_frame = first * options.fps;
   std::vector<Matrix4> local(model_.nodes.size());
-  for (Index f = 0; f < frames; ++f) {
-    const double t = first + static_cast<double>(f) / options.fps;
-    auto T = rest_t;
-    auto R = rest_r;
-    auto S = rest_s;
-    Eigen::VectorXd weights = default_weights;
-    for (const Track& tr : all) {
-      const Eigen::VectorXd v = sample(tr, t);
-      const auto node = static_cast<std::size_t>(tr.node);
-      if (tr.path == "translation") T[node] = v;
-      else if (tr.path == "scale") S[node] = v;
-      else if (tr.path == "rotation") R[node] = Eigen::Quaterniond(v(3), v(0), v(1), v(2));
-      else if (tr.path == "weights" && tr.node == node_) weights = v;
-    }
-    for (std::size_t i = 0; i < model_.nodes.size(); ++i)
-      local[i] = local_matrix(model_.nodes[i], T[i], R[i], S[i], animated[i] != 0);
-
-    Eigen::MatrixXd P = base;
-    for (Index k = 0; k < target_count; ++k)
-      if (weights(k) != 0) P += weights(k) * targets[static_cast<std::size_t>(k)];
-
-    auto frame = out.sequence.frame(f);
-    if (skin) {
-      std::vector<Matrix4> joint(skin->joints.size());
-      for (std::size_t j = 0; j < joint.size(); ++j) joint[j] = global(skin->joints[j], local) * inverse_bind[j];
-      for (Index i = 0; i < n; ++i) {
-        Matrix4 M = Matrix4::Zero();
-        for (const auto& [js, ws] : influences)
-          for (int c = 0; c < 4; ++c)
-            if (ws(i, c) != 0) M += ws(i, c) * joint[js[static_cast<std::size_t>(4 * i + c)]];
-        frame.row(i) = (M.topLeftCorner<3, 3>() * P.row(i).transpose() + M.topRightCorner<3, 1>()).transpose();
-      }
-    } else {
-      const Matrix4 M = node_ >= 0 ? global(node_, local) : Matrix4::Identity();
-      frame = ((P * M.topLeftCorner<3, 3>().transpose()).rowwise() + M.topRightCorner<3, 1>().transpose());
-    }
-  }
+  for (Index f = 0; f < frames; ++f)
+    bake_frame(first + static_cast<double>(f) / options.fps, in, local, out.sequence.frame(f));
   if (!out.sequence.X.allFinite()) fail("baked positions are not finite");
   out.mesh.V = out.sequence.frame(0);
   return out;
@@ -590,52 +649,6 @@ GltfAnimation load(const std::string& name, const GltfBakeOptions& options, bool
 
 bool is_glb(std::string_view bytes) { return bytes.size() >= 4 && bytes.substr(0, 4) == "glTF"; }
 
-// ---------------------------------------------------------------------------
-// Writing
-
-/// Appends `bytes` to the buffer as a new buffer view (4-byte aligned); returns its index.
-int add_view(tinygltf::Model& model, const void* bytes, std::size_t size, int target) {
-  auto& data = model.buffers[0].data;
-  while (data.size() % 4 != 0) data.push_back(0);
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = data.size();
-  view.byteLength = size;
-  view.target = target;
-  const auto* p = static_cast<const unsigned char*>(bytes);
-  data.insert(data.end(), p, p + size);
-  model.bufferViews.push_back(view);
-  return static_cast<int>(model.bufferViews.size()) - 1;
-}
-
-int add_accessor(tinygltf::Model& model, int view, int component, int type, std::size_t count,
-                 std::vector<double> lo = {}, std::vector<double> hi = {}) {
-  tinygltf::Accessor a;
-  a.bufferView = view;
-  a.componentType = component;
-  a.type = type;
-  a.count = count;
-  a.minValues = std::move(lo);
-  a.maxValues = std::move(hi);
-  model.accessors.push_back(a);
-  return static_cast<int>(model.accessors.size()) - 1;
-}
-
-int add_vec3(tinygltf::Model& model, const Eigen::MatrixXd& P, int target) {
-  std::vector<float> values(static_cast<std::size_t>(P.size()));
-  std::vector<double> lo(3, std::numeric_limits<double>::infinity()), hi(3, -std::numeric_limits<double>::infinity());
-  for (Index i = 0; i < P.rows(); ++i)
-    for (int k = 0; k < 3; ++k) {
-      const float v = static_cast<float>(P(i, k));
-      values[static_cast<std::size_t>(3 * i + k)] = v;
-      lo[static_cast<std::size_t>(k)] = std::min(lo[static_cast<std::size_t>(k)], static_cast<double>(v));
-      hi[static_cast<std::size_t>(k)] = std::max(hi[static_cast<std::size_t>(k)], static_cast<double>(v));
-    }
-  const int view = add_view(model, values.data(), values.size() * sizeof(float), target);
-  return add_accessor(model, view, TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_VEC3,
-                      static_cast<std::size_t>(P.rows()), lo, hi);
-}
-
 }  // namespace
 
 GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options) {
@@ -659,92 +672,6 @@ GltfAnimation parse_gltf(std::string_view bytes, const std::string& name, const 
                                          static_cast<unsigned int>(bytes.size()), "");
     return loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()), "");
   });
-}
-
-void write_gltf(const std::string& path, const Sequence& sequence, IndexMatrixCRef F, const GltfWriteOptions& options) {
-  const Eigen::MatrixXd& X = sequence.X;
-  if (X.rows() == 0 || X.cols() == 0 || X.cols() % 3 != 0)
-    throw InvalidInputError("write_gltf: the sequence must be n by 3T with n, T >= 1");
-  if (!X.allFinite()) throw InvalidInputError("write_gltf: non-finite position");
-  if (F.size() > 0 && (F.cols() != 3 || F.minCoeff() < 0 || F.maxCoeff() >= X.rows()))
-    throw InvalidInputError("write_gltf: faces must be #F by 3 indices into the points");
-  if (!(sequence.fps > 0) || !std::isfinite(sequence.fps) || !std::isfinite(sequence.start_frame))
-    throw InvalidInputError("write_gltf: fps must be positive and start frame finite");
-  const Index T = X.cols() / 3;
-
-  tinygltf::Model model;
-  model.asset.version = "2.0";
-  model.asset.generator = "cager";
-  model.buffers.resize(1);
-
-  tinygltf::Primitive prim;
-  const Eigen::MatrixXd base = sequence.frame(0);
-  prim.attributes["POSITION"] = add_vec3(model, base, TINYGLTF_TARGET_ARRAY_BUFFER);
-  if (F.rows() > 0) {
-    std::vector<std::uint32_t> indices(static_cast<std::size_t>(3 * F.rows()));
-    for (Index t = 0; t < F.rows(); ++t)
-      for (int c = 0; c < 3; ++c) indices[static_cast<std::size_t>(3 * t + c)] = static_cast<std::uint32_t>(F(t, c));
-    const int view = add_view(model, indices.data(), indices.size() * 4, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-    prim.indices = add_accessor(model, view, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, TINYGLTF_TYPE_SCALAR, indices.size());
-    prim.mode = TINYGLTF_MODE_TRIANGLES;
-  } else {
-    prim.mode = TINYGLTF_MODE_POINTS;
-  }
-  for (Index t = 0; t < T; ++t) {
-    const Eigen::MatrixXd displacement = sequence.frame(t) - base;
-    prim.targets.push_back({{"POSITION", add_vec3(model, displacement, TINYGLTF_TARGET_ARRAY_BUFFER)}});
-  }
-  tinygltf::Mesh mesh;
-  mesh.name = "cager";
-  mesh.primitives.push_back(prim);
-  mesh.weights.assign(static_cast<std::size_t>(T), 0.0);
-  model.meshes.push_back(mesh);
-  tinygltf::Node node;
-  node.mesh = 0;
-  node.name = "cager";
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes = {0};
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
-
-  // one key per frame; its weights select that frame's target
-  std::vector<float> times(static_cast<std::size_t>(T));
-  for (Index t = 0; t < T; ++t)
-    times[static_cast<std::size_t>(t)] = static_cast<float>((sequence.start_frame + static_cast<double>(t)) / sequence.fps);
-  for (std::size_t t = 1; t < times.size(); ++t)
-    if (!(times[t] > times[t - 1])) throw InvalidInputError("write_gltf: frame times are not distinct in float32");
-  std::vector<float> weights(static_cast<std::size_t>(T * T), 0.0f);
-  for (Index t = 0; t < T; ++t) weights[static_cast<std::size_t>(t * T + t)] = 1.0f;
-  const int input = add_accessor(model, add_view(model, times.data(), times.size() * 4, 0), TINYGLTF_COMPONENT_TYPE_FLOAT,
-                                 TINYGLTF_TYPE_SCALAR, times.size(), {times.front()}, {times.back()});
-  const int output = add_accessor(model, add_view(model, weights.data(), weights.size() * 4, 0),
-                                  TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_SCALAR, weights.size());
-  tinygltf::Animation anim;
-  anim.name = "cager";
-  tinygltf::AnimationSampler sampler;
-  sampler.input = input;
-  sampler.output = output;
-  sampler.interpolation = options.interpolation == GltfInterpolation::step ? "STEP" : "LINEAR";
-  anim.samplers.push_back(sampler);
-  tinygltf::AnimationChannel channel;
-  channel.sampler = 0;
-  channel.target_node = 0;
-  channel.target_path = "weights";
-  anim.channels.push_back(channel);
-  model.animations.push_back(anim);
-
-  bool binary = options.container == GltfWriteOptions::Container::glb;
-  if (options.container == GltfWriteOptions::Container::from_extension) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    binary = ext == ".glb";
-  }
-  tinygltf::TinyGLTF writer;
-  std::ostringstream stream;
-  if (!writer.WriteGltfSceneToStream(&model, stream, !binary, binary))
-    throw IoError("cannot serialise glTF for " + path);
-  internal::write_file_atomic(path, stream.str());
 }
 
 }  // namespace cager
