@@ -3,6 +3,7 @@
 #include <cager/pipeline.hpp>
 #include <cager/selection/rect_maxvol.hpp>
 
+#include "internal/enum_names.hpp"
 #include "internal/panel_product.hpp"
 #include "internal/rows.hpp"
 
@@ -14,21 +15,11 @@
 
 namespace cager {
 
-std::string to_string(Solver solver) {
-  switch (solver) {
-    case Solver::maxvol: return "maxvol";
-    case Solver::rect_maxvol: return "rectmaxvol";
-    case Solver::lsq: return "lsq";
-  }
-  return "?";
-}
+std::string to_string(Solver solver) { return internal::name_of(internal::kSolverNames, solver).value_or("?"); }
 
 Solver parse_solver(std::string_view name) {
-  if (name == "maxvol") return Solver::maxvol;
-  if (name == "rectmaxvol" || name == "rect_maxvol") return Solver::rect_maxvol;
-  if (name == "lsq") return Solver::lsq;
-  throw InvalidInputError("unknown solver '" + std::string(name) +
-                          "' (expected maxvol, rectmaxvol or lsq)");
+  if (name == "rect_maxvol") return Solver::rect_maxvol;  // the enum's own spelling, accepted too
+  return internal::parse_name(internal::kSolverNames, name, "solver");
 }
 
 namespace {

@@ -5,28 +5,19 @@
 #include <cager/coordinates/mvc.hpp>
 #include <cager/errors.hpp>
 
+#include "internal/enum_names.hpp"
+
 #include <string>
 
 namespace cager {
 
 std::string to_string(CoordinateSystem system) {
-  switch (system) {
-    case CoordinateSystem::mvc:
-      return "mvc";
-    case CoordinateSystem::green:
-      return "green";
-    case CoordinateSystem::harmonic:
-      return "harmonic";
-  }
+  if (auto name = internal::name_of(internal::kCoordinateSystemNames, system)) return *name;
   throw InvalidInputError("to_string: unknown coordinate system");
 }
 
 CoordinateSystem parse_coordinate_system(std::string_view name) {
-  if (name == "mvc") return CoordinateSystem::mvc;
-  if (name == "green") return CoordinateSystem::green;
-  if (name == "harmonic") return CoordinateSystem::harmonic;
-  throw InvalidInputError("unknown coordinate system '" + std::string(name) +
-                          "' (expected mvc, green or harmonic)");
+  return internal::parse_name(internal::kCoordinateSystemNames, name, "coordinate system");
 }
 
 Index unknown_count(CoordinateSystem system, Index cage_vertices, Index cage_faces) {

@@ -4,6 +4,8 @@
 #include <cager/errors.hpp>
 #include <cager/inversion/inversion.hpp>
 
+#include "internal/enum_names.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <Eigen/SVD>
@@ -15,20 +17,11 @@
 namespace cager {
 
 std::string to_string(Regularization reg) {
-  switch (reg) {
-    case Regularization::none: return "none";
-    case Regularization::spectral: return "spectral";
-    case Regularization::global: return "global";
-  }
-  return "?";
+  return internal::name_of(internal::kRegularizationNames, reg).value_or("?");
 }
 
 Regularization parse_regularization(std::string_view name) {
-  if (name == "none") return Regularization::none;
-  if (name == "spectral") return Regularization::spectral;
-  if (name == "global") return Regularization::global;
-  throw InvalidInputError("unknown regularization '" + std::string(name) +
-                          "' (expected none, spectral or global)");
+  return internal::parse_name(internal::kRegularizationNames, name, "regularization");
 }
 
 namespace {

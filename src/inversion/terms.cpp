@@ -1,6 +1,8 @@
 #include <cager/errors.hpp>
 #include <cager/inversion/terms.hpp>
 
+#include "internal/enum_names.hpp"
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -8,25 +10,10 @@
 
 namespace cager {
 
-std::string to_string(TermKind kind) {
-  switch (kind) {
-    case TermKind::laplacian: return "laplacian";
-    case TermKind::cotan: return "cotan";
-    case TermKind::differential: return "differential";
-    case TermKind::reference: return "reference";
-    case TermKind::previous: return "previous";
-  }
-  return "?";
-}
+std::string to_string(TermKind kind) { return internal::name_of(internal::kTermKindNames, kind).value_or("?"); }
 
 TermKind parse_term_kind(std::string_view name) {
-  if (name == "laplacian") return TermKind::laplacian;
-  if (name == "cotan") return TermKind::cotan;
-  if (name == "differential") return TermKind::differential;
-  if (name == "reference") return TermKind::reference;
-  if (name == "previous") return TermKind::previous;
-  throw InvalidInputError("unknown regularization term '" + std::string(name) +
-                          "' (expected laplacian, cotan, differential, reference or previous)");
+  return internal::parse_name(internal::kTermKindNames, name, "regularization term");
 }
 
 namespace {
