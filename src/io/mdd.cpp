@@ -117,19 +117,11 @@ void write_mdd_with_times(const std::string& path, MatrixCRef X, const std::vect
     if (!(std::isfinite(t) && std::abs(t) <= std::numeric_limits<float>::max()))
       throw InvalidInputError(path + ": frame times must be finite float32 values");
 
-  internal::AtomicOutputFile file(path);
   std::string head;
   internal::append<std::int32_t>(head, static_cast<std::int32_t>(frames), kBig);
   internal::append<std::int32_t>(head, static_cast<std::int32_t>(n), kBig);
   for (double t : times) internal::append<float>(head, static_cast<float>(t), kBig);
-  file.stream().write(head.data(), static_cast<std::streamsize>(head.size()));
-  std::vector<unsigned char> frame(static_cast<std::size_t>(n) * 12);
-  for (Index t = 0; t < frames; ++t) {
-    internal::encode_xyz_frame(X, t, kBig, frame.data());
-    file.stream().write(reinterpret_cast<const char*>(frame.data()),
-                        static_cast<std::streamsize>(frame.size()));
-  }
-  file.commit();
+  internal::write_point_cache(path, head, X, kBig);
 }
 
 }  // namespace cager

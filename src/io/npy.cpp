@@ -250,28 +250,20 @@ Eigen::Matrix<Out, Eigen::Dynamic, Eigen::Dynamic> read_data(const internal::Inp
         A(i, j) = convert(element(tag, bytes.data() + k * size), i, j);
       }
   };
+  // The integer type of the item size, signed or not as the tags given.
+  auto fill_integer = [&](auto i8, auto i16, auto i32, auto i64) {
+    switch (h.item_size) {
+      case 1: fill(i8); break;
+      case 2: fill(i16); break;
+      case 4: fill(i32); break;
+      default: fill(i64); break;
+    }
+  };
   switch (h.kind) {
     case 'f': h.item_size == 4 ? fill(float{}) : fill(double{}); break;
-    case 'i':
-      switch (h.item_size) {
-        case 1: fill(std::int8_t{}); break;
-        case 2: fill(std::int16_t{}); break;
-        case 4: fill(std::int32_t{}); break;
-        default: fill(std::int64_t{}); break;
-      }
-      break;
-    case 'u':
-      switch (h.item_size) {
-        case 1: fill(std::uint8_t{}); break;
-        case 2: fill(std::uint16_t{}); break;
-        case 4: fill(std::uint32_t{}); break;
-        default: fill(std::uint64_t{}); break;
-      }
-      break;
-    default: {  // bool: one byte, 0 or 1
-      fill(std::uint8_t{});
-      break;
-    }
+    case 'i': fill_integer(std::int8_t{}, std::int16_t{}, std::int32_t{}, std::int64_t{}); break;
+    case 'u': fill_integer(std::uint8_t{}, std::uint16_t{}, std::uint32_t{}, std::uint64_t{}); break;
+    default: fill(std::uint8_t{}); break;  // bool: one byte, 0 or 1
   }
   return A;
 }

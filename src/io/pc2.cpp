@@ -109,21 +109,13 @@ void write_pc2(const std::string& path, MatrixCRef X, double start_frame, double
         static_cast<float>(sample_rate) > 0.0f))
     throw InvalidInputError(path + ": sample rate must be finite and positive");
 
-  internal::AtomicOutputFile file(path);
   std::string header(kMagic, sizeof kMagic);
   internal::append<std::int32_t>(header, 1, false);
   internal::append<std::int32_t>(header, static_cast<std::int32_t>(n), false);
   internal::append<float>(header, static_cast<float>(start_frame), false);
   internal::append<float>(header, static_cast<float>(sample_rate), false);
   internal::append<std::int32_t>(header, static_cast<std::int32_t>(frames), false);
-  file.stream().write(header.data(), static_cast<std::streamsize>(header.size()));
-  std::vector<unsigned char> frame(static_cast<std::size_t>(n) * 12);
-  for (Index t = 0; t < frames; ++t) {
-    internal::encode_xyz_frame(X, t, false, frame.data());
-    file.stream().write(reinterpret_cast<const char*>(frame.data()),
-                        static_cast<std::streamsize>(frame.size()));
-  }
-  file.commit();
+  internal::write_point_cache(path, header, X, false);
 }
 
 }  // namespace cager

@@ -5,6 +5,7 @@
 #include <cager/errors.hpp>
 #include <cager/types.hpp>
 
+#include "internal/atomic_file.hpp"
 #include "internal/parallel.hpp"
 #include "io/file_util.hpp"
 
@@ -81,6 +82,20 @@ inline void encode_xyz_frame(const Eigen::Ref<const Eigen::MatrixXd>& X, Index t
                              unsigned char* dst) {
   for (Index j = 0; j < X.rows(); ++j)
     for (Index c = 0; c < 3; ++c, dst += 4) store<float>(dst, static_cast<float>(X(j, 3 * t + c)), big);
+}
+
+/// Writes `header` then every frame of X as xyz float32 triples into `path`,
+/// through an atomic output file: a failed write leaves the old file.
+inline void write_point_cache(const std::string& path, const std::string& header,
+                              const Eigen::Ref<const Eigen::MatrixXd>& X, bool big) {
+  AtomicOutputFile file(path);
+  file.stream().write(header.data(), static_cast<std::streamsize>(header.size()));
+  std::vector<unsigned char> frame(static_cast<std::size_t>(X.rows()) * 12);
+  for (Index t = 0; t < X.cols() / 3; ++t) {
+    encode_xyz_frame(X, t, big, frame.data());
+    file.stream().write(reinterpret_cast<const char*>(frame.data()), static_cast<std::streamsize>(frame.size()));
+  }
+  file.commit();
 }
 
 /// Throws InvalidInputError (prefixed by `path`) unless X is n by 3T with
