@@ -10,6 +10,7 @@
 // self-intersections.
 
 #include "cagegen/cgal_steps.hpp"
+#include "internal/triangle_distance.hpp"
 
 #include <cager/errors.hpp>
 
@@ -241,32 +242,6 @@ bool in_tetrahedron(const Eigen::Vector3d& q, const Eigen::Vector3d& a, const Ei
   return sign * s0 >= -eps && sign * s1 >= -eps && sign * s2 >= -eps && sign * s3 >= -eps;
 }
 
-/// Squared distance from q to the triangle (a, b, c) (Ericson, Real-Time
-/// Collision Detection, 5.1.5).
-double squared_distance_to_triangle(const Eigen::Vector3d& q, const Eigen::Vector3d& a,
-                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = q - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return ap.squaredNorm();
-  const Eigen::Vector3d bp = q - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return bp.squaredNorm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (ap - (d1 / (d1 - d3)) * ab).squaredNorm();
-  const Eigen::Vector3d cp = q - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return cp.squaredNorm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (ap - (d2 / (d2 - d6)) * ac).squaredNorm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return (q - (b + w * (c - b))).squaredNorm();
-  }
-  const double denom = 1.0 / (va + vb + vc);
-  const double v = vb * denom, w = vc * denom;
-  return (q - (a + v * ab + w * ac)).squaredNorm();
-}
 
 /// State shared by the cost, placement, filter and visitor policies.
 struct HullState {
@@ -455,6 +430,14 @@ struct HullState {
       for (std::size_t j = i + 1; j < star.size(); ++j)
         if (triangles_meet(star[i], star[j])) return true;
 
+    // The faces around both vertices are replaced by the star.
+    return star_crosses_surface(star, [&](std::uint32_t u) { return u == merged || u == gone; });
+  }
+
+  /// Whether a triangle of the star crosses a face of the surface other than
+  /// those the star replaces, the faces with a vertex for which `replaced` holds.
+  template <typename Replaced>
+  bool star_crosses_surface(const std::vector<IdTriangle>& star, Replaced replaced) {
     for (const IdTriangle& t : star) {
       Eigen::Vector3d lo = to_eigen(t.p[0]), hi = lo;
       for (int c = 1; c < 3; ++c) {
@@ -466,7 +449,7 @@ struct HullState {
         IdTriangle other{};
         int c = 0;
         for (const auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-          if (v.idx() == merged || v.idx() == gone) return false;  // replaced by the star
+          if (replaced(static_cast<std::uint32_t>(v.idx()))) return false;
           other.id[c] = static_cast<std::uint32_t>(v.idx());
           other.p[c] = sm.point(v);
           ++c;
@@ -523,29 +506,7 @@ struct HullState {
       lo = lo.cwiseMin(l[0]).cwiseMin(l[1]);
       hi = hi.cwiseMax(l[0]).cwiseMax(l[1]);
     }
-    for (const IdTriangle& t : star) {
-      Eigen::Vector3d tlo = to_eigen(t.p[0]), thi = tlo;
-      for (int c = 1; c < 3; ++c) {
-        tlo = tlo.cwiseMin(to_eigen(t.p[c]));
-        thi = thi.cwiseMax(to_eigen(t.p[c]));
-      }
-      const bool hit = grid.any_in_box(tlo, thi, [&](FaceIndex f) {
-        if (sm.is_removed(f)) return false;
-        IdTriangle other{};
-        int c = 0;
-        for (const auto u : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-          if (u.idx() == id) return false;  // part of the star
-          other.id[c] = static_cast<std::uint32_t>(u.idx());
-          other.p[c] = sm.point(u);
-          ++c;
-        }
-        Eigen::Vector3d olo, ohi;
-        FaceGrid::face_box(sm, f, olo, ohi);
-        if ((olo.array() > thi.array()).any() || (ohi.array() < tlo.array()).any()) return false;
-        return triangles_meet(t, other);
-      });
-      if (hit) return true;
-    }
+    if (star_crosses_surface(star, [id](std::uint32_t u) { return u == id; })) return true;
     // The region between the old and the new star is covered by the
     // tetrahedra (old, new, a, b): a point there would change sides.
     const Eigen::Vector3d pad = Eigen::Vector3d::Constant(margin);
