@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <utility>
 
 namespace cager::cli::svg {
 
@@ -94,15 +95,18 @@ std::string viridis(double t) {
   return fmt::format("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]);
 }
 
-std::string line_chart(const std::vector<Series>& series, const ChartOptions& o) {
-  const double left = 80, right = 230, top = 44, bottom = 58;
-  const double pw = o.width - left - right, ph = o.height - top - bottom;
-  auto usable = [&](double y) { return std::isfinite(y) && (!o.log_y || y > 0.0); };
+namespace {
 
+/// Whether y can be drawn on the chart's axis.
+bool usable(double y, const ChartOptions& o) { return std::isfinite(y) && (!o.log_y || y > 0.0); }
+
+/// The axes' ranges: every drawable value (log10 of y on a log axis), a log
+/// axis cut to whole decades, a linear one padded.
+std::pair<Range, Range> chart_ranges(const std::vector<Series>& series, const ChartOptions& o) {
   Range xr, yr;
   for (const Series& s : series)
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
-      if (std::isfinite(s.x[i]) && usable(s.y[i])) {
+      if (std::isfinite(s.x[i]) && usable(s.y[i], o)) {
         xr.add(s.x[i]);
         yr.add(o.log_y ? std::log10(s.y[i]) : s.y[i]);
       }
@@ -123,6 +127,17 @@ std::string line_chart(const std::vector<Series>& series, const ChartOptions& o)
     if (yr.lo >= 0 && yr.lo - pad < 0) yr.lo = 0;
     else yr.lo -= pad;
   }
+  return {xr, yr};
+}
+
+}  // namespace
+
+std::string line_chart(const std::vector<Series>& series, const ChartOptions& o) {
+  const double left = 80, right = 230, top = 44, bottom = 58;
+  const double pw = o.width - left - right, ph = o.height - top - bottom;
+  const std::pair<Range, Range> ranges = chart_ranges(series, o);
+  const Range& xr = ranges.first;
+  const Range& yr = ranges.second;
   auto X = [&](double x) { return left + (x - xr.lo) / (xr.hi - xr.lo) * pw; };
   auto Y = [&](double y) {
     const double v = o.log_y ? std::log10(y) : y;
@@ -175,7 +190,7 @@ std::string line_chart(const std::vector<Series>& series, const ChartOptions& o)
       points.clear();
     };
     for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
-      if (!std::isfinite(s.x[i]) || !usable(s.y[i])) {
+      if (!std::isfinite(s.x[i]) || !usable(s.y[i], o)) {
         flush();
         continue;
       }

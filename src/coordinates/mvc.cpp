@@ -215,13 +215,11 @@ void add_lifted(const Cage& cage, const Face& f, const Vec3& x, double h, double
 
 enum class PointStatus : std::uint8_t { ok, bad_sum };
 
-// Writes the (unnormalised, then normalised) weights of x into row (#V, zeroed here).
-PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double* row) {
+// The distances and unit directions from x to the vertices, into ws. At a
+// vertex: that vertex's unit weight into row (the nearest one, should several
+// be within tol), and true.
+bool snap_to_vertex(const Cage& cage, const Vec3& x, Workspace& ws, double* row) {
   const std::size_t nv = cage.vertices.size();
-  const double tol = cage.tolerance;
-  std::fill(row, row + nv, 0.0);
-
-  // At a vertex: that vertex's unit weight (the nearest one, should several be within tol).
   std::size_t nearest = 0;
   double nearest_d = INFINITY;
   for (std::size_t j = 0; j < nv; ++j) {
@@ -235,13 +233,18 @@ PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double
       nearest = j;
     }
   }
-  if (nearest_d < tol) {
+  if (nearest_d < cage.tolerance) {
     row[nearest] = 1.0;
-    return PointStatus::ok;
+    return true;
   }
+  return false;
+}
 
-  // Per edge: the arc it subtends and its plane through x. On an edge: linear
-  // interpolation (the distance to the edge's line is d_a d_b sin(theta) / |ab|).
+// Per edge: the arc it subtends and its plane through x, into ws. On an edge:
+// linear interpolation into row (the distance to the edge's line is
+// d_a d_b sin(theta) / |ab|), and true.
+bool snap_to_edge(const Cage& cage, Workspace& ws, double* row) {
+  const double tol = cage.tolerance;
   for (std::size_t e = 0; e < cage.edges.size(); ++e) {
     const Edge& edge = cage.edges[e];
     const Vec3& ua = ws.u[static_cast<std::size_t>(edge.a)];
@@ -254,11 +257,20 @@ PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double
     if (c < 0.0 && da * db * s < tol * edge.length) {
       row[edge.a] = db / (da + db);
       row[edge.b] = da / (da + db);
-      return PointStatus::ok;
+      return true;
     }
     ws.edge_n[e] = N;
     ws.edge_m[e] = s > 0.0 ? Vec3((0.5 * (arc_angle(s, c) / s - 1.0)) * N) : Vec3::Zero();
   }
+  return false;
+}
+
+// Writes the (unnormalised, then normalised) weights of x into row (#V, zeroed here).
+PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double* row) {
+  const std::size_t nv = cage.vertices.size();
+  const double tol = cage.tolerance;
+  std::fill(row, row + nv, 0.0);
+  if (snap_to_vertex(cage, x, ws, row) || snap_to_edge(cage, ws, row)) return PointStatus::ok;
 
   for (const Face& f : cage.faces) {
     if (f.degenerate) continue;

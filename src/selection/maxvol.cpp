@@ -173,6 +173,38 @@ Eigen::VectorXi lu_pivot_rows(MatrixCRef F) {
   return lu.perm.head(F.cols());
 }
 
+namespace {
+
+/// The start: the pivots of a row-pivoted LU of the candidate rows, which also
+/// gives their B for free: with P F_c = L U and F_H = L_1 U, B_c = L L_1^{-1},
+/// computed in place of the factors. The candidates are put in pivot order
+/// (all rows when they do not span F's columns), so that the first m are
+/// the selection; returns the log volume of that selection.
+double start_coefficients(MatrixCRef F, std::vector<int>& candidates, std::vector<char>& in_set,
+                          Eigen::MatrixXd& B) {
+  const Index n = F.rows(), m = F.cols();
+  internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(F, candidates));
+  if (!full_rank(lu) && static_cast<Index>(candidates.size()) < n) {
+    // The candidates do not span F's columns: start from all rows instead.
+    candidates.resize(static_cast<std::size_t>(n));
+    std::iota(candidates.begin(), candidates.end(), 0);
+    std::fill(in_set.begin(), in_set.end(), 1);
+    lu = internal::pivoted_lu(F);
+  }
+  require_full_rank(lu);  // of F itself by now
+  const Index nc = lu.LU.rows();
+  std::vector<int> in_pivot_order(candidates.size());
+  for (Index r = 0; r < nc; ++r) in_pivot_order[static_cast<std::size_t>(r)] = candidates[static_cast<std::size_t>(lu.perm(r))];
+  candidates = std::move(in_pivot_order);
+  B = std::move(lu.LU);
+  const Eigen::MatrixXd L1 = B.topRows(m).triangularView<Eigen::UnitLower>();
+  L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(B.bottomRows(nc - m));
+  B.topRows(m).setIdentity();
+  return lu.log_abs_det;
+}
+
+}  // namespace
+
 MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
   check_input(F);
   if (!(options.delta >= 0.0)) throw InvalidInputError("maxvol: delta must be >= 0");
@@ -198,39 +230,17 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
       add_candidates(F, k, -1.0, in_set, candidates);
   }
 
-  // Start: the pivots of a row-pivoted LU of the candidate rows, which also
-  // gives their B for free: with P F_c = L U and F_H = L_1 U, B_c = L L_1^{-1},
-  // computed in place of the factors, the candidates taken in pivot order.
-  internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(F, candidates));
-  if (!full_rank(lu) && static_cast<Index>(candidates.size()) < n) {
-    // The candidates do not span F's columns: start from all rows instead.
-    candidates.resize(static_cast<std::size_t>(n));
-    std::iota(candidates.begin(), candidates.end(), 0);
-    std::fill(in_set.begin(), in_set.end(), 1);
-    lu = internal::pivoted_lu(F);
-  }
-  require_full_rank(lu);  // of F itself by now
-  const Index nc = lu.LU.rows();
-  {
-    std::vector<int> in_pivot_order(candidates.size());
-    for (Index r = 0; r < nc; ++r) in_pivot_order[static_cast<std::size_t>(r)] = candidates[static_cast<std::size_t>(lu.perm(r))];
-    candidates = std::move(in_pivot_order);
-  }
-  Eigen::MatrixXd B = std::move(lu.LU);
-  {
-    const Eigen::MatrixXd L1 = B.topRows(m).triangularView<Eigen::UnitLower>();
-    L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(B.bottomRows(nc - m));
-    B.topRows(m).setIdentity();
-  }
+  Eigen::MatrixXd B;
+  const double log_volume_initial = start_coefficients(F, candidates, in_set, B);
   std::vector<int> selected(static_cast<std::size_t>(m));  // positions into `candidates`
   std::iota(selected.begin(), selected.end(), 0);
 
   MaxVolResult result;
   result.initial_rows.resize(m);
   for (Index j = 0; j < m; ++j) result.initial_rows(j) = candidates[static_cast<std::size_t>(j)];
-  result.log_volume_initial = lu.log_abs_det;
-  result.log_volume_history.push_back(lu.log_abs_det);
-  SwapState state{.iterations = 0, .log_volume = lu.log_abs_det, .history = &result.log_volume_history};
+  result.log_volume_initial = log_volume_initial;
+  result.log_volume_history.push_back(log_volume_initial);
+  SwapState state{.iterations = 0, .log_volume = log_volume_initial, .history = &result.log_volume_history};
   const Index max_iterations = options.max_iterations > 0 ? options.max_iterations : 100 * m;
 
   std::vector<int> selection(static_cast<std::size_t>(m));
