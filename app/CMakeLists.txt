@@ -14,6 +14,7 @@ add_executable(cager_cli
   cmd_coords.cpp
   cmd_spectra.cpp
   cmd_compare.cpp svg_plot.cpp
+  study.cpp
 )
 # build/cager, the path the README and scripts use.
 set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -8,6 +8,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
+#include "study.hpp"
 #include "svg_plot.hpp"
 
 #include <cager/errors.hpp>
@@ -90,36 +91,36 @@ bool svg_to_png(const std::string& svg, const std::string& png) {
   return !ec;
 }
 
-}  // namespace
+/// The sequence the grid encodes, read once.
+struct CompareInputs {
+  Mesh cage;
+  Sequence clean;
+  Sequence input;  // the noisy copy, empty without --noise
+  bool noisy = false;
+  double read_ms = 0;
+  std::string dataset;
 
-nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& global) {
-  apply_threads(global);
-  const EncodeCommandOptions& base = o.encode;
+  const Sequence& encoded() const { return noisy ? input : clean; }
+};
+
+CompareInputs read_compare_inputs(const EncodeCommandOptions& base) {
+  CompareInputs in;
   const auto t_read = std::chrono::steady_clock::now();
   const Mesh mesh = read_obj(base.mesh);
-  const Mesh cage = read_cage(base.cage);
-  const Sequence clean = read_frames_for(base.frames, mesh, base.mesh);
-  check_reference(base.reference, clean);
-  const double read_ms = ms_since(t_read);
-  const bool noisy = base.noise > 0.0;
-  const Sequence input = noisy ? add_noise(clean, base.noise, base.seed, base.reference) : Sequence{};
-  const Sequence& seq = noisy ? input : clean;
-  std::string dataset = fs::path(base.mesh).parent_path().filename().string();
-  if (dataset.empty()) dataset = fs::path(base.mesh).stem().string();
-  make_directory(o.out);
+  in.cage = read_cage(base.cage);
+  in.clean = read_frames_for(base.frames, mesh, base.mesh);
+  check_reference(base.reference, in.clean);
+  in.read_ms = ms_since(t_read);
+  in.noisy = base.noise > 0.0;
+  if (in.noisy) in.input = add_noise(in.clean, base.noise, base.seed, base.reference);
+  in.dataset = dataset_name(base.mesh);
+  return in;
+}
 
+/// What the grid's runs leave for the tables and the plots.
+struct Grid {
   nlohmann::json settings = nlohmann::json::array();
-  std::string md = fmt::format("# cager compare: {}\n\n", dataset);
-  md += fmt::format("Inputs: `{}`, `{}`, `{}`; coordinates {}; term {}; spectral s = {}{}, lambda = {}; "
-                    "global mu = {}; rectmaxvol rows = {}.\n",
-                    base.mesh, base.frames, base.cage, base.coords, base.term, base.spectrum,
-                    base.spectrum_tau > 0 ? fmt::format(" (adaptive tau = {})", base.spectrum_tau) : "",
-                    base.lambda, base.mu, base.rows > 0 ? std::to_string(base.rows) : "2m");
-  if (noisy)
-    md += fmt::format("Noise: every point of every frame displaced by up to {} x diagonal (seed {}); "
-                      "the main table measures against the noisy input.\n",
-                      base.noise, base.seed);
-  md += "\n" + encode_table_header();
+  std::string md;  // rows of the main table
   std::string timing_md =
       "| solver:reg | regularized dirs | ridge | cond F^T F | selection ms | factorisation ms | "
       "inversion ms (all frames) | inversion us/frame | measures ms |\n"
@@ -127,125 +128,151 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
   std::string noise_md =
       "| solver:reg | Linf max (noisy input) | Linf max (clean input) | Linf mean (clean) | "
       "L2 mean (noisy input) | L2 mean (clean input) |\n|---|---:|---:|---:|---:|---:|\n";
-
   std::optional<Eigen::MatrixXd> F;  // computed by the first run, reused by the rest
   double coordinates_ms = 0;
   Eigen::VectorXd sv_F, sv_FH, sv_FS;
   std::map<std::string, Eigen::MatrixXd> displacement_cages;  // reg -> cages of displacement_solver
   std::vector<svg::Series> l2_series, linf_series;
   double best_l2 = INFINITY;
+};
 
+/// One encode of the grid, its report and rows added to `grid`.
+void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const std::string& solver,
+                 const std::string& reg, const GlobalOptions& global, Grid& grid) {
+  const EncodeCommandOptions& base = o.encode;
+  const Sequence& seq = in.encoded();
+  const std::string config = solver + ":" + reg;
+  EncodeCommandOptions e = base;
+  e.solver = solver;
+  e.reg = reg;
+  EncodeOptions options = make_encode_options(e, in.cage.V.rows(), in.cage.F.rows(), make_progress(global));
+  if (grid.F) options.weights = *grid.F;
+  const EncodeResult result = encode(seq, in.cage.V, in.cage.F, options);
+  if (!grid.F) {
+    grid.F = result.F;
+    grid.coordinates_ms = result.timings.coordinates;
+  }
+  EncodeSettings s{.mesh = base.mesh, .frames = base.frames, .cage = base.cage, .coords = base.coords,
+                   .term = base.term, .cage_vertices = in.cage.V.rows(), .cage_faces = in.cage.F.rows()};
+  s.read_ms = in.read_ms;
+  nlohmann::json r = encode_report(result, options, s);
+  r["config"] = config;
+  r["dataset"] = in.dataset;
+  if (in.noisy) r["noise"] = noise_report(result, in.clean, in.cage, base.noise, base.seed, base.reference);
+  grid.md += encode_table_row(in.dataset, config, r);
+  const auto& t = r["timings_ms"];
+  grid.timing_md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", config,
+                                result.inverse.regularized_directions, result.inverse.ridge_added ? "yes" : "no",
+                                format_cell(r["cond_FtF"]), format_cell(t["selection"], "{:.0f}"),
+                                format_cell(t["factorisation"], "{:.0f}"), format_cell(t["inversion"], "{:.2f}"),
+                                fmt::format("{:.1f}", 1e3 * num(t["inversion"]) / static_cast<double>(seq.frames())),
+                                format_cell(t["measures"], "{:.0f}"));
+  if (in.noisy) {
+    const auto& n = r["noise"];
+    grid.noise_md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", config, format_cell(n["linf_max_noisy_input"]),
+                                 format_cell(n["linf_max_clean_input"]), format_cell(n["linf_mean_clean_input"]),
+                                 format_cell(n["l2_mean_noisy_input"]), format_cell(n["l2_mean_clean_input"]));
+  }
+  grid.best_l2 = std::min(grid.best_l2, result.measures.l2_mean);
+  if (grid.sv_F.size() == 0) grid.sv_F = result.conditioning.sv_F;
+  if (solver == "maxvol" && grid.sv_FH.size() == 0) grid.sv_FH = result.conditioning.sv_FH;
+  if (solver == "rectmaxvol" && grid.sv_FS.size() == 0) grid.sv_FS = result.conditioning.sv_FH;
+  if (solver == o.displacement_solver) grid.displacement_cages[reg] = result.cages;
+  const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
+  grid.l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
+  grid.linf_series.push_back({config, frames_x, values(r["per_frame"]["linf"]), solver_color(solver), reg_dash(reg)});
+  grid.settings.push_back(std::move(r));
+}
+
+/// Every setting of the grid; a setting that fails is a row saying so.
+Grid run_grid(const CompareCommandOptions& o, const CompareInputs& in, const GlobalOptions& global) {
+  Grid grid;
   for (const std::string& solver : o.solvers)
     for (const std::string& reg : o.regs) {
       const std::string config = solver + ":" + reg;
-      say(global, fmt::format("compare: {} {} ...\n", dataset, config));
-      EncodeCommandOptions e = base;
-      e.solver = solver;
-      e.reg = reg;
+      say(global, fmt::format("compare: {} {} ...\n", in.dataset, config));
       try {
-        EncodeOptions options = make_encode_options(e, cage.V.rows(), cage.F.rows(), make_progress(global));
-        if (F) options.weights = *F;
-        const EncodeResult result = encode(seq, cage.V, cage.F, options);
-        if (!F) {
-          F = result.F;
-          coordinates_ms = result.timings.coordinates;
-        }
-        EncodeSettings s{.mesh = base.mesh, .frames = base.frames, .cage = base.cage, .coords = base.coords,
-                         .term = base.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
-        s.read_ms = read_ms;
-        nlohmann::json r = encode_report(result, options, s);
-        r["config"] = config;
-        r["dataset"] = dataset;
-        if (noisy) r["noise"] = noise_report(result, clean, cage, base.noise, base.seed, base.reference);
-        md += encode_table_row(dataset, config, r);
-        const auto& t = r["timings_ms"];
-        timing_md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", config,
-                                 result.inverse.regularized_directions,
-                                 result.inverse.ridge_added ? "yes" : "no", format_cell(r["cond_FtF"]),
-                                 format_cell(t["selection"], "{:.0f}"), format_cell(t["factorisation"], "{:.0f}"),
-                                 format_cell(t["inversion"], "{:.2f}"),
-                                 fmt::format("{:.1f}", 1e3 * num(t["inversion"]) / static_cast<double>(seq.frames())),
-                                 format_cell(t["measures"], "{:.0f}"));
-        if (noisy) {
-          const auto& n = r["noise"];
-          noise_md += fmt::format("| {} | {} | {} | {} | {} | {} |\n", config, format_cell(n["linf_max_noisy_input"]),
-                                  format_cell(n["linf_max_clean_input"]), format_cell(n["linf_mean_clean_input"]),
-                                  format_cell(n["l2_mean_noisy_input"]), format_cell(n["l2_mean_clean_input"]));
-        }
-        best_l2 = std::min(best_l2, result.measures.l2_mean);
-        if (sv_F.size() == 0) sv_F = result.conditioning.sv_F;
-        if (solver == "maxvol" && sv_FH.size() == 0) sv_FH = result.conditioning.sv_FH;
-        if (solver == "rectmaxvol" && sv_FS.size() == 0) sv_FS = result.conditioning.sv_FH;
-        if (solver == o.displacement_solver) displacement_cages[reg] = result.cages;
-        const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
-        l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
-        linf_series.push_back({config, frames_x, values(r["per_frame"]["linf"]), solver_color(solver), reg_dash(reg)});
-        settings.push_back(std::move(r));
+        run_setting(o, in, solver, reg, global, grid);
       } catch (const Error& err) {
-        say(global, fmt::format("compare: {} {} FAILED: {}\n", dataset, config, err.what()));
-        md += fmt::format("| {} | {} | failed: {} |\n", dataset, config, err.what());
-        settings.push_back({{"dataset", dataset}, {"config", config}, {"failed", true}, {"error", err.what()}});
+        say(global, fmt::format("compare: {} {} FAILED: {}\n", in.dataset, config, err.what()));
+        grid.md += fmt::format("| {} | {} | failed: {} |\n", in.dataset, config, err.what());
+        grid.settings.push_back(
+            {{"dataset", in.dataset}, {"config", config}, {"failed", true}, {"error", err.what()}});
       }
     }
+  return grid;
+}
 
-  // L2 mean against the best of the grid: the "within a small factor" of the claim.
-  std::string ratio_md = "| solver:reg | L2 mean / best L2 mean of the grid |\n|---|---:|\n";
-  for (auto& r : settings)
-    if (!r.contains("failed")) {
-      r["l2_mean_over_best"] = num(r["l2_mean"]) / best_l2;
-      ratio_md += fmt::format("| {} | {:.2f} |\n", r["config"].get<std::string>(), num(r["l2_mean_over_best"]));
-    }
-
-  // Plots.
+/// The SVG plots (PNG too where rsvg-convert is at hand); returns the names
+/// of the plots and of the PNGs written.
+std::pair<std::vector<std::string>, std::vector<std::string>> write_plots(const CompareCommandOptions& o,
+                                                                          const CompareInputs& in, const Grid& grid,
+                                                                          const nlohmann::json& displacement,
+                                                                          const Eigen::VectorXd& moved) {
+  const std::string& dataset = in.dataset;
   std::vector<std::string> plots;
-  const std::string frame_axis = fmt::format("frame ({} frames)", seq.frames());
+  const std::string frame_axis = fmt::format("frame ({} frames)", in.encoded().frames());
   write_text(o.out + "/l2.svg",
-             svg::line_chart(l2_series, {.title = dataset + ": per-frame L2 error",
-                                         .x_label = frame_axis, .y_label = "L2 / diagonal", .log_y = true}));
+             svg::line_chart(grid.l2_series, {.title = dataset + ": per-frame L2 error",
+                                              .x_label = frame_axis, .y_label = "L2 / diagonal", .log_y = true}));
   write_text(o.out + "/linf.svg",
-             svg::line_chart(linf_series, {.title = dataset + ": per-frame Linf error",
-                                           .x_label = frame_axis, .y_label = "Linf / diagonal", .log_y = true}));
+             svg::line_chart(grid.linf_series, {.title = dataset + ": per-frame Linf error",
+                                                .x_label = frame_axis, .y_label = "Linf / diagonal", .log_y = true}));
   plots.insert(plots.end(), {"l2", "linf"});
   std::vector<svg::Series> spectra;
-  if (sv_F.size()) spectra.push_back({"F (all points)", iota_from(sv_F.size(), 1), values(sv_F), "#d62728", ""});
-  if (sv_FH.size()) spectra.push_back({"F_H (MaxVol rows)", iota_from(sv_FH.size(), 1), values(sv_FH), "#1f77b4", ""});
-  if (sv_FS.size()) spectra.push_back({"F_S (rect. MaxVol rows)", iota_from(sv_FS.size(), 1), values(sv_FS), "#2ca02c", "6,3"});
+  const auto add_spectrum = [&spectra](const char* label, const Eigen::VectorXd& sv, const char* color,
+                                       const char* dash) {
+    if (sv.size()) spectra.push_back({label, iota_from(sv.size(), 1), values(sv), color, dash});
+  };
+  add_spectrum("F (all points)", grid.sv_F, "#d62728", "");
+  add_spectrum("F_H (MaxVol rows)", grid.sv_FH, "#1f77b4", "");
+  add_spectrum("F_S (rect. MaxVol rows)", grid.sv_FS, "#2ca02c", "6,3");
   if (!spectra.empty()) {
     write_text(o.out + "/spectra.svg",
                svg::line_chart(spectra, {.title = dataset + ": singular values of the fitting matrices",
                                          .x_label = "index k", .y_label = "s_k", .log_y = true}));
     plots.push_back("spectra");
   }
-  nlohmann::json displacement;
-  if (displacement_cages.count("none") && displacement_cages.count("spectral")) {
-    const Eigen::MatrixXd& a = displacement_cages["none"];
-    const Eigen::MatrixXd& b = displacement_cages["spectral"];
-    const Index nv = cage.V.rows(), T = a.cols() / 3;
-    const double diag = bounding_box_diagonal(seq.frame(base.reference));
-    Eigen::VectorXd moved = Eigen::VectorXd::Zero(nv);
-    for (Index t = 0; t < T; ++t)
-      moved += (b.block(0, 3 * t, nv, 3) - a.block(0, 3 * t, nv, 3)).rowwise().norm();
-    moved /= static_cast<double>(T) * diag;
-    displacement = {{"solver", o.displacement_solver},
-                    {"what", "mean over frames of ||C_spectral - C_none|| / diagonal, per cage vertex"},
-                    {"mean", moved.mean()}, {"max", moved.maxCoeff()}, {"per_vertex", to_json(moved)}};
+  if (displacement.is_object()) {
     write_text(o.out + "/displacement.svg",
-               svg::mesh_views(cage.V, cage.F, moved,
+               svg::mesh_views(in.cage.V, in.cage.F, moved,
                                {.title = dataset + ": reference cage, how far spectral regularization moves each vertex (" +
                                              o.displacement_solver + ")",
                                 .value_label = "mean over frames of ||C_spectral - C_none|| / diagonal"}));
     plots.push_back("displacement");
   }
-  const bool png = o.png && on_path("rsvg-convert");
   std::vector<std::string> pngs;
-  if (png)
+  if (o.png && on_path("rsvg-convert"))
     for (const std::string& p : plots)
       if (svg_to_png(o.out + "/" + p + ".svg", o.out + "/" + p + ".png")) pngs.push_back(p);
+  return {plots, pngs};
+}
 
-  md += "\nL2 mean against the best of the grid:\n\n" + ratio_md;
+/// compare.md's head: the inputs and the knobs every setting shares.
+std::string compare_head(const EncodeCommandOptions& base, const CompareInputs& in) {
+  std::string md = fmt::format("# cager compare: {}\n\n", in.dataset);
+  md += fmt::format("Inputs: `{}`, `{}`, `{}`; coordinates {}; term {}; spectral s = {}{}, lambda = {}; "
+                    "global mu = {}; rectmaxvol rows = {}.\n",
+                    base.mesh, base.frames, base.cage, base.coords, base.term, base.spectrum,
+                    base.spectrum_tau > 0 ? fmt::format(" (adaptive tau = {})", base.spectrum_tau) : "",
+                    base.lambda, base.mu, base.rows > 0 ? std::to_string(base.rows) : "2m");
+  if (in.noisy)
+    md += fmt::format("Noise: every point of every frame displaced by up to {} x diagonal (seed {}); "
+                      "the main table measures against the noisy input.\n",
+                      base.noise, base.seed);
+  return md + "\n" + encode_table_header();
+}
+
+/// compare.md after the main table: the ratios to the best, the cost per
+/// stage, the noise table, the plots and the displacement.
+std::string compare_tail(const CompareCommandOptions& o, const CompareInputs& in, const Grid& grid,
+                         const std::string& ratio_md, const std::vector<std::string>& plots,
+                         const std::vector<std::string>& pngs, const nlohmann::json& displacement) {
+  std::string md = "\nL2 mean against the best of the grid:\n\n" + ratio_md;
   md += fmt::format("\nCost per stage (coordinates: {:.0f} ms once, shared by every run; read {:.0f} ms):\n\n",
-                    coordinates_ms, read_ms) + timing_md;
-  if (noisy) md += "\nNoise: measured against the noisy input (what was encoded) and the clean input:\n\n" + noise_md;
+                    grid.coordinates_ms, in.read_ms) + grid.timing_md;
+  if (in.noisy)
+    md += "\nNoise: measured against the noisy input (what was encoded) and the clean input:\n\n" + grid.noise_md;
   md += "\nPlots:";
   for (const std::string& p : plots) md += fmt::format(" [{0}.svg]({0}.svg)", p);
   md += "\n";
@@ -256,22 +283,59 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
   if (displacement.is_object())
     md += fmt::format("\nSpectral regularization moves the {} cage vertices by {:.3g} of the diagonal on average "
                       "(max {:.3g}) against the unregularized {} cages.\n",
-                      cage.V.rows(), num(displacement["mean"]), num(displacement["max"]), o.displacement_solver);
+                      in.cage.V.rows(), num(displacement["mean"]), num(displacement["max"]), o.displacement_solver);
+  return md;
+}
+
+}  // namespace
+
+nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  const EncodeCommandOptions& base = o.encode;
+  const CompareInputs in = read_compare_inputs(base);
+  make_directory(o.out);
+  Grid grid = run_grid(o, in, global);
+
+  // L2 mean against the best of the grid: the "within a small factor" of the claim.
+  std::string ratio_md = "| solver:reg | L2 mean / best L2 mean of the grid |\n|---|---:|\n";
+  for (auto& r : grid.settings)
+    if (!r.contains("failed")) {
+      r["l2_mean_over_best"] = num(r["l2_mean"]) / grid.best_l2;
+      ratio_md += fmt::format("| {} | {:.2f} |\n", r["config"].get<std::string>(), num(r["l2_mean_over_best"]));
+    }
+  // How far spectral regularization moves each cage vertex against none, for
+  // the displacement solver.
+  nlohmann::json displacement;
+  Eigen::VectorXd moved;
+  if (grid.displacement_cages.count("none") && grid.displacement_cages.count("spectral")) {
+    const Eigen::MatrixXd& a = grid.displacement_cages["none"];
+    const Eigen::MatrixXd& b = grid.displacement_cages["spectral"];
+    const Index nv = in.cage.V.rows(), T = a.cols() / 3;
+    const double diag = bounding_box_diagonal(in.encoded().frame(base.reference));
+    moved = Eigen::VectorXd::Zero(nv);
+    for (Index t = 0; t < T; ++t)
+      moved += (b.block(0, 3 * t, nv, 3) - a.block(0, 3 * t, nv, 3)).rowwise().norm();
+    moved /= static_cast<double>(T) * diag;
+    displacement = {{"solver", o.displacement_solver},
+                    {"what", "mean over frames of ||C_spectral - C_none|| / diagonal, per cage vertex"},
+                    {"mean", moved.mean()}, {"max", moved.maxCoeff()}, {"per_vertex", to_json(moved)}};
+  }
+  const auto [plots, pngs] = write_plots(o, in, grid, displacement, moved);
+  const std::string md =
+      compare_head(base, in) + grid.md + compare_tail(o, in, grid, ratio_md, plots, pngs, displacement);
 
   nlohmann::json out = {
-      {"dataset", dataset},
+      {"dataset", in.dataset},
       {"inputs", {{"mesh", base.mesh}, {"frames", base.frames}, {"cage", base.cage}}},
-      {"read_ms", read_ms},
-      {"coordinates_ms", coordinates_ms},
-      {"best_l2_mean", best_l2},
-      {"noise", noisy ? nlohmann::json{{"sigma", base.noise}, {"seed", base.seed}} : nlohmann::json()},
-      {"settings", settings},
-      {"spectra", {{"F", to_json(sv_F)}, {"F_H", to_json(sv_FH)}, {"F_S", to_json(sv_FS)}}},
+      {"read_ms", in.read_ms},
+      {"coordinates_ms", grid.coordinates_ms},
+      {"best_l2_mean", grid.best_l2},
+      {"noise", in.noisy ? nlohmann::json{{"sigma", base.noise}, {"seed", base.seed}} : nlohmann::json()},
+      {"settings", grid.settings},
+      {"spectra", {{"F", to_json(grid.sv_F)}, {"F_H", to_json(grid.sv_FH)}, {"F_S", to_json(grid.sv_FS)}}},
       {"displacement", displacement},
       {"plots", plots}};
-  write_json(o.out + "/compare.json", out);
-  write_text(o.out + "/compare.md", md);
-  say(global, md);
+  write_study(o.out, "compare", out, md, global);
   return out;
 }
 
@@ -285,32 +349,15 @@ void add_compare_command(CLI::App& app, GlobalOptions& global) {
       ->required();
   cmd->add_option("--cage", e.cage, "Reference cage (closed, outward-oriented OBJ)")->required();
   cmd->add_option("-o,--out", o->out, "Output directory (compare.md, compare.json, plots)")->required();
-  cmd->add_option("--coords", e.coords, "Coordinates: mvc, green, harmonic, or a weights file W.npy")
-      ->capture_default_str();
-  cmd->add_option("--hc-resolution", e.hc_resolution, "Harmonic coordinates grid resolution")->capture_default_str();
+  add_coords_options(*cmd, e.coords, e.hc_resolution, "Coordinates: mvc, green, harmonic, or a weights file W.npy");
   cmd->add_option("--solvers", o->solvers, "Solvers of the grid")->capture_default_str();
   cmd->add_option("--regs", o->regs, "Regularizations of the grid")->capture_default_str();
-  cmd->add_option("--rows", e.rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();
-  cmd->add_option("--reference", e.reference, "Reference frame")->capture_default_str();
-  cmd->add_option("--delta", e.delta, "MaxVol stopping tolerance")->capture_default_str();
-  cmd->add_option("--spectrum", e.spectrum, "Spectral: number of last singular directions regularized")
-      ->capture_default_str();
-  cmd->add_option("--spectrum-tau", e.spectrum_tau, "Spectral: adaptive threshold (overrides --spectrum when > 0)")
-      ->capture_default_str();
-  cmd->add_option("--lambda", e.lambda, "Spectral: weight of the term, in [0, 1]")->capture_default_str();
-  cmd->add_option("--mu", e.mu, "Global: weight of the term")->capture_default_str();
-  cmd->add_option("--term", e.term, "Term: laplacian, cotan, differential, reference, previous, or D.npy")
-      ->capture_default_str();
-  cmd->add_option("--target", e.target, "Target d.npy of a user term (default 0)");
-  cmd->add_option("--noise", e.noise, "Displace every input point randomly by up to SIGMA x diagonal first")
-      ->capture_default_str();
-  cmd->add_option("--seed", e.seed, "Seed of --noise")->capture_default_str();
+  add_fit_options(*cmd, e);
   cmd->add_option("--displacement-solver", o->displacement_solver,
                   "Solver whose cages with and without spectral regularization are compared in displacement.svg")
       ->capture_default_str();
   cmd->add_flag("!--no-png", o->png, "Do not convert the plots to PNG (done when rsvg-convert is available)");
-  add_global_flags(*cmd, global);
-  cmd->callback([o, &global] { run_compare(*o, global); });
+  add_study_callback(*cmd, global, o, run_compare);
 }
 
 }  // namespace cager::cli

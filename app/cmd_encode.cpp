@@ -8,6 +8,7 @@
 #include "inputs.hpp"
 #include "quality.hpp"
 #include "report.hpp"
+#include "study.hpp"
 
 #include <cager/errors.hpp>
 #include <cager/noise.hpp>
@@ -81,49 +82,56 @@ nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, c
           {"l2_max_clean_input", c.l2_max}, {"l2_max_noisy_input", n.l2_max}};
 }
 
-nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
-  apply_threads(global);
-  RunClock clock(global);
+namespace {
+
+/// The inputs of an encode, read and checked.
+struct EncodeInputs {
+  std::string mesh_path;  // --mesh, or the glTF --frames that carries the triangles
+  Mesh mesh;
+  Sequence seq;
+  bool exact_reference = false;
+  Mesh cage;
+  nlohmann::json auto_cage;  // the cage builder's report under --cage auto
+};
+
+EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock) {
   if (!o.gltf.empty() && !is_gltf_path(o.gltf))
     throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
   // A glTF animation carries its triangles: --mesh may then be left out.
   const SequenceReadOptions read{.gltf_fps = o.fps};
   if (o.mesh.empty() && !is_gltf_path(o.frames))
     throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
-  const std::string mesh_path = o.mesh.empty() ? o.frames : o.mesh;
-  const Mesh mesh = clock.stage("read", [&] { return read_mesh(mesh_path); });
-  Sequence seq = clock.stage("read", [&] { return read_frames_for(o.frames, mesh, mesh_path, read); });
-  check_reference(o.reference, seq);
+  EncodeInputs in;
+  in.mesh_path = o.mesh.empty() ? o.frames : o.mesh;
+  in.mesh = clock.stage("read", [&] { return read_mesh(in.mesh_path); });
+  in.seq = clock.stage("read", [&] { return read_frames_for(o.frames, in.mesh, in.mesh_path, read); });
+  check_reference(o.reference, in.seq);
   // One source for the reference: the mesh's doubles when the frame is their
   // float32 rounding, as `cage --mesh` and `decode` use them.
-  const bool exact_reference = use_exact_reference(seq, mesh.V, o.reference);
+  in.exact_reference = use_exact_reference(in.seq, in.mesh.V, o.reference);
   // `--cage auto`: build the reference cage from the reference frame.
-  Mesh cage;
-  nlohmann::json auto_cage;
   if (o.cage == "auto") {
 #ifdef CAGER_WITH_CAGEGEN
     CageCommandOptions c;
     c.vertices = o.cage_vertices;
     const CageGenOptions copt = make_cage_options(c, clock.progress());
     const CageGenResult built =
-        clock.stage("cage", [&] { return build_auto_cage(mesh, seq, o.reference, false, copt); });
-    cage = {built.C, built.CF};
-    auto_cage = cage_report(built, copt);
+        clock.stage("cage", [&] { return build_auto_cage(in.mesh, in.seq, o.reference, false, copt); });
+    in.cage = {built.C, built.CF};
+    in.auto_cage = cage_report(built, copt);
 #else
     throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
 #endif
   } else {
-    cage = clock.stage("read", [&] { return read_cage(o.cage); });
+    in.cage = clock.stage("read", [&] { return read_cage(o.cage); });
   }
-  require_components_enclose(cage.V, cage.F, seq.frame(o.reference), o.cage);
-  EncodeSettings settings{.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
-                          .term = o.term, .cage_vertices = cage.V.rows(),
-                          .cage_faces = cage.F.rows()};
-  settings.read_ms = clock.ms("read");
+  require_components_enclose(in.cage.V, in.cage.F, in.seq.frame(o.reference), o.cage);
+  return in;
+}
 
-  const EncodeOptions options =
-      make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
-  // What the library would refuse only after the work, named by option here.
+/// What the library would refuse only after the work, named by option here,
+/// and what the inputs cannot give.
+void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& options, const EncodeInputs& in) {
   if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
     throw InvalidInputError("--lambda " + fmt::format("{:g}", o.lambda) + ": must be in [0, 1]");
   if (!(o.mu >= 0.0 && std::isfinite(o.mu)))
@@ -136,42 +144,110 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     throw InvalidInputError("--noise " + fmt::format("{:g}", o.noise) + ": must be finite and >= 0");
   if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
     throw InvalidInputError("--spectrum-tau " + fmt::format("{:g}", o.spectrum_tau) + ": must be in [0, 1)");
+  const Mesh& cage = in.cage;
   if (options.weights)
     check_weights_shape({.options = options.coordinates, .weights = options.weights, .name = o.coords},
-                        seq.points(), o.frames, cage.V.rows(), o.cage);
-  {
-    const Index m = options.weights ? cage.V.rows()
-                                    : unknown_count(options.coordinates.system, cage.V.rows(), cage.F.rows());
-    if (seq.points() < m)
-      throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates: "
-                                          "the fit is underdetermined (a coarser cage or more points)",
-                                          mesh_path, seq.points(), m, o.cage, o.coords));
-  }
+                        in.seq.points(), o.frames, cage.V.rows(), o.cage);
+  const Index m = options.weights ? cage.V.rows()
+                                  : unknown_count(options.coordinates.system, cage.V.rows(), cage.F.rows());
+  if (in.seq.points() < m)
+    throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates: "
+                                        "the fit is underdetermined (a coarser cage or more points)",
+                                        in.mesh_path, in.seq.points(), m, o.cage, o.coords));
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
-  // Every output is checked and staged before the work, and all are moved
-  // into place together at the end: a run that fails (a bad --pack or --gltf
-  // path, an unwritable folder, a crash) leaves the previous outputs as they were.
-  internal::OutputSet outputs;
-  Warnings warnings(global);
   if (!o.pack.empty()) {
     const std::size_t dot = o.pack.find_last_of('.');
     if (dot == std::string::npos || o.pack.substr(dot) != ".cager")
       throw InvalidInputError("--pack " + o.pack + ": the name must end in .cager");
   }
+}
+
+/// The paths an encode writes in OUT.
+struct EncodePaths {
+  std::string cage, cages, unknowns, report;
+  bool with_unknowns = false;  // unknowns.npy: Green's face unknowns, not with user weights
+};
+
+/// Every output is checked and staged before the work, and all are moved
+/// into place together at the end: a run that fails (a bad --pack or --gltf
+/// path, an unwritable folder, a crash) leaves the previous outputs as they were.
+EncodePaths stage_encode_outputs(const EncodeCommandOptions& o, const EncodeOptions& options, const Mesh& cage,
+                                 internal::OutputSet& outputs, Warnings& warnings) {
   const Index nv = cage.V.rows();
-  const bool with_unknowns = unknown_count(options.coordinates.system, nv, cage.F.rows()) > nv && !options.weights;
-  const std::string cage_path = o.out + "/cage.obj", cages_path = o.out + "/cages.pc2",
-                    unknowns_path = o.out + "/unknowns.npy", report_path = o.out + "/report.json";
-  outputs.stage(cage_path);
-  outputs.stage(cages_path);
-  if (with_unknowns) outputs.stage(unknowns_path);
-  else outputs.remove_on_commit(unknowns_path);  // a previous run's would contradict this report
-  outputs.stage(report_path);
+  EncodePaths paths{.cage = o.out + "/cage.obj", .cages = o.out + "/cages.pc2", .unknowns = o.out + "/unknowns.npy",
+                    .report = o.out + "/report.json",
+                    .with_unknowns = unknown_count(options.coordinates.system, nv, cage.F.rows()) > nv &&
+                                     !options.weights};
+  outputs.stage(paths.cage);
+  outputs.stage(paths.cages);
+  if (paths.with_unknowns) outputs.stage(paths.unknowns);
+  else outputs.remove_on_commit(paths.unknowns);  // a previous run's would contradict this report
+  outputs.stage(paths.report);
   if (!o.pack.empty()) outputs.stage(o.pack);
   if (!o.gltf.empty()) outputs.stage(o.gltf);
   warn_unremovable(outputs, warnings);
+  return paths;
+}
+
+/// Writes the cage, the cage animation (and the unknowns, the glTF) into
+/// their staged paths; returns the manifest's (name, staged path) pairs.
+std::vector<std::pair<std::string, std::string>> write_encode_files(const EncodeCommandOptions& o,
+                                                                    const EncodeResult& result, const Mesh& cage,
+                                                                    const Sequence& seq, const EncodePaths& paths,
+                                                                    internal::OutputSet& outputs) {
+  const Index nv = cage.V.rows();
+  write_obj(outputs.staged(paths.cage), cage.V, cage.F, "cager reference cage");
+  Eigen::MatrixXd vertices(nv, result.cages.cols());
+  vertices = result.cages.topRows(nv);
+  // The input's timing: PC2 counts a sample every kPc2SceneFps / fps scene frames.
+  write_pc2(outputs.staged(paths.cages), vertices, seq.start_frame, kPc2SceneFps / seq.fps);
+  std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(paths.cage)},
+                                                              {"cages.pc2", outputs.staged(paths.cages)}};
+  if (paths.with_unknowns) {
+    write_npy(outputs.staged(paths.unknowns), result.cages);
+    written.emplace_back("unknowns.npy", outputs.staged(paths.unknowns));
+  }
+  if (!o.gltf.empty()) {
+    // The cage vertices as a morph-target animation (Green face vectors are
+    // not positions: a viewer plays the cage they span).
+    Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
+    write_gltf(outputs.staged(o.gltf), cages, cage.F);
+  }
+  return written;
+}
+
+/// The terminal summary of an encode.
+std::string encode_terminal_summary(const EncodeCommandOptions& o, const EncodeResult& result,
+                                    const nlohmann::json& report, const EncodePaths& paths) {
+  const bool noisy = o.noise > 0.0;
+  return "cager encode\n" + encode_summary(report) + encode_quality_summary(result) +
+         (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
+                              o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
+                              report["noise"]["linf_max_clean_input"].get<double>())
+                : std::string()) +
+         "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (paths.with_unknowns ? "unknowns.npy, " : "") +
+         "report.json}\n";
+}
+
+}  // namespace
+
+nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  RunClock clock(global);
+  const EncodeInputs in = read_encode_inputs(o, clock);
+  const Mesh& cage = in.cage;
+  const Sequence& seq = in.seq;
+  EncodeSettings settings{.mesh = in.mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
+                          .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
+  settings.read_ms = clock.ms("read");
+
+  const EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
+  check_encode_options(o, options, in);
+  internal::OutputSet outputs;
+  Warnings warnings(global);
+  const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
 
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
@@ -181,44 +257,27 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     try {
       return encode(noisy ? input : seq, cage.V, cage.F, options);
     } catch (const SolverError& e) {
-      throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
+      throw SolverError(in.mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
     }
   });
   // Raised before anything is written: under --strict a warning is an error.
-  warn_encode_quality(warnings, result, o.cage == "auto" ? "the automatic cage" : o.cage, mesh_path, o.out);
+  warn_encode_quality(warnings, result, o.cage == "auto" ? "the automatic cage" : o.cage, in.mesh_path, o.out);
 
   if (!result.cages.allFinite())
-    throw SolverError(mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
+    throw SolverError(in.mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
                       "or infinite values; nothing was written");
   // The .cager file is chosen and packed before anything is written, so that
   // a missed error budget stops a --strict run with no output left behind.
   PackPlan pack;
   if (!o.pack.empty()) {
     pack = clock.stage("pack", [&] {
-      return plan_pack(result, mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
+      return plan_pack(result, in.mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
     });
     if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
   }
 
-  clock.start("write");
-  write_obj(outputs.staged(cage_path), cage.V, cage.F, "cager reference cage");
-  Eigen::MatrixXd vertices(nv, result.cages.cols());
-  vertices = result.cages.topRows(nv);
-  // The input's timing: PC2 counts a sample every kPc2SceneFps / fps scene frames.
-  write_pc2(outputs.staged(cages_path), vertices, seq.start_frame, kPc2SceneFps / seq.fps);
-  std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(cage_path)},
-                                                              {"cages.pc2", outputs.staged(cages_path)}};
-  if (with_unknowns) {
-    write_npy(outputs.staged(unknowns_path), result.cages);
-    written.emplace_back("unknowns.npy", outputs.staged(unknowns_path));
-  }
-  if (!o.gltf.empty()) {
-    // The cage vertices as a morph-target animation (Green face vectors are
-    // not positions: a viewer plays the cage they span).
-    Sequence cages{.X = vertices, .fps = seq.fps, .start_frame = seq.start_frame};
-    write_gltf(outputs.staged(o.gltf), cages, cage.F);
-  }
-  clock.stop();
+  const auto written =
+      clock.stage("write", [&] { return write_encode_files(o, result, cage, seq, paths, outputs); });
   settings.write_ms = clock.ms("write");
 
   nlohmann::json report = encode_report(result, options, settings);
@@ -229,9 +288,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // write them back into an MDD output.
   if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
     report["frame_times"] = times;
-  if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
+  if (!in.auto_cage.is_null()) report["auto_cage"] = in.auto_cage;
   add_encode_quality(report, result);
-  report["reference_points"] = exact_reference ? "mesh" : "frames";
+  report["reference_points"] = in.exact_reference ? "mesh" : "frames";
   report["warnings"] = warnings.json();
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
@@ -246,16 +305,33 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // The run's own clock: its stages (read, cage, encode, write, pack) and the
   // wall time, beside the library's sub-stages of the encode.
   report["timings_ms"].update(clock.json());
-  write_json(outputs.staged(report_path), report);
+  write_json(outputs.staged(paths.report), report);
   outputs.commit();
-  say(global, "cager encode\n" + encode_summary(report) + encode_quality_summary(result) +
-                  (noisy ? fmt::format("  noise {:g}: Linf max {:.3e} against the noisy input, {:.3e} against the clean input\n",
-                                       o.noise, report["noise"]["linf_max_noisy_input"].get<double>(),
-                                       report["noise"]["linf_max_clean_input"].get<double>())
-                         : std::string()) +
-                  "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (with_unknowns ? "unknowns.npy, " : "") +
-                  "report.json}\n");
+  say(global, encode_terminal_summary(o, result, report, paths));
   return report;
+}
+
+void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
+  cmd.add_option("--rows", o.rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();
+  cmd.add_option("--reference", o.reference, "Reference frame (the one the cage encloses)")->capture_default_str();
+  cmd.add_option("--delta", o.delta, "MaxVol stopping tolerance: stop when all |B_ij| <= 1 + delta")
+      ->capture_default_str();
+  cmd.add_option("--spectrum", o.spectrum,
+                 "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns)")
+      ->capture_default_str();
+  cmd.add_option("--spectrum-tau", o.spectrum_tau,
+                 "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
+      ->capture_default_str();
+  cmd.add_option("--lambda", o.lambda, "Spectral: weight of the term against the data, in [0, 1]")
+      ->capture_default_str();
+  cmd.add_option("--mu", o.mu, "Global: weight of the term")->capture_default_str();
+  cmd.add_option("--term", o.term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
+      ->capture_default_str();
+  cmd.add_option("--target", o.target, "Target d.npy of a user term (default 0)");
+  cmd.add_option("--noise", o.noise,
+                 "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
+      ->capture_default_str();
+  cmd.add_option("--seed", o.seed, "Seed of --noise")->capture_default_str();
 }
 
 void add_encode_command(CLI::App& app, GlobalOptions& global) {
@@ -272,36 +348,16 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory")->required();
-  cmd->add_option("--coords", o->coords, "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)")
-      ->capture_default_str();
-  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
-      ->capture_default_str();
+  add_coords_options(*cmd, o->coords, o->hc_resolution,
+                     "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)");
   cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares)")
       ->capture_default_str();
-  cmd->add_option("--rows", o->rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();
-  cmd->add_option("--reference", o->reference, "Reference frame (the one the cage encloses)")
-      ->capture_default_str();
-  cmd->add_option("--delta", o->delta, "MaxVol stopping tolerance: stop when all |B_ij| <= 1 + delta")
-      ->capture_default_str();
-  cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")
-      ->capture_default_str();
-  cmd->add_option("--spectrum", o->spectrum, "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns)")
-      ->capture_default_str();
-  cmd->add_option("--spectrum-tau", o->spectrum_tau, "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
-      ->capture_default_str();
-  cmd->add_option("--lambda", o->lambda, "Spectral: weight of the term against the data, in [0, 1]")
-      ->capture_default_str();
-  cmd->add_option("--mu", o->mu, "Global: weight of the term")->capture_default_str();
-  cmd->add_option("--term", o->term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
-      ->capture_default_str();
-  cmd->add_option("--target", o->target, "Target d.npy of a user term (default 0)");
+  cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")->capture_default_str();
+  add_fit_options(*cmd, *o);
   cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file (read back from the disk and checked before success)");
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
   cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2; a warning if 24 bits do not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
-  cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
-      ->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed of --noise")->capture_default_str();
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_encode(*o, global); });
 }

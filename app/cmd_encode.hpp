@@ -6,6 +6,7 @@
 #include <cager/io/sequence_io.hpp>
 #include <cager/pipeline.hpp>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -46,6 +47,11 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
 /// against the noisy input (as encoded) and against the clean input.
 nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, const Mesh& cage,
                             double sigma, unsigned seed, Index reference);
+
+/// The knobs of the fit that encode and compare share (--rows, --reference,
+/// --delta, the regularization's --spectrum, --spectrum-tau, --lambda, --mu,
+/// --term, --target, and the noise study's --noise, --seed).
+void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o);
 
 /// Runs `cager encode`: reads, encodes, writes OUT/cage.obj, OUT/cages.pc2,
 /// OUT/report.json (and OUT/unknowns.npy when m > #V). Returns the report.

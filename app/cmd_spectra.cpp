@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
+#include "study.hpp"
 #include "svg_plot.hpp"
 
 #include <cager/coordinates/coordinates.hpp>
@@ -20,7 +21,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <filesystem>
 #include <memory>
 #include <vector>
 
@@ -69,125 +69,166 @@ double decades_spanned(const std::vector<svg::Series>& series) {
   return std::isfinite(lo) ? std::clamp(hi - lo + 0.3, 1.0, 17.0) : 5.0;
 }
 
-}  // namespace
+/// The reference points, the cage and the coordinate systems, all read,
+/// parsed and checked before any work or output.
+struct SpectraInputs {
+  Mesh cage;
+  Eigen::MatrixXd P_R;
+  std::vector<CoordsChoice> choices;
+  double diag = 0;
+  std::string dataset;
+};
 
-nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& global) {
-  apply_threads(global);
+SpectraInputs read_spectra_inputs(const SpectraCommandOptions& o) {
+  SpectraInputs in;
   const Mesh mesh = read_mesh(o.mesh);
-  const Mesh cage = read_cage(o.cage);
-  Eigen::MatrixXd P_R = mesh.V;
+  in.cage = read_cage(o.cage);
+  in.P_R = mesh.V;
   if (!o.frames.empty()) {
     const Sequence seq = read_frames_for(o.frames, mesh, o.mesh);
     check_reference(o.reference, seq);
-    P_R = seq.frame(o.reference);
+    in.P_R = seq.frame(o.reference);
   } else if (o.reference != 0) {
     throw InvalidInputError("--reference needs --frames");
   }
   if (o.coords.empty()) throw InvalidInputError("--coords: give at least one coordinate system");
-  std::vector<CoordsChoice> choices;  // all parsed and checked before any work or output
   for (const std::string& spec : o.coords) {
-    choices.push_back(parse_coords(spec, o.hc_resolution));
-    const Index m = choices.back().weights ? choices.back().weights->cols()
-                                           : unknown_count(choices.back().options.system, cage.V.rows(), cage.F.rows());
-    if (P_R.rows() < m)
-      throw InvalidInputError(o.mesh + ": " + std::to_string(P_R.rows()) + " points cannot determine the " +
+    in.choices.push_back(parse_coords(spec, o.hc_resolution));
+    const CoordsChoice& c = in.choices.back();
+    const Index m = c.weights ? c.weights->cols() : unknown_count(c.options.system, in.cage.V.rows(), in.cage.F.rows());
+    if (in.P_R.rows() < m)
+      throw InvalidInputError(o.mesh + ": " + std::to_string(in.P_R.rows()) + " points cannot determine the " +
                               std::to_string(m) + " unknowns of " + o.cage + " with " + spec + " coordinates");
   }
-  const double diag = bounding_box_diagonal(P_R);
-  std::string dataset = std::filesystem::path(o.mesh).parent_path().filename().string();
-  if (dataset.empty()) dataset = std::filesystem::path(o.mesh).stem().string();
-  make_directory(o.out);
+  in.diag = bounding_box_diagonal(in.P_R);
+  in.dataset = dataset_name(o.mesh);
+  return in;
+}
 
-  nlohmann::json systems = nlohmann::json::array();
-  std::vector<svg::Series> spectra, gains;
-  std::string md = fmt::format(
+/// spectra.md's head: the inputs, what the gains mean and the table's header.
+std::string spectra_head(const SpectraCommandOptions& o, const SpectraInputs& in) {
+  return fmt::format(
       "# cager spectra: {}\n\nInputs: `{}`{}, `{}` ({} points, cage of {} vertices and {} faces); MaxVol delta {}.\n"
       "gain vs F = cond(F) / cond(F_H) (the least-squares problem solved stably); gain vs F^T F = "
       "cond(F^T F) / cond(F_H) (the normal equations, the comparison of the paper's Fig. 9).\n\n"
       "| coords | unknowns | ref. residual | cond F | cond F^T F | cond F_H | gain vs F | gain vs F^T F | "
       "s_m(F) / s_1(F) | s_m(F_H) / s_1(F_H) | swaps | coordinates ms | maxvol ms | SVD ms |\n"
       "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-      dataset, o.mesh, o.frames.empty() ? "" : fmt::format(" frame {} of `{}`", o.reference, o.frames), o.cage,
-      P_R.rows(), cage.V.rows(), cage.F.rows(), o.delta);
+      in.dataset, o.mesh, o.frames.empty() ? "" : fmt::format(" frame {} of `{}`", o.reference, o.frames), o.cage,
+      in.P_R.rows(), in.cage.V.rows(), in.cage.F.rows(), o.delta);
+}
 
-  for (CoordsChoice& c : choices) {
-    const std::string& spec = c.name;
-    say(global, fmt::format("spectra: {} ...\n", spec));
-    c.options.progress = make_progress(global);
-    auto t0 = std::chrono::steady_clock::now();
-    const Eigen::MatrixXd F = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
-    const double coordinates_ms = ms_since(t0);
-    if (F.rows() != P_R.rows() || (c.weights && F.cols() != cage.V.rows()))
-      throw InvalidInputError(spec + ": weights are " + std::to_string(F.rows()) + " by " + std::to_string(F.cols()) +
-                              ", expected " + std::to_string(P_R.rows()) + " by " + std::to_string(cage.V.rows()));
-    require_finite(F, spec);
-    const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
-    const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+/// The study of one coordinate system: its JSON, its table row and the
+/// series of both plots.
+struct SystemSpectra {
+  nlohmann::json json;
+  std::string row;
+  std::vector<svg::Series> spectra, gains;
+};
 
-    t0 = std::chrono::steady_clock::now();
-    MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
-    const double maxvol_ms = ms_since(t0);
-    t0 = std::chrono::steady_clock::now();
-    const Conditioning k = conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
-    const double svd_ms = ms_since(t0);
+SystemSpectra study_system(CoordsChoice& c, const SpectraInputs& in, const SpectraCommandOptions& o,
+                           const GlobalOptions& global) {
+  const Mesh& cage = in.cage;
+  const Eigen::MatrixXd& P_R = in.P_R;
+  const std::string& spec = c.name;
+  say(global, fmt::format("spectra: {} ...\n", spec));
+  c.options.progress = make_progress(global);
+  auto t0 = std::chrono::steady_clock::now();
+  const Eigen::MatrixXd F = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
+  const double coordinates_ms = ms_since(t0);
+  if (F.rows() != P_R.rows() || (c.weights && F.cols() != cage.V.rows()))
+    throw InvalidInputError(spec + ": weights are " + std::to_string(F.rows()) + " by " + std::to_string(F.cols()) +
+                            ", expected " + std::to_string(P_R.rows()) + " by " + std::to_string(cage.V.rows()));
+  require_finite(F, spec);
+  const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
+  const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (in.diag > 0 ? in.diag : 1.0);
 
-    const Index m = F.cols();
-    const Eigen::ArrayXd sF = k.sv_F.array() / k.sv_F(0), sH = k.sv_FH.array() / k.sv_FH(0);
-    const std::string color = system_color(spec);
-    spectra.push_back({spec + ": F", normalised_index(m), values(sF), color, ""});
-    spectra.push_back({spec + ": F_H (MaxVol)", normalised_index(m), values(sH), color, "6,3"});
-    gains.push_back({spec + ": vs F^T F", normalised_index(k.gain_normal.size()), values(k.gain_normal.array()), color, ""});
-    gains.push_back({spec + ": vs F", normalised_index(k.gain.size()), values(k.gain.array()), color, "6,3"});
+  t0 = std::chrono::steady_clock::now();
+  MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
+  const double maxvol_ms = ms_since(t0);
+  t0 = std::chrono::steady_clock::now();
+  const Conditioning k = conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  const double svd_ms = ms_since(t0);
 
-    md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", spec, m,
-                      cell(residual), cell(k.cond_F), cell(k.cond_FtF), cell(k.cond_FH), cell(k.cond_gain),
-                      cell(k.cond_gain_normal), cell(sF(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
-                      cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
-    auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
-    systems.push_back({{"coords", spec},
-                       {"hc_resolution", c.options.hc_resolution},
-                       {"points", F.rows()},
-                       {"unknowns", m},
-                       {"reference_residual", residual},
-                       {"cond_F", finite(k.cond_F)},
-                       {"cond_FtF", finite(k.cond_FtF)},
-                       {"cond_FH", finite(k.cond_FH)},
-                       {"cond_gain", finite(k.cond_gain)},
-                       {"cond_gain_normal", finite(k.cond_gain_normal)},
-                       {"maxvol", {{"iterations", mv.iterations}, {"converged", mv.converged},
-                                   {"log_volume_initial", mv.log_volume_initial},
-                                   {"log_volume_final", mv.log_volume_final}}},
-                       {"timings_ms", {{"coordinates", coordinates_ms}, {"maxvol", maxvol_ms}, {"svd", svd_ms}}},
-                       {"singular_values", {{"F", to_json(k.sv_F)}, {"F_H", to_json(k.sv_FH)}}},
-                       {"gain", to_json(k.gain)},
-                       {"gain_normal", to_json(k.gain_normal)}});
+  SystemSpectra out;
+  const Index m = F.cols();
+  const Eigen::ArrayXd sF = k.sv_F.array() / k.sv_F(0), sH = k.sv_FH.array() / k.sv_FH(0);
+  const std::string color = system_color(spec);
+  out.spectra.push_back({spec + ": F", normalised_index(m), values(sF), color, ""});
+  out.spectra.push_back({spec + ": F_H (MaxVol)", normalised_index(m), values(sH), color, "6,3"});
+  out.gains.push_back({spec + ": vs F^T F", normalised_index(k.gain_normal.size()), values(k.gain_normal.array()), color, ""});
+  out.gains.push_back({spec + ": vs F", normalised_index(k.gain.size()), values(k.gain.array()), color, "6,3"});
+
+  out.row = fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", spec, m,
+                        cell(residual), cell(k.cond_F), cell(k.cond_FtF), cell(k.cond_FH), cell(k.cond_gain),
+                        cell(k.cond_gain_normal), cell(sF(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
+                        cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
+  auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
+  out.json = {{"coords", spec},
+              {"hc_resolution", c.options.hc_resolution},
+              {"points", F.rows()},
+              {"unknowns", m},
+              {"reference_residual", residual},
+              {"cond_F", finite(k.cond_F)},
+              {"cond_FtF", finite(k.cond_FtF)},
+              {"cond_FH", finite(k.cond_FH)},
+              {"cond_gain", finite(k.cond_gain)},
+              {"cond_gain_normal", finite(k.cond_gain_normal)},
+              {"maxvol", {{"iterations", mv.iterations}, {"converged", mv.converged},
+                          {"log_volume_initial", mv.log_volume_initial},
+                          {"log_volume_final", mv.log_volume_final}}},
+              {"timings_ms", {{"coordinates", coordinates_ms}, {"maxvol", maxvol_ms}, {"svd", svd_ms}}},
+              {"singular_values", {{"F", to_json(k.sv_F)}, {"F_H", to_json(k.sv_FH)}}},
+              {"gain", to_json(k.gain)},
+              {"gain_normal", to_json(k.gain_normal)}};
+  return out;
+}
+
+/// A plot over the normalised index, its log axis spanning every value.
+std::string normalised_chart(const std::vector<svg::Series>& series, const std::string& title,
+                             const std::string& y_label) {
+  return svg::line_chart(series, {.title = title,
+                                  .x_label = "normalised index (k - 1) / (m - 1)",
+                                  .y_label = y_label,
+                                  .log_y = true,
+                                  .log_decades = decades_spanned(series)});
+}
+
+}  // namespace
+
+nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& global) {
+  apply_threads(global);
+  SpectraInputs in = read_spectra_inputs(o);
+  make_directory(o.out);
+
+  nlohmann::json systems = nlohmann::json::array();
+  std::vector<svg::Series> spectra, gains;
+  std::string md = spectra_head(o, in);
+  for (CoordsChoice& c : in.choices) {
+    SystemSpectra s = study_system(c, in, o, global);
+    spectra.insert(spectra.end(), s.spectra.begin(), s.spectra.end());
+    gains.insert(gains.end(), s.gains.begin(), s.gains.end());
+    md += s.row;
+    systems.push_back(std::move(s.json));
   }
 
   write_text(o.out + "/spectra.svg",
-             svg::line_chart(spectra, {.title = dataset + ": singular values of F (solid), of its MaxVol rows F_H (dashed)",
-                                       .x_label = "normalised index (k - 1) / (m - 1)",
-                                       .y_label = "s_k / s_1",
-                                       .log_y = true,
-                                       .log_decades = decades_spanned(spectra)}));
+             normalised_chart(spectra, in.dataset + ": singular values of F (solid), of its MaxVol rows F_H (dashed)",
+                              "s_k / s_1"));
   write_text(o.out + "/gain.svg",
-             svg::line_chart(gains, {.title = dataset + ": MaxVol gain per index, against F^T F (solid) and F (dashed)",
-                                     .x_label = "normalised index (k - 1) / (m - 1)",
-                                     .y_label = "gain",
-                                     .log_y = true,
-                                     .log_decades = decades_spanned(gains)}));
+             normalised_chart(gains, in.dataset + ": MaxVol gain per index, against F^T F (solid) and F (dashed)",
+                              "gain"));
   md += "\nPlots: [spectra.svg](spectra.svg) (normalised singular values), [gain.svg](gain.svg) (gain per index; "
         "its last value is the condition number gain).\n";
-  nlohmann::json out = {{"dataset", dataset},
+  nlohmann::json out = {{"dataset", in.dataset},
                         {"inputs", {{"mesh", o.mesh}, {"frames", o.frames}, {"cage", o.cage}}},
                         {"reference_frame", o.reference},
-                        {"points", P_R.rows()},
-                        {"cage_vertices", cage.V.rows()},
-                        {"cage_faces", cage.F.rows()},
+                        {"points", in.P_R.rows()},
+                        {"cage_vertices", in.cage.V.rows()},
+                        {"cage_faces", in.cage.F.rows()},
                         {"maxvol_delta", o.delta},
                         {"systems", systems}};
-  write_json(o.out + "/spectra.json", out);
-  write_text(o.out + "/spectra.md", md);
-  say(global, md);
+  write_study(o.out, "spectra", out, md, global);
   return out;
 }
 
@@ -201,14 +242,11 @@ void add_spectra_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): take the reference points "
                                          "from frame --reference instead of the mesh");
   cmd->add_option("--reference", o->reference, "Reference frame (with --frames)")->capture_default_str();
-  cmd->add_option("--coords", o->coords, "Coordinate systems (mvc, green, harmonic, or W.npy), comma separated")
-      ->delimiter(',')
-      ->capture_default_str();
-  cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")->capture_default_str();
+  add_coords_options(*cmd, o->coords, o->hc_resolution,
+                     "Coordinate systems (mvc, green, harmonic, or W.npy), comma separated");
   cmd->add_option("--delta", o->delta, "MaxVol stopping tolerance")->capture_default_str();
   cmd->add_option("-o,--out", o->out, "Output directory (spectra.json, spectra.md, spectra.svg, gain.svg)")->required();
-  add_global_flags(*cmd, global);
-  cmd->callback([o, &global] { run_spectra(*o, global); });
+  add_study_callback(*cmd, global, o, run_spectra);
 }
 
 }  // namespace cager::cli
