@@ -14,6 +14,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <random>
 #include <string>
 #include <tuple>
@@ -86,41 +87,48 @@ void BM_mvc(benchmark::State& state) {
 }
 BENCHMARK(BM_mvc)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The real case: horse-gallop's frame-0 vertices against its reference cage.
-void BM_mvc_horse_gallop(benchmark::State& state) {
+struct HorseGallop {
+  cager::Mesh cage, mesh;
+};
+
+/// Times kernel(cage, points) on horse-gallop's reference cage and frame-0
+/// vertices, one item a point; returns the data for the counters, or nothing
+/// (the benchmark skipped) when it is absent.
+template <typename Kernel>
+std::optional<HorseGallop> time_on_horse_gallop(benchmark::State& state, Kernel kernel) {
   const std::filesystem::path dir = std::filesystem::path(CAGER_SHARED_DATA_DIR) / "horse-gallop";
   std::error_code ec;
   if (!std::filesystem::exists(dir / "cage.obj", ec) ||
       !std::filesystem::exists(dir / "reference.obj", ec)) {
     state.SkipWithError("horse-gallop data absent");
-    return;
+    return std::nullopt;
   }
-  const cager::Mesh cage = cager::read_obj((dir / "cage.obj").string());
-  const cager::Mesh mesh = cager::read_obj((dir / "reference.obj").string());
-  for (auto _ : state)
-    benchmark::DoNotOptimize(cager::mean_value_coordinates(cage.V, cage.F, mesh.V));
-  state.SetItemsProcessed(state.iterations() * mesh.V.rows());
-  state.counters["cage_vertices"] = static_cast<double>(cage.V.rows());
-  state.counters["cage_triangles"] = static_cast<double>(cage.F.rows());
+  HorseGallop h{cager::read_obj((dir / "cage.obj").string()), cager::read_obj((dir / "reference.obj").string())};
+  for (auto _ : state) benchmark::DoNotOptimize(kernel(h.cage, h.mesh.V));
+  state.SetItemsProcessed(state.iterations() * h.mesh.V.rows());
+  return h;
+}
+
+// The real case: horse-gallop's frame-0 vertices against its reference cage.
+void BM_mvc_horse_gallop(benchmark::State& state) {
+  const auto h = time_on_horse_gallop(state, [](const cager::Mesh& cage, const Eigen::MatrixXd& P) {
+    return cager::mean_value_coordinates(cage.V, cage.F, P);
+  });
+  if (!h) return;
+  state.counters["cage_vertices"] = static_cast<double>(h->cage.V.rows());
+  state.counters["cage_triangles"] = static_cast<double>(h->cage.F.rows());
 }
 BENCHMARK(BM_mvc_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Generalized winding numbers of horse-gallop's reference points against its
 // cage: the per-frame cost of a cage validity check.
 void BM_enclosure_horse_gallop(benchmark::State& state) {
-  const std::filesystem::path dir = std::filesystem::path(CAGER_SHARED_DATA_DIR) / "horse-gallop";
-  std::error_code ec;
-  if (!std::filesystem::exists(dir / "cage.obj", ec) ||
-      !std::filesystem::exists(dir / "reference.obj", ec)) {
-    state.SkipWithError("horse-gallop data absent");
-    return;
-  }
-  const cager::Mesh cage = cager::read_obj((dir / "cage.obj").string());
-  const cager::Mesh mesh = cager::read_obj((dir / "reference.obj").string());
-  for (auto _ : state) benchmark::DoNotOptimize(cager::enclosure(cage.V, cage.F, mesh.V));
-  state.SetItemsProcessed(state.iterations() * mesh.V.rows());
+  const auto h = time_on_horse_gallop(state, [](const cager::Mesh& cage, const Eigen::MatrixXd& P) {
+    return cager::enclosure(cage.V, cage.F, P);
+  });
+  if (!h) return;
   state.counters["point_faces_per_s"] = benchmark::Counter(
-      static_cast<double>(mesh.V.rows() * cage.F.rows()), benchmark::Counter::kIsIterationInvariantRate);
+      static_cast<double>(h->mesh.V.rows() * h->cage.F.rows()), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_enclosure_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime();
 
