@@ -76,11 +76,8 @@ void apply_threads(const GlobalOptions& global) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
+using internal::Clock;
+using internal::seconds_since;
 
 /// What is on stderr's progress line: shared by the library's progress
 /// callbacks and a RunClock's ticker, under one mutex.
@@ -306,11 +303,6 @@ std::string stage_obj_output(internal::OutputSet& outputs, const std::string& pa
 void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings) {
   for (const std::string& line : outputs.unremovable())
     warnings.warn("stale temporary file of a dead run not removed: " + line);
-}
-
-double ms_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
 }
 
 void make_directory(const std::string& dir) {

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../src/internal/output_set.hpp"
+#include "../src/internal/timer.hpp"
 
 #include <chrono>
 #include <memory>
@@ -130,8 +131,8 @@ std::string stage_obj_output(internal::OutputSet& outputs, const std::string& pa
 /// One warning for each stale temporary the output set could not remove.
 void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings);
 
-/// Milliseconds since `start`.
-double ms_since(std::chrono::steady_clock::time_point start);
+/// Milliseconds since `start` (the library's stage clock).
+using internal::ms_since;
 
 /// Creates a directory (and parents); IoError on failure.
 void make_directory(const std::string& dir);

@@ -32,7 +32,7 @@ struct BenchCommandOptions {
   std::vector<std::string> configs = {"maxvol:spectral", "maxvol:none", "lsq:none"};
   /// Coordinate systems (or W.npy files): every config runs with each.
   std::vector<std::string> coords = {"mvc"};
-  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   std::string out = "bench-results";
   bool scaling = false;
   /// Also pack every default-setting encode into a .cager file and tabulate

@@ -34,7 +34,7 @@ PackPlan plan_pack(const EncodeResult& result, const Mesh& mesh, const Mesh& cag
   a.cage_vertices = cage.V;
   a.cage_faces = cage.F;
   a.coordinates = coords.system;
-  a.hc_resolution = coords.hc_resolution;
+  a.hc_resolution = coords.harmonic.resolution;
   a.reference_frame = reference_frame;
   a.cages = result.cages;
   a.fps = frames.fps;
@@ -56,7 +56,7 @@ PackPlan plan_pack(const EncodeResult& result, const Mesh& mesh, const Mesh& cag
       c.options.bits = b;
       c.options.levels = levels;
       const Eigen::MatrixXd q = quantised_cages(result.cages, cage.V.rows(), c.options);
-      return measure_sequence(result.F, q, frames.X, cage.V, cage.F, frames.frame(reference_frame));
+      return measure_sequence(result.W, q, frames.X, cage.V, cage.F, frames.frame(reference_frame));
     };
     std::int64_t levels = 0;
     int b = bits;
@@ -90,7 +90,7 @@ PackPlan plan_pack(const EncodeResult& result, const Mesh& mesh, const Mesh& cag
     c.pack_ms = ms_since(t0);
     return c;
   };
-  PackPlan best = choose(result.F.colwise().norm().transpose());
+  PackPlan best = choose(result.W.colwise().norm().transpose());
   {
     PackPlan uniform = choose(Eigen::VectorXd());
     const bool a_ok = within_budget(best.measures), b_ok = within_budget(uniform.measures);
@@ -155,8 +155,11 @@ nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const S
   if (!bit_equal(back.cages, quantised_cages(a.cages, a.cage_vertices.rows(), plan.options)))
     reject("cage frames differ from their quantisation");
   t1 = std::chrono::steady_clock::now();
-  const FrameDecoder decoder = make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces,
-                                                  {.system = back.coordinates, .hc_resolution = back.hc_resolution});
+  CoordinatesOptions back_coords;
+  back_coords.system = back.coordinates;
+  back_coords.harmonic.resolution = back.hc_resolution;
+  const FrameDecoder decoder =
+      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, back_coords);
   const double coordinates_ms = ms_since(t1);
   t1 = std::chrono::steady_clock::now();
   const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);
@@ -221,7 +224,7 @@ CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
     a.cage.F = c.cage_faces;
     a.cages = c.cages;
     a.coords.system = c.coordinates;
-    a.coords.hc_resolution = c.hc_resolution;
+    a.coords.harmonic.resolution = c.hc_resolution;
     a.fps = c.fps;
     a.start_frame = c.start_frame;
   }
@@ -244,8 +247,10 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const std::string mesh_out = o.mesh_out.empty() ? "" : stage_obj_output(outputs, o.mesh_out, "--mesh-out");
   warn_unremovable(outputs, warnings);
   const CagerArchive a = read_cager_file(o.in);
-  CoordinatesOptions coords{.system = a.coordinates, .hc_resolution = a.hc_resolution,
-                            .progress = make_progress(global)};
+  CoordinatesOptions coords;
+  coords.system = a.coordinates;
+  coords.harmonic.resolution = a.hc_resolution;
+  coords.progress = make_progress(global);
   // The coordinates once, then every frame in one product.
   const auto t_coords = std::chrono::steady_clock::now();
   const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coords);

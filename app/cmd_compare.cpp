@@ -1,6 +1,6 @@
 // `cager compare`: the grid {lsq, maxvol, rectmaxvol} x {none, global,
 // spectral} on one sequence. The coordinates are computed once and passed to
-// the later runs as user weights (the same F), so the grid costs one
+// the later runs as user weights (the same W), so the grid costs one
 // coordinate computation.
 
 #include "cmd_compare.hpp"
@@ -128,9 +128,9 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
       "| solver:reg | Linf max (noisy input) | Linf max (clean input) | Linf mean (clean) | "
       "L2 mean (noisy input) | L2 mean (clean input) |\n|---|---:|---:|---:|---:|---:|\n";
 
-  std::optional<Eigen::MatrixXd> F;  // computed by the first run, reused by the rest
+  std::optional<Eigen::MatrixXd> W;  // computed by the first run, reused by the rest
   double coordinates_ms = 0;
-  Eigen::VectorXd sv_F, sv_FH, sv_FS;
+  Eigen::VectorXd sv_W, sv_WH, sv_WS;
   std::map<std::string, Eigen::MatrixXd> displacement_cages;  // reg -> cages of displacement_solver
   std::vector<svg::Series> l2_series, linf_series;
   double best_l2 = INFINITY;
@@ -144,10 +144,10 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
       e.reg = reg;
       try {
         EncodeOptions options = make_encode_options(e, cage.V.rows(), cage.F.rows(), make_progress(global));
-        if (F) options.weights = *F;
+        if (W) options.weights = *W;
         const EncodeResult result = encode(seq, cage.V, cage.F, options);
-        if (!F) {
-          F = result.F;
+        if (!W) {
+          W = result.W;
           coordinates_ms = result.timings.coordinates;
         }
         EncodeSettings s{.mesh = base.mesh, .frames = base.frames, .cage = base.cage, .coords = base.coords,
@@ -173,9 +173,9 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
                                   format_cell(n["l2_mean_noisy_input"]), format_cell(n["l2_mean_clean_input"]));
         }
         best_l2 = std::min(best_l2, result.measures.l2_mean);
-        if (sv_F.size() == 0) sv_F = result.conditioning.sv_F;
-        if (solver == "maxvol" && sv_FH.size() == 0) sv_FH = result.conditioning.sv_FH;
-        if (solver == "rectmaxvol" && sv_FS.size() == 0) sv_FS = result.conditioning.sv_FH;
+        if (sv_W.size() == 0) sv_W = result.conditioning.sv_W;
+        if (solver == "maxvol" && sv_WH.size() == 0) sv_WH = result.conditioning.sv_WH;
+        if (solver == "rectmaxvol" && sv_WS.size() == 0) sv_WS = result.conditioning.sv_WH;
         if (solver == o.displacement_solver) displacement_cages[reg] = result.cages;
         const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
         l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
@@ -207,9 +207,9 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
                                            .x_label = frame_axis, .y_label = "Linf / diagonal", .log_y = true}));
   plots.insert(plots.end(), {"l2", "linf"});
   std::vector<svg::Series> spectra;
-  if (sv_F.size()) spectra.push_back({"F (all points)", iota_from(sv_F.size(), 1), values(sv_F), "#d62728", ""});
-  if (sv_FH.size()) spectra.push_back({"F_H (MaxVol rows)", iota_from(sv_FH.size(), 1), values(sv_FH), "#1f77b4", ""});
-  if (sv_FS.size()) spectra.push_back({"F_S (rect. MaxVol rows)", iota_from(sv_FS.size(), 1), values(sv_FS), "#2ca02c", "6,3"});
+  if (sv_W.size()) spectra.push_back({"F (all points)", iota_from(sv_W.size(), 1), values(sv_W), "#d62728", ""});
+  if (sv_WH.size()) spectra.push_back({"F_H (MaxVol rows)", iota_from(sv_WH.size(), 1), values(sv_WH), "#1f77b4", ""});
+  if (sv_WS.size()) spectra.push_back({"F_S (rect. MaxVol rows)", iota_from(sv_WS.size(), 1), values(sv_WS), "#2ca02c", "6,3"});
   if (!spectra.empty()) {
     write_text(o.out + "/spectra.svg",
                svg::line_chart(spectra, {.title = dataset + ": singular values of the fitting matrices",
@@ -266,7 +266,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
       {"best_l2_mean", best_l2},
       {"noise", noisy ? nlohmann::json{{"sigma", base.noise}, {"seed", base.seed}} : nlohmann::json()},
       {"settings", settings},
-      {"spectra", {{"F", to_json(sv_F)}, {"F_H", to_json(sv_FH)}, {"F_S", to_json(sv_FS)}}},
+      {"spectra", {{"F", to_json(sv_W)}, {"F_H", to_json(sv_WH)}, {"F_S", to_json(sv_WS)}}},
       {"displacement", displacement},
       {"plots", plots}};
   write_json(o.out + "/compare.json", out);

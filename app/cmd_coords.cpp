@@ -18,7 +18,7 @@ namespace cager::cli {
 
 struct CoordsCommandOptions {
   std::string mesh, cage, out, coords = "mvc";
-  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   std::string json;
 };
 
@@ -43,27 +43,27 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   const std::string json = o.json.empty() ? "" : outputs.stage(o.json);
   warn_unremovable(outputs, warnings);
   c.options.progress = clock.progress();
-  const Eigen::MatrixXd F =
+  const Eigen::MatrixXd W =
       clock.stage("coordinates", [&] { return compute_coordinates(cage.V, cage.F, mesh.V, c.options); });
   const Index nv = cage.V.rows();
   const double diag = bounding_box_diagonal(mesh.V);
-  const double row_sum = (F.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
+  const double row_sum = (W.leftCols(nv).rowwise().sum().array() - 1.0).abs().maxCoeff();
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
-  const double precision = (F * U - mesh.V).rowwise().norm().maxCoeff() / diag;
+  const double precision = (W * U - mesh.V).rowwise().norm().maxCoeff() / diag;
   MaxVolResult mv = clock.stage("maxvol selection", [&] {
-    return maxvol(F, {.delta = MaxVolOptions{}.delta,
+    return maxvol(W, {.delta = MaxVolOptions{}.delta,
                    .max_iterations = 0,
                    .keep_coefficients = true,
                    .progress = clock.progress()});
   });
   const Conditioning cond = clock.stage("conditioning", [&] {
-    return conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+    return conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
   });
-  clock.stage("write", [&] { write_npy(out, F); });
-  nlohmann::json j = {{"coords", o.coords}, {"rows", F.rows()}, {"cols", F.cols()},
+  clock.stage("write", [&] { write_npy(out, W); });
+  nlohmann::json j = {{"coords", o.coords}, {"rows", W.rows()}, {"cols", W.cols()},
                       {"time_ms", clock.ms("coordinates")}, {"row_sum_error", row_sum},
-                      {"linear_precision_error", precision}, {"min_entry", F.minCoeff()},
-                      {"cond_F", cond.cond_F}, {"cond_FtF", cond.cond_FtF}, {"cond_FH", cond.cond_FH},
+                      {"linear_precision_error", precision}, {"min_entry", W.minCoeff()},
+                      {"cond_F", cond.cond_W}, {"cond_FtF", cond.cond_WtW}, {"cond_FH", cond.cond_WH},
                       {"maxvol_iterations", mv.iterations}};
   j["timings_ms"] = clock.json();
   if (!json.empty()) write_json(json, j);
@@ -72,8 +72,8 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
                           "  row-sum error {:.2e} (vertex part), linear precision error {:.2e} of the diagonal, min entry {:.3g}\n"
                           "  cond(F) {:.4g}, cond(F^T F) {:.4g}, cond(F_H) {:.4g} after {} MaxVol swaps\n"
                           "  time: {}\n",
-                          o.coords, F.rows(), F.cols(), F.cols(), clock.ms("coordinates"), o.out, row_sum,
-                          precision, F.minCoeff(), cond.cond_F, cond.cond_FtF, cond.cond_FH, mv.iterations,
+                          o.coords, W.rows(), W.cols(), W.cols(), clock.ms("coordinates"), o.out, row_sum,
+                          precision, W.minCoeff(), cond.cond_W, cond.cond_WtW, cond.cond_WH, mv.iterations,
                           clock.line()));
 }
 

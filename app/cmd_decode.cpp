@@ -23,7 +23,7 @@ namespace cager::cli {
 struct DecodeCommandOptions {
   std::string mesh, cage, cages, out;
   std::string coords = "mvc";
-  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   bool coords_given = false, hc_resolution_given = false;  ///< set on the command line
 };
 
@@ -64,10 +64,10 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                                 ", which is not there: give --coords W.npy");
     }
     if (o.hc_resolution_given && folder->coordinates.system == CoordinateSystem::harmonic &&
-        o.hc_resolution != folder->coordinates.hc_resolution)
+        o.hc_resolution != folder->coordinates.harmonic.resolution)
       throw InvalidInputError("--hc-resolution " + std::to_string(o.hc_resolution) + " differs from the encode: " +
-                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.hc_resolution));
-    hc_resolution = folder->coordinates.hc_resolution;
+                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.harmonic.resolution));
+    hc_resolution = folder->coordinates.harmonic.resolution;
     if (o.cage.empty()) {
       cage = folder->cage;
     } else {

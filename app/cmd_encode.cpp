@@ -33,8 +33,9 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.weights = std::move(coords.weights);
   e.solver = parse_solver(o.solver);
   e.reference_frame = o.reference;
-  e.rect_rows = o.rows;
   e.maxvol.delta = o.delta;
+  e.rect_maxvol.rows = o.rows;
+  e.rect_maxvol.maxvol.delta = o.delta;
   e.inversion.regularization = parse_regularization(o.reg);
   e.inversion.spectrum = o.spectrum;
   e.inversion.spectrum_tau = o.spectrum_tau;
@@ -72,7 +73,7 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
 nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, const Mesh& cage,
                             double sigma, unsigned seed, Index reference) {
   const SequenceMeasures c =
-      measure_sequence(result.F, result.cages, clean.X, cage.V, cage.F, clean.frame(reference));
+      measure_sequence(result.W, result.cages, clean.X, cage.V, cage.F, clean.frame(reference));
   const SequenceMeasures& n = result.measures;
   return {{"sigma", sigma}, {"seed", seed},
           {"linf_max_clean_input", c.linf_max}, {"linf_max_noisy_input", n.linf_max},

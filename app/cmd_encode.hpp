@@ -15,7 +15,7 @@ namespace cager::cli {
 struct EncodeCommandOptions {
   std::string mesh, frames, cage, out;
   std::string coords = "mvc";
-  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   std::string solver = "maxvol";
   Index reference = 0;
   Index rows = 0;  ///< rectangular maxvol rows (0: 2m)

@@ -1,6 +1,6 @@
 // `cager spectra`: the spectral study of the paper's Fig. 9. For each
-// coordinate system, F of the reference points against the cage, its MaxVol
-// rows F_H, both spectra and the condition number gain, as JSON, a table and
+// coordinate system, W of the reference points against the cage, its MaxVol
+// rows W_H, both spectra and the condition number gain, as JSON, a table and
 // two plots.
 
 #include "commands.hpp"
@@ -29,7 +29,7 @@ namespace cager::cli {
 struct SpectraCommandOptions {
   std::string mesh, cage, frames, out;
   std::vector<std::string> coords = {"mvc", "green", "harmonic"};
-  int hc_resolution = CoordinatesOptions{}.hc_resolution;
+  int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   Index reference = 0;
   double delta = MaxVolOptions{}.delta;
 };
@@ -115,50 +115,50 @@ nlohmann::json run_spectra(const SpectraCommandOptions& o, const GlobalOptions& 
     say(global, fmt::format("spectra: {} ...\n", spec));
     c.options.progress = make_progress(global);
     auto t0 = std::chrono::steady_clock::now();
-    const Eigen::MatrixXd F = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
+    const Eigen::MatrixXd W = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
     const double coordinates_ms = ms_since(t0);
-    if (F.rows() != P_R.rows() || (c.weights && F.cols() != cage.V.rows()))
-      throw InvalidInputError(spec + ": weights are " + std::to_string(F.rows()) + " by " + std::to_string(F.cols()) +
+    if (W.rows() != P_R.rows() || (c.weights && W.cols() != cage.V.rows()))
+      throw InvalidInputError(spec + ": weights are " + std::to_string(W.rows()) + " by " + std::to_string(W.cols()) +
                               ", expected " + std::to_string(P_R.rows()) + " by " + std::to_string(cage.V.rows()));
-    require_finite(F, spec);
+    require_finite(W, spec);
     const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
-    const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+    const double residual = (W * U - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
 
     t0 = std::chrono::steady_clock::now();
-    MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
+    MaxVolResult mv = maxvol(W, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
     const double maxvol_ms = ms_since(t0);
     t0 = std::chrono::steady_clock::now();
-    const Conditioning k = conditioning(F, mv.rows, {.sv_FH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+    const Conditioning k = conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
     const double svd_ms = ms_since(t0);
 
-    const Index m = F.cols();
-    const Eigen::ArrayXd sF = k.sv_F.array() / k.sv_F(0), sH = k.sv_FH.array() / k.sv_FH(0);
+    const Index m = W.cols();
+    const Eigen::ArrayXd sW = k.sv_W.array() / k.sv_W(0), sH = k.sv_WH.array() / k.sv_WH(0);
     const std::string color = system_color(spec);
-    spectra.push_back({spec + ": F", normalised_index(m), values(sF), color, ""});
+    spectra.push_back({spec + ": F", normalised_index(m), values(sW), color, ""});
     spectra.push_back({spec + ": F_H (MaxVol)", normalised_index(m), values(sH), color, "6,3"});
     gains.push_back({spec + ": vs F^T F", normalised_index(k.gain_normal.size()), values(k.gain_normal.array()), color, ""});
     gains.push_back({spec + ": vs F", normalised_index(k.gain.size()), values(k.gain.array()), color, "6,3"});
 
     md += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", spec, m,
-                      cell(residual), cell(k.cond_F), cell(k.cond_FtF), cell(k.cond_FH), cell(k.cond_gain),
-                      cell(k.cond_gain_normal), cell(sF(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
+                      cell(residual), cell(k.cond_W), cell(k.cond_WtW), cell(k.cond_WH), cell(k.cond_gain),
+                      cell(k.cond_gain_normal), cell(sW(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
                       cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
     auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
     systems.push_back({{"coords", spec},
-                       {"hc_resolution", c.options.hc_resolution},
-                       {"points", F.rows()},
+                       {"hc_resolution", c.options.harmonic.resolution},
+                       {"points", W.rows()},
                        {"unknowns", m},
                        {"reference_residual", residual},
-                       {"cond_F", finite(k.cond_F)},
-                       {"cond_FtF", finite(k.cond_FtF)},
-                       {"cond_FH", finite(k.cond_FH)},
+                       {"cond_F", finite(k.cond_W)},
+                       {"cond_FtF", finite(k.cond_WtW)},
+                       {"cond_FH", finite(k.cond_WH)},
                        {"cond_gain", finite(k.cond_gain)},
                        {"cond_gain_normal", finite(k.cond_gain_normal)},
                        {"maxvol", {{"iterations", mv.iterations}, {"converged", mv.converged},
                                    {"log_volume_initial", mv.log_volume_initial},
                                    {"log_volume_final", mv.log_volume_final}}},
                        {"timings_ms", {{"coordinates", coordinates_ms}, {"maxvol", maxvol_ms}, {"svd", svd_ms}}},
-                       {"singular_values", {{"F", to_json(k.sv_F)}, {"F_H", to_json(k.sv_FH)}}},
+                       {"singular_values", {{"F", to_json(k.sv_W)}, {"F_H", to_json(k.sv_WH)}}},
                        {"gain", to_json(k.gain)},
                        {"gain_normal", to_json(k.gain_normal)}});
   }

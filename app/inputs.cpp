@@ -24,7 +24,7 @@ namespace fs = std::filesystem;
 CoordsChoice parse_coords(const std::string& spec, int hc_resolution) {
   CoordsChoice c;
   c.name = spec;
-  c.options.hc_resolution = hc_resolution;
+  c.options.harmonic.resolution = hc_resolution;
   if (spec.size() > 4 && spec.substr(spec.size() - 4) == ".npy") {
     c.options.system = CoordinateSystem::mvc;  // user weights over the cage vertices
     c.weights = read_npy(spec);
@@ -182,7 +182,7 @@ EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings) {
       throw FormatError(report_path, "field `coords`: " + std::string(e.what()));
     }
   }
-  if (r.contains("hc_resolution")) f.coordinates.hc_resolution = static_cast<int>(report_int(r, report_path, "hc_resolution"));
+  if (r.contains("hc_resolution")) f.coordinates.harmonic.resolution = static_cast<int>(report_int(r, report_path, "hc_resolution"));
 
   // The manifest: the files the run that wrote report.json wrote.
   const char* const known[] = {"cage.obj", "cages.pc2", "unknowns.npy"};

@@ -77,7 +77,7 @@ struct EncodeFolder {
   nlohmann::json report;  ///< report.json
   Mesh cage;              ///< cage.obj
   std::string coords;     ///< report.json `coords`: mvc, green, harmonic or the W.npy path
-  CoordinatesOptions coordinates;  ///< system and hc_resolution (mvc for user weights)
+  CoordinatesOptions coordinates;  ///< system and harmonic resolution (mvc for user weights)
   bool user_weights = false;       ///< encoded with --coords W.npy
   Sequence vertices;  ///< cages.pc2: #cage vertices by 3T, with its fps and start frame
   /// unknowns.npy (m by 3T; Green: the vertices then the fitted face vectors),

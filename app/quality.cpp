@@ -68,7 +68,7 @@ void add_encode_quality(nlohmann::json& report, const EncodeResult& result) {
   }
   const QualityThresholds t;
   report["quality_thresholds"] = {{"points_outside", t.points_outside},
-                                  {"cond_F", t.cond_F},
+                                  {"cond_F", t.cond_W},
                                   {"jitter_ratio", t.jitter_ratio},
                                   {"green_vertex_only_ratio", t.green_vertex_only_ratio}};
 }

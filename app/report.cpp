@@ -51,12 +51,12 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   nlohmann::json j;
   j["inputs"] = {{"mesh", s.mesh}, {"frames", s.frames}, {"cage", s.cage}};
   j["frames"] = r.cages.cols() / 3;
-  j["points"] = r.F.rows();
+  j["points"] = r.W.rows();
   j["cage_vertices"] = s.cage_vertices;
   j["cage_faces"] = s.cage_faces;
-  j["unknowns"] = r.F.cols();
+  j["unknowns"] = r.W.cols();
   j["coords"] = s.coords;
-  j["hc_resolution"] = o.coordinates.hc_resolution;
+  j["hc_resolution"] = o.coordinates.harmonic.resolution;
   j["solver"] = to_string(o.solver);
   j["reference_frame"] = o.reference_frame;
   j["regularization"] = {
@@ -80,9 +80,9 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["edge_stretch_p95"] = finite(m.edge_stretch_p95);
   j["laplacian_ratio_max"] = m.laplacian_ratio_max;
   j["reference_residual"] = r.reference_residual;
-  j["cond_F"] = finite(r.conditioning.cond_F);
-  j["cond_FtF"] = finite(r.conditioning.cond_FtF);
-  j["cond_FH"] = finite(r.conditioning.cond_FH);
+  j["cond_F"] = finite(r.conditioning.cond_W);
+  j["cond_FtF"] = finite(r.conditioning.cond_WtW);
+  j["cond_FH"] = finite(r.conditioning.cond_WH);
   j["cond_gain"] = finite(r.conditioning.cond_gain);
   j["cond_gain_normal"] = finite(r.conditioning.cond_gain_normal);
   j["maxvol_iterations"] = r.selection.iterations;
@@ -94,8 +94,8 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                  {"log_volume_final", r.selection.log_volume_final},
                  {"rows", r.selection.rows.size()}};
   j["singular_values"] = {{"fitting_matrix", to_json(r.inverse.singular_values)},
-                          {"F", to_json(r.conditioning.sv_F)},
-                          {"F_H", to_json(r.conditioning.sv_FH)},
+                          {"F", to_json(r.conditioning.sv_W)},
+                          {"F_H", to_json(r.conditioning.sv_WH)},
                           {"gain", to_json(r.conditioning.gain)},
                           {"gain_normal", to_json(r.conditioning.gain_normal)}};
   j["timings_ms"] = {{"read", s.read_ms},

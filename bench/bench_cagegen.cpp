@@ -34,7 +34,7 @@ void build_dataset_cage(benchmark::State& state, const std::string& name) {
   state.SetItemsProcessed(state.iterations() * mesh.V.rows());
   state.counters["points"] = static_cast<double>(mesh.V.rows());
   state.counters["cage_vertices"] = static_cast<double>(result.C.rows());
-  state.counters["volume_ratio"] = result.volume_ratio;
+  state.counters["volume_ratio"] = result.measures.volume_ratio;
   state.counters["wrap_ms"] = result.timings.wrap;
   state.counters["simplify_ms"] = result.timings.simplify;
   state.counters["check_ms"] = result.timings.check;

@@ -139,15 +139,15 @@ BENCHMARK(BM_unpack_cager)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Samba's coordinates (9,971 points against its 348-vertex cage.obj, mean
 // value coordinates) as a FrameDecoder, and its cage frames from archive().
-// Without the data: a synthetic F of the same size whose rows sum to one.
+// Without the data: a synthetic W of the same size whose rows sum to one.
 const cager::FrameDecoder& samba_decoder() {
   static const cager::FrameDecoder d = [] {
     const cager::CagerArchive& a = archive();
     if (!samba_dir().empty())
       return cager::make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces);
-    Eigen::MatrixXd F = Eigen::MatrixXd::Random(a.reference_points.rows(), a.cage_vertices.rows()).cwiseAbs();
-    F = F.array().colwise() / F.rowwise().sum().array();
-    return cager::make_frame_decoder(F, a.cage_vertices);
+    Eigen::MatrixXd W = Eigen::MatrixXd::Random(a.reference_points.rows(), a.cage_vertices.rows()).cwiseAbs();
+    W = W.array().colwise() / W.rowwise().sum().array();
+    return cager::make_frame_decoder(W, a.cage_vertices);
   }();
   return d;
 }
@@ -161,7 +161,7 @@ void set_threads(benchmark::State& state) {
 }
 
 // The goal "decoding a frame under 1 ms", first definition: one frame alone,
-// as a player seeking to any frame does (FrameDecoder, float32 F streamed
+// as a player seeking to any frame does (FrameDecoder, float32 W streamed
 // once per frame). time_per_frame is the real time of one call.
 void BM_decoder_one_frame(benchmark::State& state) {
   set_threads(state);
@@ -182,7 +182,7 @@ void BM_decoder_one_frame(benchmark::State& state) {
 BENCHMARK(BM_decoder_one_frame)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 // Second definition: every frame of the sequence in one blocked product
-// (F read once for all 175 frames), the time divided by the frames, as
+// (W read once for all 175 frames), the time divided by the frames, as
 // `cager unpack` decodes. time_per_frame = real time / frames.
 void BM_decoder_all_frames(benchmark::State& state) {
   set_threads(state);
@@ -200,32 +200,32 @@ void BM_decoder_all_frames(benchmark::State& state) {
 BENCHMARK(BM_decoder_all_frames)->Arg(1)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Baselines: the float64 products the pipeline's decode() computes.
-// One frame's points from its cage: P_t = F C_t with F #P by m (samba's sizes).
-// Rows of F sum to one, as cage coordinates do.
+// One frame's points from its cage: P_t = W C_t with W #P by m (samba's sizes).
+// Rows of W sum to one, as cage coordinates do.
 void BM_decode_frame(benchmark::State& state) {
   const cager::Index n = state.range(0), m = state.range(1);
-  Eigen::MatrixXd F = Eigen::MatrixXd::Random(n, m).cwiseAbs();
-  F = F.array().colwise() / F.rowwise().sum().array();
+  Eigen::MatrixXd W = Eigen::MatrixXd::Random(n, m).cwiseAbs();
+  W = W.array().colwise() / W.rowwise().sum().array();
   const Eigen::MatrixXd C = Eigen::MatrixXd::Random(m, 3);
   Eigen::MatrixXd P(n, 3);
   for (auto _ : state) {
-    P.noalias() = F * C;
+    P.noalias() = W * C;
     benchmark::DoNotOptimize(P.data());
   }
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_decode_frame)->Args({9971, 348})->Args({9971, 348 + 692})->Unit(benchmark::kMicrosecond)->UseRealTime();
 
-// Every frame in one product, P = F [C_0 ... C_T-1]: F is read once for all
+// Every frame in one product, P = W [C_0 ... C_T-1]: W is read once for all
 // frames. Reports frames per second; time per frame = 1 / that.
 void BM_decode_all_frames(benchmark::State& state) {
   const cager::Index n = state.range(0), m = state.range(1), frames = state.range(2);
-  Eigen::MatrixXd F = Eigen::MatrixXd::Random(n, m).cwiseAbs();
-  F = F.array().colwise() / F.rowwise().sum().array();
+  Eigen::MatrixXd W = Eigen::MatrixXd::Random(n, m).cwiseAbs();
+  W = W.array().colwise() / W.rowwise().sum().array();
   const Eigen::MatrixXd C = Eigen::MatrixXd::Random(m, 3 * frames);
   Eigen::MatrixXd P(n, 3 * frames);
   for (auto _ : state) {
-    P.noalias() = F * C;
+    P.noalias() = W * C;
     benchmark::DoNotOptimize(P.data());
   }
   state.SetItemsProcessed(state.iterations() * frames);

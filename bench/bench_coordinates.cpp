@@ -119,7 +119,7 @@ void harmonic_kernel(benchmark::State& state, const cager::Mesh& cage, const Eig
     r = cager::compute_harmonic_coordinates(cage.V, cage.F, P, {.resolution = resolution});
     benchmark::DoNotOptimize(r.W.data());
     setup += r.setup_ms;
-    factor += r.factorization_ms;
+    factor += r.factorisation_ms;
     solve += r.solve_ms;
     interpolation += r.interpolation_ms;
   }
@@ -138,7 +138,7 @@ void harmonic_kernel(benchmark::State& state, const cager::Mesh& cage, const Eig
 void BM_harmonic(benchmark::State& state) {
   cager::Mesh cage, mesh;
   if (!load_dataset(state, "horse-gallop", cage, mesh)) return;
-  harmonic_kernel(state, cage, mesh.V, cager::CoordinatesOptions{}.hc_resolution);
+  harmonic_kernel(state, cage, mesh.V, cager::CoordinatesOptions{}.harmonic.resolution);
 }
 BENCHMARK(BM_harmonic)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 
@@ -155,7 +155,7 @@ BENCHMARK(BM_harmonic_sphere)->Arg(16)->Arg(32)->Unit(benchmark::kMillisecond)->
 void BM_harmonic_samba(benchmark::State& state) {
   cager::Mesh cage, mesh;
   if (!load_dataset(state, "samba", cage, mesh)) return;
-  harmonic_kernel(state, cage, mesh.V, cager::CoordinatesOptions{}.hc_resolution);
+  harmonic_kernel(state, cage, mesh.V, cager::CoordinatesOptions{}.harmonic.resolution);
 }
 BENCHMARK(BM_harmonic_samba)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
 

@@ -21,7 +21,7 @@ namespace {
 struct Horse {
   cager::Mesh cage;
   cager::Sequence seq;
-  Eigen::MatrixXd F;
+  Eigen::MatrixXd W;
   cager::MaxVolResult mv;
 };
 
@@ -33,8 +33,8 @@ const Horse* horse() {
     auto p = std::make_unique<Horse>();
     p->cage = cager::read_obj(dir + "/cage.obj");
     p->seq = cager::read_pc2(dir + "/animation.pc2");
-    p->F = cager::compute_coordinates(p->cage.V, p->cage.F, p->seq.frame(0));
-    p->mv = cager::maxvol(p->F);
+    p->W = cager::compute_coordinates(p->cage.V, p->cage.F, p->seq.frame(0));
+    p->mv = cager::maxvol(p->W);
     return p;
   }();
   return h.get();
@@ -64,17 +64,17 @@ BENCHMARK(BM_read_pc2_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 void BM_maxvol_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
   cager::MaxVolResult r;
-  for (auto _ : state) r = cager::maxvol(h->F);
+  for (auto _ : state) r = cager::maxvol(h->W);
   state.counters["swaps"] = static_cast<double>(r.iterations);
   state.counters["log_vol_gain"] = r.log_volume_final - r.log_volume_initial;
-  state.SetItemsProcessed(state.iterations() * h->F.rows());
+  state.SetItemsProcessed(state.iterations() * h->W.rows());
 }
 BENCHMARK(BM_maxvol_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_precompute_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
   const auto reg = static_cast<cager::Regularization>(state.range(0));
-  const Eigen::MatrixXd A = rows_of(h->F, h->mv.rows);
+  const Eigen::MatrixXd A = rows_of(h->W, h->mv.rows);
   const auto term = cager::make_term(cager::TermKind::laplacian, h->cage.V, h->cage.F, A.cols());
   for (auto _ : state)
     benchmark::DoNotOptimize(cager::precompute_inverse(A, term, {.regularization = reg}));
@@ -87,7 +87,7 @@ BENCHMARK(BM_precompute_horse)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillise
 void BM_apply_all_frames_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
   const auto reg = static_cast<cager::Regularization>(state.range(0));
-  const Eigen::MatrixXd A = rows_of(h->F, h->mv.rows);
+  const Eigen::MatrixXd A = rows_of(h->W, h->mv.rows);
   const auto term = cager::make_term(cager::TermKind::laplacian, h->cage.V, h->cage.F, A.cols());
   const cager::LinearInverse inv = cager::precompute_inverse(A, term, {.regularization = reg});
   const Eigen::MatrixXd B = rows_of(h->seq.X, h->mv.rows);
@@ -99,18 +99,18 @@ BENCHMARK(BM_apply_all_frames_horse)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kM
 
 void BM_measures_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
-  const Eigen::MatrixXd A = rows_of(h->F, h->mv.rows);
+  const Eigen::MatrixXd A = rows_of(h->W, h->mv.rows);
   const cager::LinearInverse inv = cager::precompute_inverse(A, {}, {});
   const Eigen::MatrixXd C = cager::apply_inverse(inv, rows_of(h->seq.X, h->mv.rows));
   for (auto _ : state)
-    benchmark::DoNotOptimize(cager::measure_sequence(h->F, C, h->seq.X, h->cage.V, h->cage.F, h->seq.frame(0)));
+    benchmark::DoNotOptimize(cager::measure_sequence(h->W, C, h->seq.X, h->cage.V, h->cage.F, h->seq.frame(0)));
   state.SetItemsProcessed(state.iterations() * h->seq.frames());
 }
 BENCHMARK(BM_measures_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_conditioning_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
-  for (auto _ : state) benchmark::DoNotOptimize(cager::conditioning(h->F, h->mv.rows));
+  for (auto _ : state) benchmark::DoNotOptimize(cager::conditioning(h->W, h->mv.rows));
 }
 BENCHMARK(BM_conditioning_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 

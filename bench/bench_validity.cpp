@@ -70,7 +70,7 @@ const Animation* horse() {
     const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
     const cager::EncodeResult e = cager::encode(seq, p->cage.V, p->cage.F, {.compute_measures = false});
     p->cages = e.cages.topRows(p->cage.V.rows());
-    p->Q = e.F * e.cages;
+    p->Q = e.W * e.cages;
     p->X = seq.X;
     return p;
   }();

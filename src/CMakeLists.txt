@@ -7,6 +7,7 @@ add_library(cager
   noise.cpp
   internal/atomic_file.cpp
   internal/blocked_lu.cpp
+  internal/checks.cpp
   internal/output_set.cpp
   # io
   io/obj.cpp

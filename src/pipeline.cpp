@@ -4,10 +4,11 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/panel_product.hpp"
+#include "internal/progress.hpp"
 #include "internal/rows.hpp"
+#include "internal/timer.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -33,11 +34,8 @@ Solver parse_solver(std::string_view name) {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using internal::Clock;
+using internal::ms_since;
 
 std::string fmt_g(double v) {
   char buf[32];
@@ -45,9 +43,6 @@ std::string fmt_g(double v) {
   return buf;
 }
 
-void report(const ProgressCallback& progress, std::string_view stage, double f) {
-  if (progress && !progress(stage, f)) throw Cancelled(std::string(stage) + ": cancelled");
-}
 
 Eigen::MatrixXd fitting_matrix(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
                                const CoordinatesOptions& coordinates,
@@ -71,9 +66,9 @@ SequenceMeasures green_vertex_only_measures(const EncodeResult& r, MatrixCRef X,
                                             IndexMatrixCRef CF, MatrixCRef P_R) {
   const Eigen::MatrixXd vertices = r.cages.topRows(C.rows());
   try {
-    return measure_sequence(r.F, green_unknowns(C, CF, vertices), X, C, CF, P_R);
+    return measure_sequence(r.W, green_unknowns(C, CF, vertices), X, C, CF, P_R);
   } catch (const InvalidInputError&) {
-    SequenceMeasures m = measure_sequence(r.F, r.cages, X, C, CF, P_R);
+    SequenceMeasures m = measure_sequence(r.W, r.cages, X, C, CF, P_R);
     const double inf = std::numeric_limits<double>::infinity();
     m.l2.setConstant(inf);
     m.linf.setConstant(inf);
@@ -95,9 +90,9 @@ std::vector<QualityWarning> quality_warnings(const EncodeResult& r, const Qualit
                 " reference points outside (winding number <= 1/2), the farthest (point " +
                 std::to_string(e.worst_point) + ") " + percent(e.worst_distance_fraction) +
                 " of the diagonal away: their coordinates are extrapolated"});
-  const double cond = r.conditioning.cond_F;
-  if (r.conditioning.sv_F.size() > 0 && !(cond <= t.cond_F))
-    w.push_back({QualityIssue::ill_conditioned, "ill-conditioned fit: cond(F) = " + fmt_g(cond) + " (above " + fmt_g(t.cond_F) +
+  const double cond = r.conditioning.cond_W;
+  if (r.conditioning.sv_W.size() > 0 && !(cond <= t.cond_W))
+    w.push_back({QualityIssue::ill_conditioned, "ill-conditioned fit: cond(F) = " + fmt_g(cond) + " (above " + fmt_g(t.cond_W) +
                 "): some cage directions are barely constrained by the points; expect jitter "
                 "(global regularization or another cage)"});
   if (r.measures.l2.size() > 0 && !(r.measures.jitter_ratio <= t.jitter_ratio))
@@ -138,14 +133,14 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   auto t0 = Clock::now();
   CoordinatesOptions coords = options.coordinates;
   if (!coords.progress) coords.progress = options.progress;
-  r.F = fitting_matrix(P_R, C, CF, coords, options.weights);
+  r.W = fitting_matrix(P_R, C, CF, coords, options.weights);
   r.reference_unknowns = cage_unknowns(coords.system, C, CF);
-  const Index m = r.F.cols();
+  const Index m = r.W.cols();
   if (n < m)
     throw InvalidInputError("encode: " + std::to_string(n) + " points cannot determine " +
                             std::to_string(m) + " cage unknowns");
   r.reference_residual =
-      (r.F * r.reference_unknowns - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+      (r.W * r.reference_unknowns - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
   r.timings.coordinates = ms_since(t0);
 
   // 2. Selection.
@@ -155,14 +150,15 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
       MaxVolOptions mo = options.maxvol;
       if (!mo.progress) mo.progress = options.progress;
       if (options.compute_measures) mo.keep_coefficients = true;  // for conditioning()
-      r.selection = maxvol(r.F, mo);
+      r.selection = maxvol(r.W, mo);
       r.rows = r.selection.rows;
       break;
     }
     case Solver::rect_maxvol: {
-      RectMaxVolOptions ro{.rows = options.rect_rows, .maxvol = options.maxvol, .progress = options.progress};
+      RectMaxVolOptions ro = options.rect_maxvol;
+      if (!ro.progress) ro.progress = options.progress;
       if (!ro.maxvol.progress) ro.maxvol.progress = options.progress;
-      RectMaxVolResult rect = rect_maxvol(r.F, ro);
+      RectMaxVolResult rect = rect_maxvol(r.W, ro);
       r.selection = std::move(rect.square);  // statistics of the square start
       r.rows = std::move(rect.rows);
       break;
@@ -175,12 +171,12 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
 
   // 3. Factorisation: the whole map b_t -> C_t, once.
   t0 = Clock::now();
-  report(options.progress, "factorisation", 0.0);
+  internal::report_progress(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
       options.user_term ? *options.user_term : make_term(options.term, C, CF, m);
-  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.F : internal::gather_rows(r.F, r.rows);
+  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.W : internal::gather_rows(r.W, r.rows);
   r.inverse = precompute_inverse(A, term, options.inversion);
-  report(options.progress, "factorisation", 1.0);
+  internal::report_progress(options.progress, "factorisation", 1.0);
   r.timings.factorisation = ms_since(t0);
 
   // 4. Inversion of every frame in one product.
@@ -192,8 +188,8 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   // 5. Measures.
   if (options.compute_measures) {
     t0 = Clock::now();
-    report(options.progress, "measures", 0.0);
-    r.measures = measure_sequence(r.F, r.cages, sequence.X, C, CF, P_R);
+    internal::report_progress(options.progress, "measures", 0.0);
+    r.measures = measure_sequence(r.W, r.cages, sequence.X, C, CF, P_R);
     r.enclosure = enclosure(C, CF, P_R);
     if (coords.system == CoordinateSystem::green && m == C.rows() + CF.rows())
       r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
@@ -202,16 +198,16 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     r.validity = cage_validity(r.cages.topRows(C.rows()), CF, sequence.X);
     r.timings.validity = ms_since(t0);
     t0 = Clock::now();
-    // With MaxVol the inversion has taken the SVD of F_H and MaxVol has
-    // computed B = F F_H^{-1}: conditioning() reuses both.
+    // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
+    // computed B = W W_H^{-1}: conditioning() reuses both.
     KnownSelection known;
     if (options.solver == Solver::maxvol) {
-      known.sv_FH = r.inverse.singular_values;
+      known.sv_WH = r.inverse.singular_values;
       known.B = std::move(r.selection.coefficients);
     }
-    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows, known);
+    r.conditioning = conditioning(r.W, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows, known);
     r.timings.conditioning = ms_since(t0);
-    report(options.progress, "measures", 1.0);
+    internal::report_progress(options.progress, "measures", 1.0);
   }
   r.timings.total = ms_since(start);
   return r;
@@ -221,17 +217,17 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
                        const CoordinatesOptions& coordinates,
                        const std::optional<Eigen::MatrixXd>& weights) {
   require_valid_cage(C, CF, "decode: reference cage");
-  const Eigen::MatrixXd F = fitting_matrix(P_R, C, CF, coordinates, weights);
+  const Eigen::MatrixXd W = fitting_matrix(P_R, C, CF, coordinates, weights);
   // Green coordinates from vertex positions alone: the standard Green
   // deformation, face vectors from each deformed cage.
   if (coordinates.system == CoordinateSystem::green && cages.rows() == C.rows() &&
-      F.cols() == C.rows() + CF.rows())
-    return internal::panel_product(F, green_unknowns(C, CF, cages));
-  if (cages.rows() != F.cols() || cages.cols() % 3 != 0)
+      W.cols() == C.rows() + CF.rows())
+    return internal::panel_product(W, green_unknowns(C, CF, cages));
+  if (cages.rows() != W.cols() || cages.cols() % 3 != 0)
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +
-                            std::to_string(F.cols()) + " (unknowns) by 3T");
-  return internal::panel_product(F, cages);
+                            std::to_string(W.cols()) + " (unknowns) by 3T");
+  return internal::panel_product(W, cages);
 }
 
 }  // namespace cager

@@ -175,7 +175,9 @@ TEST(CageCheck, OneMinimumCageForEveryCoordinateSystem) {
   const cager::Mesh t = cager::test::tetrahedron();
   const Eigen::MatrixXd P = cager::test::random_points_in_ball(5, 0.1, 4);
   for (auto system : {cager::CoordinateSystem::mvc, cager::CoordinateSystem::green, cager::CoordinateSystem::harmonic}) {
-    cager::CoordinatesOptions o{.system = system, .hc_resolution = 16};
+    cager::CoordinatesOptions o;
+    o.system = system;
+    o.harmonic.resolution = 16;
     EXPECT_NO_THROW(cager::compute_coordinates(t.V, t.F, P, o));
     EXPECT_THROW(cager::compute_coordinates(t.V.topRows(3), t.F.topRows(1), P, o), cager::InvalidInputError);
   }

@@ -22,9 +22,9 @@ struct Generated {
   cager::Sequence seq;
   explicit Generated(const std::string& kind, Index T = 6) {
     P_R.col(2) *= 1.5;
-    const Eigen::MatrixXd F = cager::compute_coordinates(cage.V, cage.F, P_R);
+    const Eigen::MatrixXd W = cager::compute_coordinates(cage.V, cage.F, P_R);
     cages = cager::test::animate_cage(cage.V, T, kind);
-    seq.X = F * cages;
+    seq.X = W * cages;
   }
 };
 
@@ -56,17 +56,17 @@ TEST(Pipeline, ReferencePoseIsReproduced) {
   EXPECT_LT(r.reference_residual, 1e-12);
   EXPECT_TRUE(r.selection.converged);
   EXPECT_EQ(r.rows.size(), g.cage.V.rows());
-  EXPECT_GT(r.conditioning.cond_F, r.conditioning.cond_FH);  // MaxVol improves conditioning
+  EXPECT_GT(r.conditioning.cond_W, r.conditioning.cond_WH);  // MaxVol improves conditioning
 }
 
 TEST(Pipeline, UserWeightsReplaceTheCoordinates) {
   Generated g("bend");
   cager::EncodeOptions o = plain(cager::Solver::maxvol);
   const cager::EncodeResult a = cager::encode(g.seq, g.cage.V, g.cage.F, o);
-  o.weights = a.F;
+  o.weights = a.W;
   const cager::EncodeResult b = cager::encode(g.seq, g.cage.V, g.cage.F, o);
   EXPECT_EQ(a.cages, b.cages);
-  o.weights = a.F.leftCols(a.F.cols() - 1);
+  o.weights = a.W.leftCols(a.W.cols() - 1);
   EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::InvalidInputError);
 }
 
@@ -74,7 +74,7 @@ TEST(Pipeline, DecodeRebuildsTheEncodedReconstruction) {
   Generated g("affine");
   const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
   const Eigen::MatrixXd Q = cager::decode(g.P_R, g.cage.V, g.cage.F, r.cages);
-  EXPECT_LT((Q - r.F * r.cages).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((Q - r.W * r.cages).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(Pipeline, DecodeGreenFromCageVerticesIsTheGreenDeformation) {
@@ -143,10 +143,10 @@ class SmallCageDefaults : public ::testing::TestWithParam<std::string> {};
 TEST_P(SmallCageDefaults, DefaultEncodeRecoversTheGeneratingCages) {
   const cager::Mesh cage = GetParam() == "cube" ? cager::test::cube() : cager::test::icosphere(0);
   const Eigen::MatrixXd P_R = cager::test::random_points_in_ball(400, 0.5, 31);
-  const Eigen::MatrixXd F = cager::compute_coordinates(cage.V, cage.F, P_R);
+  const Eigen::MatrixXd W = cager::compute_coordinates(cage.V, cage.F, P_R);
   const Eigen::MatrixXd cages = cager::test::animate_cage(cage.V, 5, "affine");
   cager::Sequence seq;
-  seq.X = F * cages;
+  seq.X = W * cages;
   for (cager::Solver solver : {cager::Solver::maxvol, cager::Solver::lsq}) {
     cager::EncodeOptions o;  // the defaults
     o.solver = solver;
@@ -193,9 +193,9 @@ TEST(Quality, ConditioningAndJitterWarnExactlyAboveTheirThresholds) {
   const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, {});
   ASSERT_GT(r.measures.jitter_ratio, 0);
   EXPECT_TRUE(cager::quality_warnings(r).empty());  // a well-posed synthetic case
-  const double c = r.conditioning.cond_F, j = r.measures.jitter_ratio;
-  EXPECT_TRUE(mentions(cager::quality_warnings(r, {.cond_F = 0.99 * c}), "cond(F)"));
-  EXPECT_FALSE(mentions(cager::quality_warnings(r, {.cond_F = 1.01 * c}), "cond(F)"));
+  const double c = r.conditioning.cond_W, j = r.measures.jitter_ratio;
+  EXPECT_TRUE(mentions(cager::quality_warnings(r, {.cond_W = 0.99 * c}), "cond(F)"));
+  EXPECT_FALSE(mentions(cager::quality_warnings(r, {.cond_W = 1.01 * c}), "cond(F)"));
   EXPECT_TRUE(mentions(cager::quality_warnings(r, {.jitter_ratio = 0.99 * j}), "jitter"));
   EXPECT_FALSE(mentions(cager::quality_warnings(r, {.jitter_ratio = 1.01 * j}), "jitter"));
 }
@@ -206,8 +206,8 @@ TEST(Quality, GreenVertexOnlyDecodeIsMeasuredAndWarned) {
   // A similarity of the cage: the Green deformation is exact, vertices suffice.
   {
     Generated g("rigid");
-    const Eigen::MatrixXd F = cager::compute_coordinates(g.cage.V, g.cage.F, g.P_R, o.coordinates);
-    g.seq.X = F * cager::green_unknowns(g.cage.V, g.cage.F, g.cages);
+    const Eigen::MatrixXd W = cager::compute_coordinates(g.cage.V, g.cage.F, g.P_R, o.coordinates);
+    g.seq.X = W * cager::green_unknowns(g.cage.V, g.cage.F, g.cages);
     const cager::EncodeResult r = cager::encode(g.seq, g.cage.V, g.cage.F, o);
     ASSERT_TRUE(r.green_vertex_only.has_value());
     EXPECT_LT(r.green_vertex_only->linf_max, 1e-8);

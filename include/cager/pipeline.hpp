@@ -11,6 +11,7 @@
 #include <cager/measures/validity.hpp>
 #include <cager/mesh.hpp>
 #include <cager/selection/maxvol.hpp>
+#include <cager/selection/rect_maxvol.hpp>
 #include <cager/types.hpp>
 
 #include <Eigen/Core>
@@ -23,9 +24,9 @@
 namespace cager {
 
 enum class Solver {
-  maxvol,      ///< A = F_H, the m MaxVol rows (the paper)
-  rect_maxvol, ///< A = F[I, :] with k > m rows by rectangular maxvol
-  lsq,         ///< A = F, full least squares (the baseline)
+  maxvol,      ///< A = W_H, the m MaxVol rows (the paper)
+  rect_maxvol, ///< A = W[I, :] with k > m rows by rectangular maxvol
+  lsq,         ///< A = W, full least squares (the baseline)
 };
 
 std::string to_string(Solver solver);
@@ -39,9 +40,11 @@ struct EncodeOptions {
   std::optional<Eigen::MatrixXd> weights = std::nullopt;
   Solver solver = Solver::maxvol;
   Index reference_frame = 0;
+  /// The maxvol solver's selection.
   MaxVolOptions maxvol = {};
-  /// Rectangular maxvol: rows to select (0: 2 m).
-  Index rect_rows = 0;
+  /// The rect_maxvol solver's selection: rows to select (0: 2 m), and its
+  /// own options for the square MaxVol it starts from.
+  RectMaxVolOptions rect_maxvol = {};
   /// The paper's default: sub-spectral, s = 20, lambda = 1 (with `term` = laplacian).
   InversionOptions inversion = {.regularization = Regularization::spectral};
   TermKind term = TermKind::laplacian;
@@ -60,14 +63,14 @@ struct StageTimings {
 struct EncodeResult {
   Eigen::MatrixXd cages;               ///< m by 3T unknowns of every frame (vertices first)
   Eigen::MatrixXd reference_unknowns;  ///< m by 3
-  Eigen::MatrixXd F;                   ///< #P by m fitting matrix
-  Eigen::VectorXi rows;                ///< rows of F used by the solver (all for lsq)
+  Eigen::MatrixXd W;                   ///< #P by m fitting matrix
+  Eigen::VectorXi rows;                ///< rows of W used by the solver (all for lsq)
   MaxVolResult selection;              ///< statistics of the selection (maxvol solvers)
   LinearInverse inverse;
   Conditioning conditioning;
   SequenceMeasures measures;           ///< when compute_measures
   StageTimings timings;
-  double reference_residual = 0;       ///< max_i ||(F C_R)_i - P_R,i|| / diag (nonzero for HC)
+  double reference_residual = 0;       ///< max_i ||(W C_R)_i - P_R,i|| / diag (nonzero for HC)
   /// When compute_measures: the reference points against the reference cage
   /// (winding numbers, points outside and how far).
   EnclosureResult enclosure;
@@ -90,7 +93,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options = {});
 
 /// Where an encode is usable but suspect. The defaults come from the provided
-/// datasets (docs/benchmarks.md): their cages give cond(F) from 287 to 1.9e3
+/// datasets (docs/benchmarks.md): their cages give cond(W) from 287 to 1.9e3
 /// (horse-gallop, horse-collapse, samba, elastic-cow), 9.8e5 (dance, still
 /// usable) and 5.5e5 to 1.6e6 with Green coordinates, against 2.9e7
 /// (chicken-crossing) and 3.5e8 (elephant-gallop), whose cages blow up; MVC
@@ -99,8 +102,8 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
 struct QualityThresholds {
   /// Reference points the reference cage may leave outside (w <= 1/2).
   Index points_outside = 0;
-  /// cond(F) above which the fit is called ill-conditioned.
-  double cond_F = 1e7;
+  /// cond(W) above which the fit is called ill-conditioned.
+  double cond_W = 1e7;
   /// jitter_ratio (cage acceleration over the motion's) above which the cage jitters.
   double jitter_ratio = 10.0;
   /// Green: the vertex-only decode's Linf max over the encoding's, above which
@@ -112,7 +115,7 @@ struct QualityThresholds {
 
 enum class QualityIssue {
   points_outside,     ///< the reference cage leaves reference points outside
-  ill_conditioned,    ///< cond(F) above the threshold
+  ill_conditioned,    ///< cond(W) above the threshold
   jitter,             ///< jitter ratio above the threshold
   green_vertex_only,  ///< Green: the cage vertices alone do not reproduce the encoding
 };
@@ -128,7 +131,7 @@ struct QualityWarning {
 std::vector<QualityWarning> quality_warnings(const EncodeResult& result,
                                              const QualityThresholds& thresholds = {});
 
-/// Rebuilds the points: F of P_R against (C, CF) times the unknowns of each
+/// Rebuilds the points: W of P_R against (C, CF) times the unknowns of each
 /// frame. `cages` is m by 3T (the unknowns as encoded), or, for Green
 /// coordinates, #V by 3T: the standard Green deformation, whose face vectors
 /// are each deformed face's unit normal times its stretch factor

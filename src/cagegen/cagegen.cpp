@@ -6,11 +6,12 @@
 
 #include "cagegen/cgal_steps.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
+#include "internal/timer.hpp"
 
 #include <Eigen/Dense>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -24,11 +25,8 @@
 namespace cager {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
+using internal::Clock;
+using internal::ms_since;
 
 /// Union-find with path halving.
 class DisjointSets {
@@ -268,8 +266,7 @@ std::vector<char> near_points(MatrixCRef P, MatrixCRef Q, double radius) {
 }
 
 void report(const CageGenOptions& options, const char* stage, double fraction) {
-  if (options.progress && !options.progress(stage, fraction))
-    throw Cancelled(std::string("cage builder cancelled during ") + stage);
+  internal::report_progress(options.progress, stage, fraction, "build_cage");
 }
 
 /// The q-quantile (0..1) of the distance from each point to its nearest
@@ -383,7 +380,7 @@ CageGenResult build(const WrapInput& in, MatrixCRef enclose, const CageGenOption
     }
     // The far volume is for comparing cages (measure_cage); it costs a
     // winding number of the shape per grid cell, which the build skips.
-    const CageMeasures m =
+    result.measures =
         measure(cage.V, cage.F, in.shape_V, in.shape_F, {},
                 enclose.rows() == in.shape_V.rows() ? validity
                                                     : check_generated_cage(cage.V, cage.F, in.shape_V),
@@ -393,19 +390,11 @@ CageGenResult build(const WrapInput& in, MatrixCRef enclose, const CageGenOption
 
     result.C = std::move(cage.V);
     result.CF = std::move(cage.F);
-    result.components = validity.components;
-    result.genus = validity.genus;
     result.component_genus = validity.component_genus;
-    result.min_winding_number = validity.min_winding_number;
+    result.enclosed_min_winding_number = validity.min_winding_number;
     result.offset = relative;
     result.offset_absolute = offset;
     result.wrap_vertices = wrap.V.rows();
-    result.cage_volume = m.volume;
-    result.shape_volume = m.shape_volume;
-    result.hull_volume = m.hull_volume;
-    result.volume_ratio = m.volume_ratio;
-    result.ratio_to_hull = m.ratio_to_hull;
-    result.max_vertex_distance = m.max_vertex_distance;
     result.timings.total = ms_since(start);
     return result;
   }
@@ -483,35 +472,15 @@ CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P
   const auto fail = [&](const std::string& why) {
     if (r.problem.empty()) r.problem = why;
   };
-  if (C.cols() != 3 || CF.cols() != 3 || C.rows() < 4 || CF.rows() < 4) {
-    fail("a cage needs at least 4 vertices and 4 triangles");
+  // Sizes, finite vertices, indices in range, closed and consistently
+  // oriented: the cage check every cage passes. It counts no component
+  // when it stopped at the first three.
+  const CageCheckResult base = check_cage(C, CF);
+  if (base.components == 0) {
+    fail(base.problem);
     return r;
   }
-  if (!C.allFinite()) {
-    fail("cage vertices are not finite");
-    return r;
-  }
-  for (Index f = 0; f < CF.rows(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (CF(f, c) < 0 || CF(f, c) >= C.rows()) {
-        fail("face " + std::to_string(f) + " references a vertex out of range");
-        return r;
-      }
-
-  // Directed edges: closed and consistently oriented means each undirected
-  // edge is used exactly once in each direction.
-  std::map<std::pair<int, int>, int> directed;
-  for (Index f = 0; f < CF.rows(); ++f)
-    for (int k = 0; k < 3; ++k) ++directed[{CF(f, k), CF(f, (k + 1) % 3)}];
-  bool closed = true, oriented = true;
-  Index undirected = 0;
-  for (const auto& [e, count] : directed) {
-    const auto rev = directed.find({e.second, e.first});
-    const int back = rev == directed.end() ? 0 : rev->second;
-    if (count + back != 2) closed = false;
-    if (count != 1 || back != 1) oriented = false;
-    if (e.first < e.second || back == 0) ++undirected;
-  }
+  const bool closed = base.closed, oriented = base.consistently_oriented;
   r.closed = closed;
   if (!closed) fail("the cage is not closed: some edge does not have exactly two faces");
   if (closed && !oriented) fail("the cage faces are not consistently oriented");
@@ -565,10 +534,13 @@ CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P
     const Eigen::Vector3d a = C.row(CF(f, 0)), b = C.row(CF(f, 1)), c = C.row(CF(f, 2));
     vol[s] += a.dot(b.cross(c)) / 6.0;
   }
+  // Undirected edges per shell, for its Euler characteristic.
+  std::map<std::pair<int, int>, int> directed;
+  for (Index f = 0; f < CF.rows(); ++f)
+    for (int k = 0; k < 3; ++k) ++directed[{CF(f, k), CF(f, (k + 1) % 3)}];
   for (const auto& [e, c] : directed)
     if (e.first < e.second || directed.find({e.second, e.first}) == directed.end())
       ++fe[static_cast<std::size_t>(part[static_cast<std::size_t>(e.first)])];
-  (void)undirected;
   r.components = count;
   bool outward = true;
   for (std::size_t s = 0; s < static_cast<std::size_t>(count); ++s) {
@@ -657,7 +629,7 @@ CageMeasures measure(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef V, IndexMatrix
 CageMeasures measure_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef V, IndexMatrixCRef F,
                           const CageMeasureOptions& options) {
   if (V.rows() == 0 || V.cols() != 3) throw InvalidInputError("measure_cage: the shape has no points");
-  if (C.rows() < 4 || C.cols() != 3 || CF.rows() < 4 || CF.cols() != 3)
+  if (C.rows() < kMinCageVertices || C.cols() != 3 || CF.rows() < kMinCageFaces || CF.cols() != 3)
     throw InvalidInputError("measure_cage: a cage needs at least 4 vertices and 4 triangles");
   return measure(C, CF, V, F, options, check_generated_cage(C, CF, V), true);
 }

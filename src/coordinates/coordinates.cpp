@@ -44,14 +44,18 @@ Index unknown_count(CoordinateSystem system, Index cage_vertices, Index cage_fac
 
 Eigen::MatrixXd compute_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                     const CoordinatesOptions& options) {
+  // The callback given here, when there is one, reports for whichever system runs.
+  const auto with_progress = [&options](auto system_options) {
+    if (options.progress) system_options.progress = options.progress;
+    return system_options;
+  };
   switch (options.system) {
     case CoordinateSystem::mvc:
-      return mean_value_coordinates(C, CF, P, {.progress = options.progress});
+      return mean_value_coordinates(C, CF, P, with_progress(options.mvc));
     case CoordinateSystem::green:
-      return green_coordinates(C, CF, P, {.progress = options.progress});
+      return green_coordinates(C, CF, P, with_progress(options.green));
     case CoordinateSystem::harmonic:
-      return harmonic_coordinates(
-          C, CF, P, {.resolution = options.hc_resolution, .progress = options.progress});
+      return harmonic_coordinates(C, CF, P, with_progress(options.harmonic));
   }
   throw InvalidInputError("compute_coordinates: unknown coordinate system");
 }

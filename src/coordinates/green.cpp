@@ -22,7 +22,9 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
+#include "internal/checks.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
 
 #include <Eigen/Geometry>
 
@@ -36,17 +38,6 @@
 
 namespace cager {
 namespace {
-
-void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
-  if (C.cols() != 3 || CF.cols() != 3 || P.cols() != 3)
-    throw InvalidInputError("green_coordinates: C, CF and P must have 3 columns");
-  if (C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces)
-    throw InvalidInputError("green_coordinates: the cage needs at least 4 vertices and 4 faces");
-  if (!C.allFinite() || !P.allFinite())
-    throw InvalidInputError("green_coordinates: C and P must be finite");
-  if (CF.size() > 0 && (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows()))
-    throw InvalidInputError("green_coordinates: face index out of range");
-}
 
 // What the per-point loop needs of the cage, computed once. The edge
 // integrals and the cross products a_i x a_j belong to an edge and serve both
@@ -249,7 +240,7 @@ Eigen::MatrixXd green_unknowns(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef ca
 
 Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                   const GreenOptions& options) {
-  check_inputs(C, CF, P);
+  internal::check_cage_and_points(C, CF, P, "green_coordinates");
   const Cage cage = prepare_cage(C, CF);
   const Index m = C.rows() + CF.rows();
   Eigen::MatrixXd G(P.rows(), m);
@@ -270,9 +261,8 @@ Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P
         for (Index c = 0; c < m; ++c) G(i, c) = row[static_cast<std::size_t>(c)];
       }
     });
-    if (options.progress &&
-        !options.progress("green coordinates", static_cast<double>(end) / P.rows()))
-      throw Cancelled("green_coordinates: cancelled");
+    internal::report_progress(options.progress, "green coordinates", static_cast<double>(end) / P.rows(),
+                              "green_coordinates");
   }
   return G;
 }

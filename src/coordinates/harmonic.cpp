@@ -23,7 +23,10 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
+#include "internal/checks.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
+#include "internal/timer.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
@@ -31,7 +34,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -40,26 +42,15 @@
 namespace cager {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double elapsed_ms(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
+using internal::Clock;
+using internal::ms_since;
 
 void report(const ProgressCallback& progress, double fraction) {
-  if (progress && !progress("harmonic coordinates", fraction))
-    throw Cancelled("harmonic_coordinates: cancelled");
+  internal::report_progress(progress, "harmonic coordinates", fraction, "harmonic_coordinates");
 }
 
 void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const HarmonicOptions& options) {
-  if (C.cols() != 3 || CF.cols() != 3 || P.cols() != 3)
-    throw InvalidInputError("harmonic_coordinates: C, CF and P must have 3 columns");
-  if (C.rows() < kMinCageVertices || CF.rows() < kMinCageFaces)
-    throw InvalidInputError("harmonic_coordinates: the cage needs at least 4 vertices and 4 faces");
-  if (!C.allFinite() || !P.allFinite())
-    throw InvalidInputError("harmonic_coordinates: C and P must be finite");
-  if (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows())
-    throw InvalidInputError("harmonic_coordinates: face index out of range");
+  internal::check_cage_and_points(C, CF, P, "harmonic_coordinates");
   if (options.resolution < 4 || options.resolution > 4096)
     throw InvalidInputError("harmonic_coordinates: resolution must be in [4, 4096], got " +
                             std::to_string(options.resolution));
@@ -416,7 +407,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
       }
     }
   }
-  result.setup_ms = elapsed_ms(start);
+  result.setup_ms = ms_since(start);
   report(options.progress, 0.1);
 
   // 4. Factorisation. CHOLMOD's supernodal LL^T rather than Eigen's
@@ -429,7 +420,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   solver.compute(A);
   if (solver.info() != Eigen::Success)
     throw SolverError("harmonic_coordinates: the factorisation of the grid Laplacian failed");
-  result.factorization_ms = elapsed_ms(start);
+  result.factorisation_ms = ms_since(start);
   report(options.progress, 0.2);
 
   // Solves, block by block; each block goes straight into W through S.
@@ -438,7 +429,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   S.setFromTriplets(s_entries.begin(), s_entries.end());
   s_entries = {};
   result.W.setZero(P.rows(), nv);
-  double interpolation_ms = elapsed_ms(start), solve_ms = 0;
+  double interpolation_ms = ms_since(start), solve_ms = 0;
   const Index block = std::min(options.block_size, nv);
   for (Index c0 = 0; c0 < nv; c0 += block) {
     const Index bs = std::min(block, nv - c0);
@@ -453,10 +444,10 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
       result.solver_residual =
           std::max(result.solver_residual, R.col(c).cwiseAbs().maxCoeff() / scale);
     }
-    solve_ms += elapsed_ms(start);
+    solve_ms += ms_since(start);
     start = Clock::now();
     result.W.middleCols(c0, bs) = S * X;
-    interpolation_ms += elapsed_ms(start);
+    interpolation_ms += ms_since(start);
     report(options.progress, 0.2 + 0.7 * static_cast<double>(c0 + bs) / static_cast<double>(nv));
   }
   result.solve_ms = solve_ms;
@@ -499,7 +490,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   Eigen::SparseMatrix<double> E(P.rows(), nv);
   E.setFromTriplets(hat_entries.begin(), hat_entries.end());
   result.W += E;
-  result.interpolation_ms = interpolation_ms + elapsed_ms(start);
+  result.interpolation_ms = interpolation_ms + ms_since(start);
   report(options.progress, 1.0);
   return result;
 }

@@ -36,7 +36,9 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
+#include "internal/checks.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
 
 #include <Eigen/Geometry>
 
@@ -323,24 +325,9 @@ PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double
 }
 
 void validate(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const MvcOptions& options) {
-  const std::string where = "mean_value_coordinates: ";
-  // The same minimum cage for every coordinate system: a tetrahedron.
-  if (C.cols() != 3 || C.rows() < kMinCageVertices)
-    throw InvalidInputError(where + "cage vertices must be #V by 3 with #V >= 4, got " +
-                            std::to_string(C.rows()) + " by " + std::to_string(C.cols()));
-  if (CF.cols() != 3 || CF.rows() < kMinCageFaces)
-    throw InvalidInputError(where + "cage faces must be #T by 3 with #T >= 4, got " +
-                            std::to_string(CF.rows()) + " by " + std::to_string(CF.cols()));
-  if (P.cols() != 3)
-    throw InvalidInputError(where + "points must be #P by 3, got " + std::to_string(P.rows()) +
-                            " by " + std::to_string(P.cols()));
-  if (!C.allFinite()) throw InvalidInputError(where + "cage vertices contain NaN or infinity");
-  if (!P.allFinite()) throw InvalidInputError(where + "points contain NaN or infinity");
-  if (CF.size() > 0 && (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows()))
-    throw InvalidInputError(where + "cage face index out of range [0, " + std::to_string(C.rows()) +
-                            ")");
+  internal::check_cage_and_points(C, CF, P, "mean_value_coordinates");
   if (!(options.epsilon >= 0.0) || !std::isfinite(options.epsilon))
-    throw InvalidInputError(where + "epsilon must be finite and >= 0");
+    throw InvalidInputError("mean_value_coordinates: epsilon must be finite and >= 0");
 }
 
 }  // namespace
@@ -372,9 +359,8 @@ Eigen::MatrixXd mean_value_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixC
             point_weights(cage, P.row(i).transpose(), ws, rows.row(i - begin).data());
       W.middleRows(begin, end - begin) = rows.topRows(end - begin);
     });
-    if (options.progress &&
-        !options.progress("mean value coordinates", static_cast<double>(last) / chunks))
-      throw Cancelled("mean_value_coordinates: cancelled");
+    internal::report_progress(options.progress, "mean value coordinates", static_cast<double>(last) / chunks,
+                              "mean_value_coordinates");
   }
   for (Index i = 0; i < np; ++i)
     if (status[static_cast<std::size_t>(i)] != PointStatus::ok)

@@ -44,7 +44,7 @@ Eigen::MatrixXd panel_product(const Eigen::MatrixBase<DerivedA>& A, const Eigen:
 }
 
 /// A S^{-1} (S square and invertible) by row panels: MaxVol's coefficient
-/// matrix B = F F_H^{-1}. The inverse is formed explicitly because it is m by
+/// matrix B = W W_H^{-1}. The inverse is formed explicitly because it is m by
 /// m and then multiplies n >> m rows.
 template <typename DerivedA>
 Eigen::MatrixXd times_inverse(const Eigen::MatrixBase<DerivedA>& A, const Eigen::Ref<const Eigen::MatrixXd>& S) {

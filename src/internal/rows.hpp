@@ -1,5 +1,5 @@
 #pragma once
-// Row gathers: the handle rows F_H = F[rows, :] and their frames b_t.
+// Row gathers: the handle rows W_H = W[rows, :] and their frames b_t.
 
 #include <Eigen/Core>
 

@@ -1,5 +1,5 @@
 // SPEC section 4: every regularization is folded into one affine map
-// C_t = W b_t + offset (+ P C_{t-1}), computed once from the thin SVD of A.
+// C_t = M b_t + offset (+ P C_{t-1}), computed once from the thin SVD of A.
 
 #include <cager/errors.hpp>
 #include <cager/inversion/inversion.hpp>
@@ -132,7 +132,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
     require_full_rank(svd.s, "global regularization");
     const Eigen::MatrixXd pinv =
         svd.V * svd.s.cwiseInverse().asDiagonal() * svd.U.transpose();  // m by (k + r)
-    inv.W = pinv.leftCols(k);
+    inv.M = pinv.leftCols(k);
     if (term.temporal) inv.previous = w * pinv.rightCols(r) * Eigen::MatrixXd(term.D);
     else if (term.d.size() != 0) inv.offset = w * pinv.rightCols(r) * term.d;
     inv.regularized_directions = m;
@@ -156,7 +156,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
 
   // Low part: the plain data fit V_L S_L^{-1} U_L^T.
   const Eigen::MatrixXd VL_SLinv = svd.V.leftCols(l) * svd.s.head(l).cwiseInverse().asDiagonal();
-  inv.W = VL_SLinv * svd.U.leftCols(l).transpose();
+  inv.M = VL_SLinv * svd.U.leftCols(l).transpose();
   if (s == 0) return inv;
 
   // High part: minimise lambda ||D (V_L g_L + V_K g_K) - d||^2
@@ -185,7 +185,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
   Eigen::MatrixXd G = (1.0 - lambda) * sK.asDiagonal() * svd.U.rightCols(s).transpose();
   G.noalias() -= lambda * (DVK.transpose() * DVL) * svd.U.leftCols(l).transpose();
   const Eigen::MatrixXd VK_Ninv = llt.solve(VK.transpose()).transpose();  // m by s = V_K N^{-1}
-  inv.W.noalias() += VK_Ninv * G;
+  inv.M.noalias() += VK_Ninv * G;
   const Eigen::MatrixXd to_target = lambda * VK_Ninv * DVK.transpose();  // m by r
   if (term.temporal) inv.previous = to_target * Eigen::MatrixXd(term.D);
   else if (term.d.size() != 0) inv.offset = to_target * term.d;
@@ -193,13 +193,13 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
 }
 
 Eigen::MatrixXd apply_inverse(const LinearInverse& inverse, MatrixCRef B, MatrixCRef initial) {
-  const Index m = inverse.W.rows();
-  if (B.rows() != inverse.W.cols() || B.cols() % 3 != 0)
-    throw InvalidInputError("apply_inverse: targets must be " + std::to_string(inverse.W.cols()) +
+  const Index m = inverse.M.rows();
+  if (B.rows() != inverse.M.cols() || B.cols() % 3 != 0)
+    throw InvalidInputError("apply_inverse: targets must be " + std::to_string(inverse.M.cols()) +
                             " by 3T (got " + std::to_string(B.rows()) + " by " +
                             std::to_string(B.cols()) + ")");
   const Index T = B.cols() / 3;
-  Eigen::MatrixXd C = inverse.W * B;  // all frames in one product
+  Eigen::MatrixXd C = inverse.M * B;  // all frames in one product
   const bool temporal = inverse.previous.size() != 0;
   if (temporal && (initial.rows() != m || initial.cols() != 3))
     throw InvalidInputError("apply_inverse: a temporal map needs the initial m by 3 unknowns");

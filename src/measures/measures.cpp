@@ -35,9 +35,9 @@ double mean_acceleration(MatrixCRef X, Index rows) {
 
 }  // namespace
 
-SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
+SequenceMeasures measure_sequence(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
                                   IndexMatrixCRef CF, MatrixCRef P_R) {
-  const Index n = F.rows(), m = F.cols(), nv = C_R.rows();
+  const Index n = W.rows(), m = W.cols(), nv = C_R.rows();
   const Index T = X.cols() / 3;
   if (X.rows() != n || X.cols() % 3 != 0 || cages.rows() != m || cages.cols() != X.cols() ||
       P_R.rows() != n || nv > m)
@@ -56,7 +56,7 @@ SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, 
   const Index chunk = std::max<Index>(1, std::min<Index>(T, (Index{1} << 24) / std::max<Index>(1, 3 * n)));
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index tc = std::min(chunk, T - t0);
-    Eigen::MatrixXd Q = internal::panel_product(F, cages.middleCols(3 * t0, 3 * tc));
+    Eigen::MatrixXd Q = internal::panel_product(W, cages.middleCols(3 * t0, 3 * tc));
     Q -= X.middleCols(3 * t0, 3 * tc);
     for (Index t = 0; t < tc; ++t) {
       const Eigen::VectorXd e2 = Q.middleCols(3 * t, 3).rowwise().squaredNorm();
@@ -109,22 +109,22 @@ SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, 
 
 namespace {
 
-/// Singular values of F (n by m) through a square, invertible row block F_H:
-/// F = B F_H with B = F F_H^{-1}, and B^T B = R^T R (Cholesky), so F = Q R F_H
-/// with Q orthonormal and the singular values of F are those of the m by m
-/// matrix R F_H. This is CholeskyQR preconditioned by F_H: the Gram matrix is
-/// formed of B, not of F, and B is well conditioned whenever F_H is a good
-/// selection: B holds the identity in the rows of F_H, so s_min(B) >= 1, and
+/// Singular values of W (n by m) through a square, invertible row block W_H:
+/// W = B W_H with B = W W_H^{-1}, and B^T B = R^T R (Cholesky), so W = Q R W_H
+/// with Q orthonormal and the singular values of W are those of the m by m
+/// matrix R W_H. This is CholeskyQR preconditioned by W_H: the Gram matrix is
+/// formed of B, not of W, and B is well conditioned whenever W_H is a good
+/// selection: B holds the identity in the rows of W_H, so s_min(B) >= 1, and
 /// s_max(B) <= ||B||_F, so cond(B) <= ||B||_F (at most sqrt(n m)(1 + delta)
 /// after MaxVol). The singular values then carry a relative error of about
-/// eps ||B||_F^2, and the cost is two level-3 products over F instead of a
-/// Householder QR of F. Empty when ||B||_F is too large for that bound to be
+/// eps ||B||_F^2, and the cost is two level-3 products over W instead of a
+/// Householder QR of W. Empty when ||B||_F is too large for that bound to be
 /// useful or the factorisation fails: the caller falls back to QR.
-Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH, const Eigen::MatrixXd& known_B) {
-  const Index m = F.cols();
+Eigen::VectorXd singular_values_through(MatrixCRef W, MatrixCRef WH, const Eigen::MatrixXd& known_B) {
+  const Index m = W.cols();
   Eigen::MatrixXd computed;
   if (known_B.size() == 0)
-    computed = internal::times_inverse(F, FH);
+    computed = internal::times_inverse(W, WH);
   const Eigen::MatrixXd& B = known_B.size() ? known_B : computed;
   const double frobenius = B.norm();
   if (!std::isfinite(frobenius) || frobenius > 1e4) return {};
@@ -132,52 +132,52 @@ Eigen::VectorXd singular_values_through(MatrixCRef F, MatrixCRef FH, const Eigen
   G.selfadjointView<Eigen::Lower>().rankUpdate(B.transpose());
   const Eigen::LLT<Eigen::MatrixXd> llt(G);
   if (llt.info() != Eigen::Success) return {};
-  return singular_values(llt.matrixU() * FH);
+  return singular_values(llt.matrixU() * WH);
 }
 
 }  // namespace
 
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows) {
-  return conditioning(F, rows, KnownSelection{});
+Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows) {
+  return conditioning(W, rows, KnownSelection{});
 }
 
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const KnownSelection& known) {
-  const Eigen::VectorXd& sv_FH = known.sv_FH;
-  if (known.B.size() && (known.B.rows() != F.rows() || known.B.cols() != F.cols() || rows.size() != F.cols()))
+Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows, const KnownSelection& known) {
+  const Eigen::VectorXd& sv_WH = known.sv_WH;
+  if (known.B.size() && (known.B.rows() != W.rows() || known.B.cols() != W.cols() || rows.size() != W.cols()))
     throw InvalidInputError("conditioning: the known coefficients are " + std::to_string(known.B.rows()) +
                             " by " + std::to_string(known.B.cols()) + ", expected those of a square selection of F (" +
-                            std::to_string(F.rows()) + " by " + std::to_string(F.cols()) + ")");
+                            std::to_string(W.rows()) + " by " + std::to_string(W.cols()) + ")");
   Conditioning c;
   auto cond = [](const Eigen::VectorXd& s) {
     return s.size() && s(s.size() - 1) > 0 ? s(0) / s(s.size() - 1)
                                            : std::numeric_limits<double>::infinity();
   };
-  Eigen::MatrixXd FH;
+  Eigen::MatrixXd WH;
   if (rows.size() > 0) {
-    if (rows.minCoeff() < 0 || rows.maxCoeff() >= F.rows())
-      throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(F.rows()) + ")");
-    FH = internal::gather_rows(F, rows);
-    if (sv_FH.size() > 0 && sv_FH.size() != std::min(FH.rows(), FH.cols()))
-      throw InvalidInputError("conditioning: " + std::to_string(sv_FH.size()) +
-                              " singular values given for a " + std::to_string(FH.rows()) + " by " +
-                              std::to_string(FH.cols()) + " selection");
-    c.sv_FH = sv_FH.size() > 0 ? sv_FH : singular_values(FH);
-    c.cond_FH = cond(c.sv_FH);
-    if (FH.rows() == F.cols() && F.rows() > F.cols() && std::isfinite(c.cond_FH) && c.cond_FH < 1e12)
-      c.sv_F = singular_values_through(F, FH, known.B);
+    if (rows.minCoeff() < 0 || rows.maxCoeff() >= W.rows())
+      throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(W.rows()) + ")");
+    WH = internal::gather_rows(W, rows);
+    if (sv_WH.size() > 0 && sv_WH.size() != std::min(WH.rows(), WH.cols()))
+      throw InvalidInputError("conditioning: " + std::to_string(sv_WH.size()) +
+                              " singular values given for a " + std::to_string(WH.rows()) + " by " +
+                              std::to_string(WH.cols()) + " selection");
+    c.sv_WH = sv_WH.size() > 0 ? sv_WH : singular_values(WH);
+    c.cond_WH = cond(c.sv_WH);
+    if (WH.rows() == W.cols() && W.rows() > W.cols() && std::isfinite(c.cond_WH) && c.cond_WH < 1e12)
+      c.sv_W = singular_values_through(W, WH, known.B);
   }
-  if (c.sv_F.size() == 0) c.sv_F = singular_values(F);
-  c.cond_F = cond(c.sv_F);
-  c.cond_FtF = c.cond_F * c.cond_F;
+  if (c.sv_W.size() == 0) c.sv_W = singular_values(W);
+  c.cond_W = cond(c.sv_W);
+  c.cond_WtW = c.cond_W * c.cond_W;
   if (rows.size() > 0) {
-    c.cond_gain = c.cond_F / c.cond_FH;
-    c.cond_gain_normal = c.cond_FtF / c.cond_FH;
+    c.cond_gain = c.cond_W / c.cond_WH;
+    c.cond_gain_normal = c.cond_WtW / c.cond_WH;
     // Normalised spectra (s_k / s_1): their ratio is scale-free, so systems
     // whose columns differ in scale (Green's face part) compare on one axis.
-    const Index k = std::min(c.sv_F.size(), c.sv_FH.size());
-    if (k > 0 && c.sv_F(0) > 0 && c.sv_FH(0) > 0) {
-      const Eigen::ArrayXd f = c.sv_F.head(k).array() / c.sv_F(0);
-      const Eigen::ArrayXd h = c.sv_FH.head(k).array() / c.sv_FH(0);
+    const Index k = std::min(c.sv_W.size(), c.sv_WH.size());
+    if (k > 0 && c.sv_W(0) > 0 && c.sv_WH(0) > 0) {
+      const Eigen::ArrayXd f = c.sv_W.head(k).array() / c.sv_W(0);
+      const Eigen::ArrayXd h = c.sv_WH.head(k).array() / c.sv_WH(0);
       c.gain = h / f;
       c.gain_normal = h / f.square();
     }

@@ -1,11 +1,11 @@
 // MaxVol (Goreinov et al. 2010), SPEC section 3.
 //
-// The textbook iteration updates B = F F_H^{-1} (n by m) by a rank-one
+// The textbook iteration updates B = W W_H^{-1} (n by m) by a rank-one
 // correction per swap: O(n m) memory traffic each, which dominates when n is
 // tens of thousands of points. Most rows can never win a swap, so the swaps
-// run on a candidate subset of rows (a few per column: the largest |F_ij| to
+// run on a candidate subset of rows (a few per column: the largest |W_ij| to
 // start, the largest violating |B_ij| later), small enough to stay in cache.
-// The stopping rule |B_ij| <= 1 + delta is then certified on every row of F:
+// The stopping rule |B_ij| <= 1 + delta is then certified on every row of W:
 // the first time by one GEMM over all rows, later by the rank-k correction
 // that the k changed handles make to that B (B M^{-1}, with M = I except k
 // rows, by Woodbury), so a later round costs O(n m k), not O(n m^2). Rows that
@@ -18,6 +18,7 @@
 
 #include "internal/blocked_lu.hpp"
 #include "internal/panel_product.hpp"
+#include "internal/progress.hpp"
 #include "internal/rows.hpp"
 
 #include <Eigen/LU>
@@ -33,11 +34,11 @@ namespace cager {
 
 namespace {
 
-void check_input(MatrixCRef F) {
-  if (F.cols() == 0 || F.rows() < F.cols())
+void check_input(MatrixCRef W) {
+  if (W.cols() == 0 || W.rows() < W.cols())
     throw InvalidInputError("maxvol: F must have at least as many rows as columns (got " +
-                            std::to_string(F.rows()) + " by " + std::to_string(F.cols()) + ")");
-  if (!F.allFinite()) throw InvalidInputError("maxvol: F contains NaN or infinite values");
+                            std::to_string(W.rows()) + " by " + std::to_string(W.cols()) + ")");
+  if (!W.allFinite()) throw InvalidInputError("maxvol: F contains NaN or infinite values");
 }
 
 bool full_rank(const internal::PivotedLU& lu) { return lu.min_abs_pivot > 1e-13 * lu.max_abs_pivot; }
@@ -79,7 +80,7 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
     Index i = 0;
     B.col(j).cwiseAbs().maxCoeff(&i);
     const double bij = B(i, j);
-    // Row i replaces row I_j: F_H' = M F_H with M = I + e_j (B[i,:] - e_j^T),
+    // Row i replaces row I_j: W_H' = M W_H with M = I + e_j (B[i,:] - e_j^T),
     // and Sherman-Morrison gives B' = B M^{-1} = B - B[:,j] (B[i,:] - e_j^T) / B_ij.
     // (Row I_j, which leaves the selection, gets its true coefficients too:
     // it may come back later.)
@@ -97,7 +98,7 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
     ++state.iterations;
     if (progress && state.iterations % 16 == 0) {
       const double f = std::min(0.99, static_cast<double>(state.iterations) / static_cast<double>(2 * m));
-      if (!progress("maxvol", f)) throw Cancelled("maxvol: cancelled");
+      internal::report_progress(progress, "maxvol", f);
     }
   }
 }
@@ -133,16 +134,16 @@ void add_candidates(MatrixCRef B, Index per_column, double threshold,
       }
 }
 
-/// B = F F_H^{-1} over every row of F, F_H = F[selection, :]. (Recomputing
+/// B = W W_H^{-1} over every row of W, W_H = W[selection, :]. (Recomputing
 /// the candidates' rows too is cheaper than gathering the other rows of a
-/// column-major F and scattering their B back.)
-Eigen::MatrixXd coefficients_over_all_rows(MatrixCRef F, const std::vector<int>& selection) {
-  return internal::times_inverse(F, internal::gather_rows(F, selection));
+/// column-major W and scattering their B back.)
+Eigen::MatrixXd coefficients_over_all_rows(MatrixCRef W, const std::vector<int>& selection) {
+  return internal::times_inverse(W, internal::gather_rows(W, selection));
 }
 
-/// B = F F_old^{-1} becomes F F_new^{-1} for a selection that differs from the
+/// B = W W_old^{-1} becomes W W_new^{-1} for a selection that differs from the
 /// old one in k positions J. With M = B[new, :] (the identity but for rows J),
-/// F_new = M F_old and, by Woodbury, M^{-1} = I - E_J M_JJ^{-1} (M_J - I_J):
+/// W_new = M W_old and, by Woodbury, M^{-1} = I - E_J M_JJ^{-1} (M_J - I_J):
 /// one n by k by m product instead of a new n by m by m one.
 void update_for_new_handles(Eigen::MatrixXd& B, const std::vector<int>& old_selection,
                             const std::vector<int>& new_selection) {
@@ -166,23 +167,23 @@ void update_for_new_handles(Eigen::MatrixXd& B, const std::vector<int>& old_sele
 
 }  // namespace
 
-Eigen::VectorXi lu_pivot_rows(MatrixCRef F) {
-  check_input(F);
-  const internal::PivotedLU lu = internal::pivoted_lu(F);
+Eigen::VectorXi lu_pivot_rows(MatrixCRef W) {
+  check_input(W);
+  const internal::PivotedLU lu = internal::pivoted_lu(W);
   require_full_rank(lu);
-  return lu.perm.head(F.cols());
+  return lu.perm.head(W.cols());
 }
 
-MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
-  check_input(F);
+MaxVolResult maxvol(MatrixCRef W, const MaxVolOptions& options) {
+  check_input(W);
   if (!(options.delta >= 0.0)) throw InvalidInputError("maxvol: delta must be >= 0");
-  const Index n = F.rows(), m = F.cols();
+  const Index n = W.rows(), m = W.cols();
   // Round-off makes the identity block of B read 1 + O(eps): a floor on delta
   // keeps delta = 0 from swapping a selected row with itself forever.
   const double delta = std::max(options.delta, 1e-12);
 
-  // Candidates: every row of a small F; otherwise the rows holding the largest
-  // |F_ij| of each column (for cage coordinates, the points nearest each
+  // Candidates: every row of a small W; otherwise the rows holding the largest
+  // |W_ij| of each column (for cage coordinates, the points nearest each
   // handle), extended below by certification until the rule holds on all rows.
   std::vector<char> in_set(static_cast<std::size_t>(n), 0);
   std::vector<int> candidates;
@@ -195,21 +196,21 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
     // Columns can share their strongest rows: widen until there are at least
     // 2 m candidates, so that the candidate LU is tall.
     for (Index k = per_column; static_cast<Index>(candidates.size()) < 2 * m; k *= 2)
-      add_candidates(F, k, -1.0, in_set, candidates);
+      add_candidates(W, k, -1.0, in_set, candidates);
   }
 
   // Start: the pivots of a row-pivoted LU of the candidate rows, which also
-  // gives their B for free: with P F_c = L U and F_H = L_1 U, B_c = L L_1^{-1},
+  // gives their B for free: with P W_c = L U and W_H = L_1 U, B_c = L L_1^{-1},
   // computed in place of the factors, the candidates taken in pivot order.
-  internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(F, candidates));
+  internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(W, candidates));
   if (!full_rank(lu) && static_cast<Index>(candidates.size()) < n) {
-    // The candidates do not span F's columns: start from all rows instead.
+    // The candidates do not span W's columns: start from all rows instead.
     candidates.resize(static_cast<std::size_t>(n));
     std::iota(candidates.begin(), candidates.end(), 0);
     std::fill(in_set.begin(), in_set.end(), 1);
-    lu = internal::pivoted_lu(F);
+    lu = internal::pivoted_lu(W);
   }
-  require_full_rank(lu);  // of F itself by now
+  require_full_rank(lu);  // of W itself by now
   const Index nc = lu.LU.rows();
   {
     std::vector<int> in_pivot_order(candidates.size());
@@ -235,7 +236,7 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
 
   std::vector<int> selection(static_cast<std::size_t>(m));
   std::vector<int> certified;      // the selection that B_all belongs to (empty: none yet)
-  Eigen::MatrixXd B_all;           // F F_H^{-1} over every row, once certified
+  Eigen::MatrixXd B_all;           // W W_H^{-1} over every row, once certified
   double best = 0.0;
   while (true) {
     best = swap_until_dominant(B, selected, delta, max_iterations, state, options.progress);
@@ -243,7 +244,7 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
       selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
     if (state.iterations >= max_iterations && best > 1.0 + delta) break;
     if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
-    if (certified.empty()) B_all = coefficients_over_all_rows(F, selection);
+    if (certified.empty()) B_all = coefficients_over_all_rows(W, selection);
     else update_for_new_handles(B_all, certified, selection);
     certified = selection;
     best = B_all.cwiseAbs().maxCoeff();
@@ -271,10 +272,10 @@ MaxVolResult maxvol(MatrixCRef F, const MaxVolOptions& options) {
       for (std::size_t k = 0; k < candidates.size(); ++k)
         result.coefficients.row(candidates[k]) = B.row(static_cast<Index>(k));
     } else {
-      result.coefficients = coefficients_over_all_rows(F, selection);  // stopped by the bound
+      result.coefficients = coefficients_over_all_rows(W, selection);  // stopped by the bound
     }
   }
-  if (options.progress && !options.progress("maxvol", 1.0)) throw Cancelled("maxvol: cancelled");
+  internal::report_progress(options.progress, "maxvol", 1.0);
   return result;
 }
 

@@ -1,13 +1,13 @@
 // Rectangular MaxVol (Mikhalev and Oseledets 2018, Algorithm "rect_maxvol").
 //
-// The paper keeps C = F F_S^+ (#P by p, growing one column per added row) and
+// The paper keeps C = W W_S^+ (#P by p, growing one column per added row) and
 // the squared row norms L_i = ||C_i||^2. Adding row i multiplies
-// det(F_S^T F_S) by 1 + L_i, and every norm drops by
+// det(W_S^T W_S) by 1 + L_i, and every norm drops by
 // L_j -= (C_j . C_i)^2 / (1 + L_i).
 // Storing and updating C costs O(#P p) per added row: at 40k points and
 // several hundred unknowns that is gigabytes of memory traffic. The same
 // numbers come from an m by m matrix instead. In the basis of the square
-// start, b_j = F_j F_H^{-1} (the MaxVol coefficients, |b_jk| <= 1 + delta),
+// start, b_j = F_j W_H^{-1} (the MaxVol coefficients, |b_jk| <= 1 + delta),
 //   C_j . C_l = b_j M b_l^T,   M = (I + sum_{added a} b_a^T b_a)^{-1},
 // and M follows each addition by one Sherman-Morrison update whose
 // denominator 1 + L_i >= 1 is never small. Since M only shrinks, a norm
@@ -18,6 +18,7 @@
 #include <cager/errors.hpp>
 #include <cager/selection/rect_maxvol.hpp>
 
+#include "internal/progress.hpp"
 #include "internal/rows.hpp"
 
 #include <Eigen/LU>
@@ -48,8 +49,8 @@ struct ByBound {
 
 }  // namespace
 
-RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
-  const Index n = F.rows(), m = F.cols();
+RectMaxVolResult rect_maxvol(MatrixCRef W, const RectMaxVolOptions& options) {
+  const Index n = W.rows(), m = W.cols();
   if (m == 0 || n < m)
     throw InvalidInputError("rect_maxvol: F must have at least as many rows as columns (got " +
                             std::to_string(n) + " by " + std::to_string(m) + ")");
@@ -60,7 +61,7 @@ RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
   RectMaxVolResult result;
   MaxVolOptions mo = options.maxvol;
   if (!mo.progress) mo.progress = options.progress;
-  result.square = maxvol(F, mo);
+  result.square = maxvol(W, mo);
   const Eigen::VectorXi& square = result.square.rows;
   result.log_det_initial = 2.0 * result.square.log_volume_final;
   result.log_det_history.push_back(result.log_det_initial);
@@ -69,9 +70,9 @@ RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
   selected.reserve(static_cast<std::size_t>(k));
   result.log_det_final = result.log_det_initial;
   if (n > m) {
-    // b_j = F_j F_H^{-1}: one LU of F_H and one level-3 solve over every row.
-    const Eigen::MatrixXd FH = internal::gather_rows(F, square);
-    const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose());  // m by n, column j = b_j^T
+    // b_j = F_j W_H^{-1}: one LU of W_H and one level-3 solve over every row.
+    const Eigen::MatrixXd WH = internal::gather_rows(W, square);
+    const Eigen::MatrixXd B = WH.transpose().partialPivLu().solve(W.transpose());  // m by n, column j = b_j^T
     if (!B.allFinite()) throw SolverError("rect_maxvol: the square MaxVol submatrix is singular");
 
     std::vector<char> chosen(static_cast<std::size_t>(n), 0);
@@ -110,9 +111,9 @@ RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
       result.log_det_history.push_back(log_det);
       selected.push_back(top.row);
       ++added;
-      if (options.progress && added % 32 == 0 &&
-          !options.progress("rect_maxvol", static_cast<double>(added) / static_cast<double>(k - m)))
-        throw Cancelled("rect_maxvol: cancelled");
+      if (added % 32 == 0)
+        internal::report_progress(options.progress, "rect_maxvol",
+                                  static_cast<double>(added) / static_cast<double>(k - m));
     }
     // The paper's stopping quantity at exit: the exact largest remaining norm.
     while (!heap.empty()) {
@@ -131,7 +132,7 @@ RectMaxVolResult rect_maxvol(MatrixCRef F, const RectMaxVolOptions& options) {
     result.log_det_final = log_det;
   }
   result.rows = Eigen::Map<const Eigen::VectorXi>(selected.data(), static_cast<Index>(selected.size()));
-  if (options.progress && !options.progress("rect_maxvol", 1.0)) throw Cancelled("rect_maxvol: cancelled");
+  internal::report_progress(options.progress, "rect_maxvol", 1.0);
   return result;
 }
 

@@ -73,10 +73,10 @@ void expect_valid_cage(const CageGenResult& r, MatrixCRef P) {
   // The core library's own cage check agrees.
   const CageCheckResult core = check_cage(r.C, r.CF);
   EXPECT_TRUE(core.ok()) << core.problem;
-  EXPECT_EQ(r.components, v.components);
-  EXPECT_EQ(r.genus, v.genus);
-  EXPECT_GT(r.min_winding_number, 0.5);
-  EXPECT_NEAR(r.cage_volume, signed_volume(r.C, r.CF), 1e-9 * std::abs(r.cage_volume));
+  EXPECT_EQ(r.measures.components, v.components);
+  EXPECT_EQ(r.measures.genus, v.genus);
+  EXPECT_GT(r.enclosed_min_winding_number, 0.5);
+  EXPECT_NEAR(r.measures.volume, signed_volume(r.C, r.CF), 1e-9 * std::abs(r.measures.volume));
 }
 
 // --- the checker itself must be able to fail --------------------------------
@@ -180,14 +180,14 @@ TEST(BuildCage, SphereIsEnclosedTightlyNearTheTarget) {
   o.target_vertices = 200;
   const CageGenResult r = build_cage(s.V, s.F, o);
   expect_valid_cage(r, s.V);
-  EXPECT_EQ(r.components, 1);
-  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.measures.components, 1);
+  EXPECT_EQ(r.measures.genus, 0);
   EXPECT_LE(r.C.rows(), o.target_vertices);
   EXPECT_GE(r.C.rows(), o.target_vertices - 2);
-  EXPECT_GT(r.volume_ratio, 1.0);
-  EXPECT_LT(r.volume_ratio, 1.15);
-  EXPECT_NEAR(r.shape_volume, signed_volume(s.V, s.F), 1e-12);
-  EXPECT_FALSE(r.ratio_to_hull);
+  EXPECT_GT(r.measures.volume_ratio, 1.0);
+  EXPECT_LT(r.measures.volume_ratio, 1.15);
+  EXPECT_NEAR(r.measures.shape_volume, signed_volume(s.V, s.F), 1e-12);
+  EXPECT_FALSE(r.measures.ratio_to_hull);
   EXPECT_GT(r.wrap_vertices, r.C.rows());
   EXPECT_GT(r.timings.total, 0.0);
 }
@@ -198,8 +198,8 @@ TEST(BuildCage, ThinLimbsCloseTogetherStayApart) {
   o.target_vertices = 150;
   const CageGenResult r = build_cage(legs.V, legs.F, o);
   expect_valid_cage(r, legs.V);
-  EXPECT_EQ(r.components, 1);
-  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.measures.components, 1);
+  EXPECT_EQ(r.measures.genus, 0);
   // Points in the gap between the legs, along their length, stay outside.
   Eigen::MatrixXd gap(5, 3);
   gap << 0, 0, -0.8, 0, 0, -0.4, 0, 0, 0, 0, 0, 0.4, 0, 0, 0.8;
@@ -213,11 +213,11 @@ TEST(BuildCage, TorusKeepsItsHole) {
   o.target_vertices = 120;
   const CageGenResult r = build_cage(t.V, t.F, o);
   expect_valid_cage(r, t.V);
-  EXPECT_EQ(r.genus, 1);
+  EXPECT_EQ(r.measures.genus, 1);
   Eigen::MatrixXd centre(1, 3);
   centre << 0, 0, 0;
   EXPECT_LT(winding_numbers(r.C, r.CF, centre)(0), 0.5);
-  EXPECT_LT(r.volume_ratio, 1.6);
+  EXPECT_LT(r.measures.volume_ratio, 1.6);
 }
 
 /// An icosphere with a band of faces around the equator and every 17th face
@@ -243,8 +243,8 @@ TEST(BuildCage, HolesNarrowerThanAlphaAreClosedOver) {
   o.resolution = 12;  // alpha = 0.29, wider than every hole
   const CageGenResult r = build_cage(s.V, s.F, o);
   expect_valid_cage(r, s.V);
-  EXPECT_EQ(r.components, 1);
-  EXPECT_EQ(r.genus, 0);
+  EXPECT_EQ(r.measures.components, 1);
+  EXPECT_EQ(r.measures.genus, 0);
   // The hollow inside is inside the cage: a solid, not a shell.
   Eigen::MatrixXd centre(1, 3);
   centre << 0, 0, 0;
@@ -295,7 +295,7 @@ TEST(BuildCage, SeveralPartsFarApartGiveSeveralShells) {
   o.target_vertices = 90;
   const CageGenResult r = build_cage(parts.V, parts.F, o);
   expect_valid_cage(r, parts.V);
-  EXPECT_EQ(r.components, 3);
+  EXPECT_EQ(r.measures.components, 3);
   EXPECT_EQ(r.component_genus, (std::vector<Index>{0, 0, 0}));
   EXPECT_LE(r.C.rows(), o.target_vertices);
 }
@@ -311,11 +311,11 @@ TEST(BuildCage, SeparatePartsKeepsCloseNeighboursApart) {
   o.offset = 0.002;
   const CageGenResult joint = build_cage(two.V, two.F, o);
   expect_valid_cage(joint, two.V);
-  EXPECT_EQ(joint.components, 1);
+  EXPECT_EQ(joint.measures.components, 1);
   o.separate_parts = true;
   const CageGenResult apart = build_cage(two.V, two.F, o);
   expect_valid_cage(apart, two.V);
-  EXPECT_EQ(apart.components, 2);
+  EXPECT_EQ(apart.measures.components, 2);
   Eigen::MatrixXd gap(1, 3);
   gap << 0.51, 0.2, 0.2;
   EXPECT_LT(winding_numbers(apart.C, apart.CF, gap)(0), 0.5);
@@ -333,7 +333,7 @@ TEST(BuildCage, SeparatePartsMergesNestedParts) {
   o.separate_parts = true;
   const CageGenResult r = build_cage(both.V, both.F, o);
   expect_valid_cage(r, both.V);
-  EXPECT_EQ(r.components, 1);
+  EXPECT_EQ(r.measures.components, 1);
 }
 
 TEST(BuildCage, PointCloudIsEnclosedAndComparedToItsHull) {
@@ -342,11 +342,11 @@ TEST(BuildCage, PointCloudIsEnclosedAndComparedToItsHull) {
   o.target_vertices = 150;
   const CageGenResult r = build_cage(P, Eigen::MatrixXi(0, 3), o);
   expect_valid_cage(r, P);
-  EXPECT_TRUE(r.ratio_to_hull);
-  EXPECT_EQ(r.shape_volume, 0.0);
-  EXPECT_GT(r.hull_volume, 0.9 * 4.0 / 3.0 * kPi * 0.95);
-  EXPECT_GT(r.volume_ratio, 1.0);
-  EXPECT_LT(r.volume_ratio, 1.3);
+  EXPECT_TRUE(r.measures.ratio_to_hull);
+  EXPECT_EQ(r.measures.shape_volume, 0.0);
+  EXPECT_GT(r.measures.hull_volume, 0.9 * 4.0 / 3.0 * kPi * 0.95);
+  EXPECT_GT(r.measures.volume_ratio, 1.0);
+  EXPECT_LT(r.measures.volume_ratio, 1.3);
 }
 
 TEST(BuildCage, ResultIsDeterministic) {
@@ -437,7 +437,15 @@ TEST(MeasureCage, AMergingCageWastesMoreThanTheBuiltOne) {
   EXPECT_EQ(merged_cage.points_outside, 0);
   EXPECT_LT(built.far_volume_fraction, 0.5 * merged_cage.far_volume_fraction);
   EXPECT_LT(built.volume_ratio, merged_cage.volume_ratio);
-  EXPECT_NEAR(built.volume_ratio, r.volume_ratio, 1e-12);
+  EXPECT_NEAR(built.volume_ratio, r.measures.volume_ratio, 1e-12);
+  // The build's own measures are measure_cage's, but for the far volume it skips.
+  EXPECT_EQ(r.measures.vertices, built.vertices);
+  EXPECT_EQ(r.measures.faces, built.faces);
+  EXPECT_EQ(r.measures.components, built.components);
+  EXPECT_EQ(r.measures.genus, built.genus);
+  EXPECT_EQ(r.measures.points_outside, built.points_outside);
+  EXPECT_EQ(r.measures.max_vertex_distance, built.max_vertex_distance);
+  EXPECT_EQ(r.measures.far_volume_fraction, 0.0);
 }
 
 // --- all frames placed at the reference ----------------------------------------
@@ -510,7 +518,7 @@ TEST_P(DatasetCage, EnclosesTheReferenceAndIsTighterThanTheProvidedCage) {
   expect_valid_cage(r, ref.V);
   EXPECT_LE(r.C.rows(), given.V.rows());
   EXPECT_GE(r.C.rows(), given.V.rows() - 2);
-  EXPECT_LT(r.cage_volume, 0.7 * signed_volume(given.V, given.F));
+  EXPECT_LT(r.measures.volume, 0.7 * signed_volume(given.V, given.F));
 }
 
 TEST(DatasetCageSeparateParts, ChickenPartsStayValid) {

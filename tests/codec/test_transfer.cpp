@@ -69,7 +69,7 @@ TEST(Transfer, TheReferenceMeshItselfIsDecodedToRoundOff) {
   EXPECT_LT((moved.colwise().reverse() - decoded).cwiseAbs().maxCoeff(), 1e-12 * scale);
   // And decoding the unpacked file rebuilds the encoder's reconstruction
   // within what 16-bit quantisation moves it.
-  EXPECT_LT((decoded - r.F * r.cages).cwiseAbs().maxCoeff(), 1e-4 * scale);
+  EXPECT_LT((decoded - r.W * r.cages).cwiseAbs().maxCoeff(), 1e-4 * scale);
 }
 
 TEST(Transfer, ASubdividedCopyFollowsTheTrueMotionAsCloselyAsTheEncoding) {

@@ -20,6 +20,13 @@
 namespace cager {
 namespace {
 
+CoordinatesOptions at_resolution(CoordinateSystem system, int resolution) {
+  CoordinatesOptions o;
+  o.system = system;
+  o.harmonic.resolution = resolution;
+  return o;
+}
+
 constexpr CoordinateSystem kSystems[] = {CoordinateSystem::mvc, CoordinateSystem::green,
                                          CoordinateSystem::harmonic};
 
@@ -64,10 +71,10 @@ TEST(Coordinates, DispatchMatchesEachSystem) {
             green_coordinates(cage.V, cage.F, P));
   // The resolution is passed through: 12 and 20 give different weights.
   const Eigen::MatrixXd H12 = compute_coordinates(
-      cage.V, cage.F, P, {.system = CoordinateSystem::harmonic, .hc_resolution = 12});
+      cage.V, cage.F, P, at_resolution(CoordinateSystem::harmonic, 12));
   EXPECT_EQ(H12, harmonic_coordinates(cage.V, cage.F, P, {.resolution = 12}));
   const Eigen::MatrixXd H20 = compute_coordinates(
-      cage.V, cage.F, P, {.system = CoordinateSystem::harmonic, .hc_resolution = 20});
+      cage.V, cage.F, P, at_resolution(CoordinateSystem::harmonic, 20));
   EXPECT_GT((H12 - H20).cwiseAbs().maxCoeff(), 1e-6);
 }
 
@@ -76,15 +83,15 @@ TEST(Coordinates, EverySystemReproducesInteriorPointsThroughItsUnknowns) {
   const Eigen::MatrixXd P = test::random_points_in_ball(300, 0.85, 3);
   const double diag = 2.0;
   for (CoordinateSystem s : kSystems) {
-    const Eigen::MatrixXd F =
-        compute_coordinates(cage.V, cage.F, P, {.system = s, .hc_resolution = 24});
-    ASSERT_EQ(F.cols(), unknown_count(s, cage.V.rows(), cage.F.rows())) << to_string(s);
+    const Eigen::MatrixXd W =
+        compute_coordinates(cage.V, cage.F, P, at_resolution(s, 24));
+    ASSERT_EQ(W.cols(), unknown_count(s, cage.V.rows(), cage.F.rows())) << to_string(s);
     const double error =
-        (F * cage_unknowns(s, cage.V, cage.F) - P).rowwise().norm().maxCoeff() / diag;
+        (W * cage_unknowns(s, cage.V, cage.F) - P).rowwise().norm().maxCoeff() / diag;
     // Harmonic coordinates are a discretisation: close, not exact.
     EXPECT_LT(error, s == CoordinateSystem::harmonic ? 1e-2 : 1e-9) << to_string(s);
     const double sum_error =
-        (F.leftCols(cage.V.rows()).rowwise().sum().array() - 1.0).abs().maxCoeff();
+        (W.leftCols(cage.V.rows()).rowwise().sum().array() - 1.0).abs().maxCoeff();
     EXPECT_LT(sum_error, 1e-10) << to_string(s);
   }
 }
@@ -94,7 +101,7 @@ TEST(Coordinates, ProgressReachesEverySystem) {
   const Eigen::MatrixXd P = test::random_points(20, -0.5, 0.5);
   for (CoordinateSystem s : kSystems) {
     int calls = 0;
-    CoordinatesOptions options{.system = s, .hc_resolution = 8};
+    CoordinatesOptions options = at_resolution(s, 8);
     options.progress = [&](std::string_view, double) { return ++calls > 0; };
     compute_coordinates(cage.V, cage.F, P, options);
     EXPECT_GT(calls, 0) << to_string(s);
@@ -104,11 +111,11 @@ TEST(Coordinates, ProgressReachesEverySystem) {
 TEST(Coordinates, GreenSequenceFromKnownCagesIsRecoveredExactly) {
   // P_t = G [C_t; N_t] for known cages C_t and face vectors N_t (the scaled
   // normals of a similarity, then free perturbations of both): MaxVol picks m
-  // rows, and inverting the square F_H returns every frame's unknowns.
+  // rows, and inverting the square W_H returns every frame's unknowns.
   const Mesh cage = test::icosphere(1);  // 42 vertices, 80 faces: m = 122
   const Index m = unknown_count(CoordinateSystem::green, cage.V.rows(), cage.F.rows());
   const Eigen::MatrixXd P_R = test::random_points_in_ball(600, 0.9, 4);
-  const Eigen::MatrixXd F =
+  const Eigen::MatrixXd W =
       compute_coordinates(cage.V, cage.F, P_R, {.system = CoordinateSystem::green});
   const Index frames = 5;
   const Eigen::MatrixXd cages = test::animate_cage(cage.V, frames, "twist");
@@ -118,17 +125,17 @@ TEST(Coordinates, GreenSequenceFromKnownCagesIsRecoveredExactly) {
     unknowns.block(cage.V.rows(), 3 * t, cage.F.rows(), 3) =
         unit_face_normals(cages.middleCols(3 * t, 3), cage.F) * (1.0 + 0.1 * t);
   }
-  const Eigen::MatrixXd X = F * unknowns;  // the sequence, #P by 3T
-  const MaxVolResult selection = maxvol(F);
+  const Eigen::MatrixXd X = W * unknowns;  // the sequence, #P by 3T
+  const MaxVolResult selection = maxvol(W);
   ASSERT_EQ(selection.rows.size(), m);
-  const Eigen::MatrixXd F_H = F(selection.rows, Eigen::all);
-  const LinearInverse inverse = precompute_inverse(F_H, RegularizationTerm{}, {});
+  const Eigen::MatrixXd W_H = W(selection.rows, Eigen::all);
+  const LinearInverse inverse = precompute_inverse(W_H, RegularizationTerm{}, {});
   const Eigen::MatrixXd recovered =
       apply_inverse(inverse, X(selection.rows, Eigen::all));
   const double scale = unknowns.cwiseAbs().maxCoeff();
   EXPECT_LT((recovered - unknowns).cwiseAbs().maxCoeff() / scale, 1e-8);
   // Decoding with the same layout gives back every point of every frame.
-  EXPECT_LT((F * recovered - X).cwiseAbs().maxCoeff() / scale, 1e-9);
+  EXPECT_LT((W * recovered - X).cwiseAbs().maxCoeff() / scale, 1e-9);
 }
 
 }  // namespace

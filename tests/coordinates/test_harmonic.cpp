@@ -177,7 +177,7 @@ TEST(HarmonicCoordinates, DiagnosticsDescribeTheGrid) {
   // Every node next to a face has one cut edge toward it.
   EXPECT_EQ(r.boundary_crossings, 2 * (11 * 6 + 21 * 6 + 21 * 11));
   EXPECT_LT(r.solver_residual, 1e-10);
-  for (double ms : {r.setup_ms, r.factorization_ms, r.solve_ms, r.interpolation_ms})
+  for (double ms : {r.setup_ms, r.factorisation_ms, r.solve_ms, r.interpolation_ms})
     EXPECT_GE(ms, 0.0);
 }
 

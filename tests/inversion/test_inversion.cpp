@@ -17,7 +17,7 @@ using cager::Index;
 using cager::test::random_matrix;
 
 // An ill-conditioned fitting matrix over a real cage's vertices: singular
-// values spread over `decades` decades, like F_H of a large cage.
+// values spread over `decades` decades, like W_H of a large cage.
 struct Problem {
   cager::Mesh cage = cager::test::icosphere(1);  // 42 vertices
   Eigen::MatrixXd A;
@@ -45,10 +45,10 @@ TEST(Inversion, ZeroSpectrumOrZeroLambdaIsExactlyThePlainSolution) {
   Problem p(80, 4);
   const cager::LinearInverse plain = cager::precompute_inverse(p.A, {}, {});
   cager::InversionOptions o{.regularization = cager::Regularization::spectral, .spectrum = 0};
-  EXPECT_EQ(cager::precompute_inverse(p.A, p.term, o).W, plain.W);
+  EXPECT_EQ(cager::precompute_inverse(p.A, p.term, o).M, plain.M);
   o.spectrum = 20;
   o.lambda = 0.0;
-  EXPECT_EQ(cager::precompute_inverse(p.A, p.term, o).W, plain.W);
+  EXPECT_EQ(cager::precompute_inverse(p.A, p.term, o).M, plain.M);
 }
 
 TEST(Inversion, LowSpectrumIsUntouched) {

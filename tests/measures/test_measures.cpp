@@ -17,11 +17,11 @@ namespace {
 
 using cager::Index;
 
-// Identity "coordinates": points are the cage vertices, so F = I and every
+// Identity "coordinates": points are the cage vertices, so W = I and every
 // measure can be predicted by hand.
 struct Fixture {
   cager::Mesh cage = cager::test::cube();
-  Eigen::MatrixXd F = Eigen::MatrixXd::Identity(8, 8);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Identity(8, 8);
   Index T = 5;
   Eigen::MatrixXd frames(const std::function<Eigen::MatrixXd(Index)>& f) const {
     Eigen::MatrixXd X(8, 3 * T);
@@ -33,7 +33,7 @@ struct Fixture {
 TEST(Measures, PerfectReconstructionHasZeroError) {
   Fixture fx;
   const Eigen::MatrixXd X = fx.frames([&](Index t) { return Eigen::MatrixXd(fx.cage.V * (1.0 + 0.1 * t)); });
-  const auto m = cager::measure_sequence(fx.F, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  const auto m = cager::measure_sequence(fx.W, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
   EXPECT_DOUBLE_EQ(m.l2_max, 0.0);
   EXPECT_DOUBLE_EQ(m.linf_max, 0.0);
   EXPECT_DOUBLE_EQ(m.diagonal, std::sqrt(12.0));
@@ -44,7 +44,7 @@ TEST(Measures, ConstantOffsetGivesKnownErrors) {
   const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
   Eigen::MatrixXd C = X;
   C.col(0).array() += 0.3;  // frame 0, x, every point
-  const auto m = cager::measure_sequence(fx.F, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  const auto m = cager::measure_sequence(fx.W, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
   const double diag = std::sqrt(12.0);
   EXPECT_NEAR(m.l2(0), 0.3 / diag, 1e-15);
   EXPECT_NEAR(m.linf(0), 0.3 / diag, 1e-15);
@@ -59,7 +59,7 @@ TEST(Measures, JitterIsZeroForUniformMotionAndKnownForAcceleration) {
   const Eigen::MatrixXd X = fx.frames([&](Index t) {
     return Eigen::MatrixXd(fx.cage.V.rowwise() + static_cast<double>(t) * v);
   });
-  auto m = cager::measure_sequence(fx.F, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  auto m = cager::measure_sequence(fx.W, X, X, fx.cage.V, fx.cage.F, fx.cage.V);
   EXPECT_NEAR(m.jitter, 0.0, 1e-15);
   EXPECT_NEAR(m.edge_stretch_max, 0.0, 1e-12);
   EXPECT_NEAR(m.laplacian_ratio_max, 1.0, 1e-12);
@@ -67,7 +67,7 @@ TEST(Measures, JitterIsZeroForUniformMotionAndKnownForAcceleration) {
   const Eigen::MatrixXd Y = fx.frames([&](Index t) {
     return Eigen::MatrixXd(fx.cage.V.rowwise() + 0.5 * static_cast<double>(t * t) * v);
   });
-  m = cager::measure_sequence(fx.F, Y, Y, fx.cage.V, fx.cage.F, fx.cage.V);
+  m = cager::measure_sequence(fx.W, Y, Y, fx.cage.V, fx.cage.F, fx.cage.V);
   EXPECT_NEAR(m.jitter, v.norm() / std::sqrt(12.0), 1e-14);
   EXPECT_NEAR(m.motion_jitter, m.jitter, 1e-14);
   EXPECT_NEAR(m.jitter_ratio, 1.0, 1e-12);
@@ -78,29 +78,29 @@ TEST(Measures, StretchAndLaplacianOfAScaledCage) {
   fx.T = 25;  // one stretched frame in 25: 4% of the edge samples, below the 95th percentile
   const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
   const Eigen::MatrixXd C = fx.frames([&](Index t) { return Eigen::MatrixXd(fx.cage.V * (t == 3 ? 2.0 : 1.0)); });
-  const auto m = cager::measure_sequence(fx.F, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  const auto m = cager::measure_sequence(fx.W, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
   EXPECT_NEAR(m.edge_stretch_max, std::log(2.0), 1e-12);
   EXPECT_NEAR(m.edge_stretch_p95, 0.0, 1e-12);
   EXPECT_NEAR(m.laplacian_ratio_max, 2.0, 1e-12);
 }
 
 TEST(Measures, ConditioningOfAKnownSpectrum) {
-  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(6, 3);
-  F(0, 0) = 10;
-  F(1, 1) = 2;
-  F(2, 2) = 0.5;
-  F(5, 2) = 1.0;  // the selection {0, 1, 5} is better conditioned than {0, 1, 2}
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6, 3);
+  W(0, 0) = 10;
+  W(1, 1) = 2;
+  W(2, 2) = 0.5;
+  W(5, 2) = 1.0;  // the selection {0, 1, 5} is better conditioned than {0, 1, 2}
   const Eigen::VectorXi rows = (Eigen::VectorXi(3) << 0, 1, 5).finished();
-  const auto c = cager::conditioning(F, rows);
-  EXPECT_NEAR(c.cond_F, 10.0 / std::sqrt(1.25), 1e-10);
-  EXPECT_NEAR(c.cond_FtF, c.cond_F * c.cond_F, 1e-8);
-  EXPECT_NEAR(c.cond_FH, 10.0, 1e-10);
-  EXPECT_EQ(c.sv_F.size(), 3);
+  const auto c = cager::conditioning(W, rows);
+  EXPECT_NEAR(c.cond_W, 10.0 / std::sqrt(1.25), 1e-10);
+  EXPECT_NEAR(c.cond_WtW, c.cond_W * c.cond_W, 1e-8);
+  EXPECT_NEAR(c.cond_WH, 10.0, 1e-10);
+  EXPECT_EQ(c.sv_W.size(), 3);
 }
 
-// The spectrum of F is taken through the selection (F = B F_H, Cholesky of
+// The spectrum of W is taken through the selection (W = B W_H, Cholesky of
 // B^T B); it must agree with the Householder path that uses no selection, also
-// for an ill-conditioned F and for a poor selection.
+// for an ill-conditioned W and for a poor selection.
 TEST(Measures, SpectrumThroughTheSelectionMatchesHouseholder) {
   const Index n = 400, m = 30;
   const Eigen::MatrixXd U = cager::test::random_matrix(n, m, 7), V = cager::test::random_matrix(m, m, 8);
@@ -109,26 +109,26 @@ TEST(Measures, SpectrumThroughTheSelectionMatchesHouseholder) {
   const Eigen::MatrixXd QU = Eigen::HouseholderQR<Eigen::MatrixXd>(U).householderQ() *
                              Eigen::MatrixXd::Identity(n, m);
   const Eigen::MatrixXd QV = Eigen::HouseholderQR<Eigen::MatrixXd>(V).householderQ();
-  const Eigen::MatrixXd F = QU * s.asDiagonal() * QV;
-  const Eigen::VectorXd reference = cager::conditioning(F, Eigen::VectorXi()).sv_F;
+  const Eigen::MatrixXd W = QU * s.asDiagonal() * QV;
+  const Eigen::VectorXd reference = cager::conditioning(W, Eigen::VectorXi()).sv_W;
   ASSERT_NEAR(reference(0) / reference(m - 1), 1e7, 1e7 * 1e-6);
-  const Eigen::VectorXi good = cager::maxvol(F).rows;
+  const Eigen::VectorXi good = cager::maxvol(W).rows;
   const Eigen::VectorXi poor = Eigen::VectorXi::LinSpaced(m, 0, m - 1);
   for (const Eigen::VectorXi& rows : {good, poor}) {
-    const auto c = cager::conditioning(F, rows);
-    ASSERT_EQ(c.sv_F.size(), m);
-    EXPECT_LT(((c.sv_F - reference).array() / reference.array()).abs().maxCoeff(), 1e-7);
+    const auto c = cager::conditioning(W, rows);
+    ASSERT_EQ(c.sv_W.size(), m);
+    EXPECT_LT(((c.sv_W - reference).array() / reference.array()).abs().maxCoeff(), 1e-7);
   }
 }
 
 TEST(Measures, GainsOfAKnownSpectrum) {
-  // sv(F) = {10, 2, sqrt(1.25)}, sv(F_H) = {10, 2, 1}: every gain by hand.
-  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(6, 3);
-  F(0, 0) = 10;
-  F(1, 1) = 2;
-  F(2, 2) = 0.5;
-  F(5, 2) = 1.0;
-  const auto c = cager::conditioning(F, (Eigen::VectorXi(3) << 0, 1, 5).finished());
+  // sv(W) = {10, 2, sqrt(1.25)}, sv(W_H) = {10, 2, 1}: every gain by hand.
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6, 3);
+  W(0, 0) = 10;
+  W(1, 1) = 2;
+  W(2, 2) = 0.5;
+  W(5, 2) = 1.0;
+  const auto c = cager::conditioning(W, (Eigen::VectorXi(3) << 0, 1, 5).finished());
   ASSERT_EQ(c.gain.size(), 3);
   ASSERT_EQ(c.gain_normal.size(), 3);
   EXPECT_NEAR(c.cond_gain, 1.0 / std::sqrt(1.25), 1e-12);
@@ -138,47 +138,47 @@ TEST(Measures, GainsOfAKnownSpectrum) {
   EXPECT_NEAR(c.gain(2), c.cond_gain, 1e-12);
   EXPECT_NEAR(c.gain_normal(1), 5.0, 1e-12);  // 0.2 / 0.2^2
   EXPECT_NEAR(c.gain_normal(2), c.cond_gain_normal, 1e-10);
-  // No selection: F alone.
-  const auto alone = cager::conditioning(F, Eigen::VectorXi());
+  // No selection: W alone.
+  const auto alone = cager::conditioning(W, Eigen::VectorXi());
   EXPECT_EQ(alone.gain.size(), 0);
   EXPECT_EQ(alone.cond_gain, 0.0);
-  EXPECT_THROW(cager::conditioning(F, (Eigen::VectorXi(3) << 0, 1, 6).finished()), cager::InvalidInputError);
+  EXPECT_THROW(cager::conditioning(W, (Eigen::VectorXi(3) << 0, 1, 6).finished()), cager::InvalidInputError);
 }
 
 TEST(Measures, MaxVolSpectraObeyInterlacingAndTheVolumeBound) {
-  // For rows I with B = F F_H^{-1}: F_H^{-1} = F^+ B, so
-  // s_m(F_H) >= s_m(F) / ||B||_2, and s_k(F_H) <= s_k(F) (rows removed);
+  // For rows I with B = W W_H^{-1}: W_H^{-1} = W^+ B, so
+  // s_m(W_H) >= s_m(W) / ||B||_2, and s_k(W_H) <= s_k(W) (rows removed);
   // MaxVol's |B_ij| <= 1 + delta bounds ||B||_2 <= sqrt(m + (n - m) m (1 + delta)^2),
-  // so cond(F) / cond(F_H) >= 1 / that. Checked on badly scaled random F.
+  // so cond(W) / cond(W_H) >= 1 / that. Checked on badly scaled random W.
   for (unsigned seed : {1u, 2u, 3u}) {
     const Index n = 300, m = 15;
-    Eigen::MatrixXd F = cager::test::random_points(n, -1.0, 1.0, seed).leftCols(3);
-    F.conservativeResize(n, m);
-    F.rightCols(m - 3) = Eigen::MatrixXd::NullaryExpr(n, m - 3, [&](Index i, Index j) {
+    Eigen::MatrixXd W = cager::test::random_points(n, -1.0, 1.0, seed).leftCols(3);
+    W.conservativeResize(n, m);
+    W.rightCols(m - 3) = Eigen::MatrixXd::NullaryExpr(n, m - 3, [&](Index i, Index j) {
       return std::sin(1.3 * static_cast<double>(i * (j + 2) + seed)) * std::pow(0.5, static_cast<double>(j));
     });
-    const cager::MaxVolResult mv = cager::maxvol(F);
+    const cager::MaxVolResult mv = cager::maxvol(W);
     ASSERT_TRUE(mv.converged);
-    const auto c = cager::conditioning(F, mv.rows);
-    ASSERT_EQ(c.sv_FH.size(), m);
-    for (Index k = 0; k < m; ++k) EXPECT_LE(c.sv_FH(k), c.sv_F(k) * (1 + 1e-12)) << "k = " << k;
-    Eigen::MatrixXd FH(m, m);
-    for (Index i = 0; i < m; ++i) FH.row(i) = F.row(mv.rows(i));
-    const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose()).transpose();
+    const auto c = cager::conditioning(W, mv.rows);
+    ASSERT_EQ(c.sv_WH.size(), m);
+    for (Index k = 0; k < m; ++k) EXPECT_LE(c.sv_WH(k), c.sv_W(k) * (1 + 1e-12)) << "k = " << k;
+    Eigen::MatrixXd WH(m, m);
+    for (Index i = 0; i < m; ++i) WH.row(i) = W.row(mv.rows(i));
+    const Eigen::MatrixXd B = WH.transpose().partialPivLu().solve(W.transpose()).transpose();
     const double B2 = cager::singular_values(B)(0);
-    EXPECT_GE(c.sv_FH(m - 1), c.sv_F(m - 1) / B2 * (1 - 1e-10));
+    EXPECT_GE(c.sv_WH(m - 1), c.sv_W(m - 1) / B2 * (1 - 1e-10));
     const double delta = cager::MaxVolOptions{}.delta;
     EXPECT_LE(B2, std::sqrt(m + (n - m) * m * (1 + delta) * (1 + delta)));
     EXPECT_GE(c.cond_gain, 1.0 / std::sqrt(m + (n - m) * m * (1 + delta) * (1 + delta)));
     EXPECT_NEAR(c.gain(m - 1), c.cond_gain, 1e-9 * c.cond_gain);
-    EXPECT_NEAR(c.cond_gain_normal, c.cond_gain * c.cond_F, 1e-9 * c.cond_gain_normal);
+    EXPECT_NEAR(c.cond_gain_normal, c.cond_gain * c.cond_W, 1e-9 * c.cond_gain_normal);
   }
 }
 
 TEST(Measures, RejectsInconsistentShapes) {
   Fixture fx;
   const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
-  EXPECT_THROW(cager::measure_sequence(fx.F, X.leftCols(6), X, fx.cage.V, fx.cage.F, fx.cage.V),
+  EXPECT_THROW(cager::measure_sequence(fx.W, X.leftCols(6), X, fx.cage.V, fx.cage.F, fx.cage.V),
                cager::InvalidInputError);
 }
 

@@ -46,7 +46,7 @@ TEST_P(DatasetValidity, FastClassificationIsTheExactOne) {
   const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
   const cager::EncodeResult e = cager::encode(seq, cage.V, cage.F, {.compute_measures = false});
   const Eigen::MatrixXd cages = e.cages.topRows(cage.V.rows());
-  const Eigen::MatrixXd Q = e.F * e.cages;
+  const Eigen::MatrixXd Q = e.W * e.cages;
   const cager::ValidityResult decoded = cager::cage_validity(cages, cage.F, Q, seq.X);
   const cager::ValidityResult input = cager::cage_validity(cages, cage.F, seq.X);
   print(GetParam(), "decoded points", decoded);

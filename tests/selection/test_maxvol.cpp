@@ -22,53 +22,53 @@ double log_abs_det(const Eigen::MatrixXd& A) {
 }
 
 TEST(MaxVol, StoppingRuleHoldsOnExit) {
-  const Eigen::MatrixXd F = random_matrix(500, 20, 3);
+  const Eigen::MatrixXd W = random_matrix(500, 20, 3);
   const double delta = 1e-2;
-  const cager::MaxVolResult r = cager::maxvol(F, {.delta = delta});
+  const cager::MaxVolResult r = cager::maxvol(W, {.delta = delta});
   ASSERT_TRUE(r.converged);
   // Recompute B independently of the rank-one updates.
-  const Eigen::MatrixXd FH = rows_of(F, r.rows);
-  const Eigen::MatrixXd B = FH.transpose().partialPivLu().solve(F.transpose()).transpose();
+  const Eigen::MatrixXd WH = rows_of(W, r.rows);
+  const Eigen::MatrixXd B = WH.transpose().partialPivLu().solve(W.transpose()).transpose();
   EXPECT_LE(B.cwiseAbs().maxCoeff(), 1.0 + delta + 1e-9);
   EXPECT_NEAR(B.cwiseAbs().maxCoeff(), r.max_abs_coefficient, 1e-8);
   // B restricted to the selection is the identity.
   EXPECT_LT((rows_of(B, r.rows) - Eigen::MatrixXd::Identity(20, 20)).cwiseAbs().maxCoeff(), 1e-9);
 }
 
-// The kept coefficients are F F_H^{-1} for the returned rows, whichever way
+// The kept coefficients are W W_H^{-1} for the returned rows, whichever way
 // MaxVol ended: all rows as candidates, candidates certified by the rank-k
 // updates, or stopped by the iteration bound.
 TEST(MaxVol, KeptCoefficientsAreTheCoefficientMatrix) {
   struct Case { Index n, m; Index max_iterations; };
   for (const Case c : {Case{60, 12, 0}, Case{3000, 25, 0}, Case{3000, 25, 3}}) {
-    const Eigen::MatrixXd F = random_matrix(c.n, c.m, 11);
+    const Eigen::MatrixXd W = random_matrix(c.n, c.m, 11);
     const cager::MaxVolResult r =
-        cager::maxvol(F, {.max_iterations = c.max_iterations, .keep_coefficients = true});
+        cager::maxvol(W, {.max_iterations = c.max_iterations, .keep_coefficients = true});
     ASSERT_EQ(r.coefficients.rows(), c.n);
     ASSERT_EQ(r.coefficients.cols(), c.m);
     const Eigen::MatrixXd B =
-        rows_of(F, r.rows).transpose().partialPivLu().solve(F.transpose()).transpose();
+        rows_of(W, r.rows).transpose().partialPivLu().solve(W.transpose()).transpose();
     EXPECT_LT((r.coefficients - B).cwiseAbs().maxCoeff(), 1e-9) << c.n << " by " << c.m;
   }
   EXPECT_EQ(cager::maxvol(random_matrix(60, 12, 11)).coefficients.size(), 0);
 }
 
 TEST(MaxVol, VolumeNeverDecreasesAndIsTrackedExactly) {
-  const Eigen::MatrixXd F = random_matrix(300, 15, 5);
-  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0});
+  const Eigen::MatrixXd W = random_matrix(300, 15, 5);
+  const cager::MaxVolResult r = cager::maxvol(W, {.delta = 0.0});
   ASSERT_EQ(r.log_volume_history.size(), static_cast<std::size_t>(r.iterations + 1));
   for (std::size_t k = 1; k < r.log_volume_history.size(); ++k)
     EXPECT_GT(r.log_volume_history[k], r.log_volume_history[k - 1]);
   EXPECT_GE(r.log_volume_final, r.log_volume_initial);
-  EXPECT_NEAR(r.log_volume_final, log_abs_det(rows_of(F, r.rows)), 1e-8);
-  EXPECT_NEAR(r.log_volume_initial, log_abs_det(rows_of(F, r.initial_rows)), 1e-8);
-  // Full-F pivots are a valid start too: nonsingular.
-  EXPECT_TRUE(std::isfinite(log_abs_det(rows_of(F, cager::lu_pivot_rows(F)))));
+  EXPECT_NEAR(r.log_volume_final, log_abs_det(rows_of(W, r.rows)), 1e-8);
+  EXPECT_NEAR(r.log_volume_initial, log_abs_det(rows_of(W, r.initial_rows)), 1e-8);
+  // Full-W pivots are a valid start too: nonsingular.
+  EXPECT_TRUE(std::isfinite(log_abs_det(rows_of(W, cager::lu_pivot_rows(W)))));
 }
 
 TEST(MaxVol, SelectsDistinctRows) {
-  const Eigen::MatrixXd F = random_matrix(200, 30, 11);
-  const cager::MaxVolResult r = cager::maxvol(F);
+  const Eigen::MatrixXd W = random_matrix(200, 30, 11);
+  const cager::MaxVolResult r = cager::maxvol(W);
   std::set<int> s(r.rows.data(), r.rows.data() + r.rows.size());
   EXPECT_EQ(s.size(), 30u);
   EXPECT_GE(*s.begin(), 0);
@@ -77,50 +77,50 @@ TEST(MaxVol, SelectsDistinctRows) {
 
 TEST(MaxVol, ResultIsDominantAgainstEverySingleSwap) {
   // With delta = 0, no single-row exchange can increase |det| (brute force).
-  const Eigen::MatrixXd F = random_matrix(12, 4, 17);
-  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0});
-  const double best = log_abs_det(rows_of(F, r.rows));
+  const Eigen::MatrixXd W = random_matrix(12, 4, 17);
+  const cager::MaxVolResult r = cager::maxvol(W, {.delta = 0.0});
+  const double best = log_abs_det(rows_of(W, r.rows));
   for (Index j = 0; j < 4; ++j)
     for (Index i = 0; i < 12; ++i) {
       Eigen::VectorXi rows = r.rows;
       if ((rows.array() == static_cast<int>(i)).any()) continue;
       rows(j) = static_cast<int>(i);
-      EXPECT_LE(log_abs_det(rows_of(F, rows)), best + 1e-10);
+      EXPECT_LE(log_abs_det(rows_of(W, rows)), best + 1e-10);
     }
 }
 
 TEST(MaxVol, FindsTheObviousSubmatrix) {
   // Rows 0..m-1 of a scaled identity dominate every other row.
-  Eigen::MatrixXd F = 0.1 * random_matrix(50, 5, 2);
-  F.bottomRows(5) = 10.0 * Eigen::MatrixXd::Identity(5, 5);
-  const cager::MaxVolResult r = cager::maxvol(F);
+  Eigen::MatrixXd W = 0.1 * random_matrix(50, 5, 2);
+  W.bottomRows(5) = 10.0 * Eigen::MatrixXd::Identity(5, 5);
+  const cager::MaxVolResult r = cager::maxvol(W);
   std::set<int> s(r.rows.data(), r.rows.data() + r.rows.size());
   EXPECT_EQ(s, (std::set<int>{45, 46, 47, 48, 49}));
 }
 
 TEST(MaxVol, IterationBoundIsReportedNotThrown) {
   // Start from a deliberately poor matrix so that swaps are needed.
-  Eigen::MatrixXd F = random_matrix(400, 25, 23);
-  const cager::MaxVolResult full = cager::maxvol(F, {.delta = 0.0});
+  Eigen::MatrixXd W = random_matrix(400, 25, 23);
+  const cager::MaxVolResult full = cager::maxvol(W, {.delta = 0.0});
   ASSERT_GT(full.iterations, 1);
-  const cager::MaxVolResult r = cager::maxvol(F, {.delta = 0.0, .max_iterations = 1});
+  const cager::MaxVolResult r = cager::maxvol(W, {.delta = 0.0, .max_iterations = 1});
   EXPECT_EQ(r.iterations, 1);
   EXPECT_FALSE(r.converged);
 }
 
 TEST(MaxVol, RejectsBadInput) {
   EXPECT_THROW(cager::maxvol(random_matrix(3, 5, 1)), cager::InvalidInputError);
-  Eigen::MatrixXd F = random_matrix(20, 4, 1);
-  F(3, 2) = std::nan("");
-  EXPECT_THROW(cager::maxvol(F), cager::InvalidInputError);
+  Eigen::MatrixXd W = random_matrix(20, 4, 1);
+  W(3, 2) = std::nan("");
+  EXPECT_THROW(cager::maxvol(W), cager::InvalidInputError);
   Eigen::MatrixXd deficient = random_matrix(20, 4, 1);
   deficient.col(3) = deficient.col(0) + deficient.col(1);
   EXPECT_THROW(cager::maxvol(deficient), cager::SolverError);
 }
 
 TEST(MaxVol, DeterministicAcrossRuns) {
-  const Eigen::MatrixXd F = random_matrix(1000, 40, 29);
-  const auto a = cager::maxvol(F), b = cager::maxvol(F);
+  const Eigen::MatrixXd W = random_matrix(1000, 40, 29);
+  const auto a = cager::maxvol(W), b = cager::maxvol(W);
   EXPECT_EQ(a.rows, b.rows);
   EXPECT_EQ(a.iterations, b.iterations);
 }
@@ -132,11 +132,11 @@ namespace {
 TEST(MaxVol, ColumnsSharingTheirStrongestRowsStillGetATallStart) {
   // Every column's largest entries sit in the same few rows, so the
   // per-column candidates overlap: the start must still be a tall matrix.
-  Eigen::MatrixXd F = random_matrix(2000, 12, 31);
-  F.topRows(5).array() += 50.0;
-  const cager::MaxVolResult r = cager::maxvol(F);
+  Eigen::MatrixXd W = random_matrix(2000, 12, 31);
+  W.topRows(5).array() += 50.0;
+  const cager::MaxVolResult r = cager::maxvol(W);
   ASSERT_TRUE(r.converged);
-  const Eigen::MatrixXd B = rows_of(F, r.rows).transpose().partialPivLu().solve(F.transpose()).transpose();
+  const Eigen::MatrixXd B = rows_of(W, r.rows).transpose().partialPivLu().solve(W.transpose()).transpose();
   EXPECT_LE(B.cwiseAbs().maxCoeff(), 1.0 + cager::MaxVolOptions{}.delta + 1e-9);
 }
 

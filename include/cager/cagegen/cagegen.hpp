@@ -78,36 +78,56 @@ struct CageGenTimings {
   double total = 0;
 };
 
-/// The cage and what was measured on it.
-struct CageGenResult {
-  Eigen::MatrixXd C;   ///< #V by 3 cage vertices
-  Eigen::MatrixXi CF;  ///< #T by 3 outward-oriented triangles
-  Index components = 0;  ///< closed shells
-  Index genus = 0;       ///< sum of the genus of every shell
-  std::vector<Index> component_genus;
-  /// Offset of the accepted wrap, fraction of the diagonal, and absolute.
-  double offset = 0, offset_absolute = 0;
-  /// Largest distance from a cage vertex to the reference points, fraction
-  /// of the diagonal.
-  double max_vertex_distance = 0;
-  double alpha = 0;           ///< alpha of the wrap, absolute
-  double diagonal = 0;        ///< bounding-box diagonal of the enclosed points
-  int attempts = 0;           ///< wraps built before one passed
-  Index wrap_vertices = 0;    ///< vertices of the accepted wrap before simplification
-  double cage_volume = 0;
+/// Measures that compare cages around the same shape, whoever made them.
+struct CageMeasureOptions {
+  /// Distance, fraction of the diagonal, beyond which cage volume counts as far.
+  double far_distance = 0.05;
+  /// Grid cells over the cage's bounding box for the volume estimates.
+  Index samples = 20000;
+};
+
+struct CageMeasures {
+  Index vertices = 0, faces = 0, components = 0, genus = 0;
+  double volume = 0;        ///< signed volume of the cage
   /// Volume of the shape: |signed volume| of a single connected surface
   /// (exact when closed, close when its holes are small); for several parts,
   /// which may overlap or nest, the volume where the generalised winding
   /// number exceeds 1/2, counted on a grid of about 20,000 cells over the
   /// cage. 0 for a point cloud.
   double shape_volume = 0;
-  double hull_volume = 0;     ///< volume of the convex hull of the points
-  /// cage / shape for a mesh, cage / hull for a point cloud.
-  double volume_ratio = 0;
+  double hull_volume = 0;   ///< convex hull of the points
+  double volume_ratio = 0;  ///< cage / shape, or cage / hull for a point cloud
   bool ratio_to_hull = false;
-  /// Smallest generalised winding number over the enclosed points (> 0.5).
+  Index points_outside = 0;  ///< winding number <= 0.5
   double min_winding_number = 0;
+  /// Largest distance from a cage vertex to the points, fraction of the diagonal.
+  double max_vertex_distance = 0;
+  /// Fraction of the cage's volume (grid cells inside it) that is outside
+  /// the shape (winding number <= 1/2; for a point cloud, any cell) and
+  /// farther than `far_distance` from every point: the room a cage wastes,
+  /// as between limbs it merges.
+  double far_volume_fraction = 0;
+};
+
+/// The cage and what was measured on it.
+struct CageGenResult {
+  Eigen::MatrixXd C;   ///< #V by 3 cage vertices
+  Eigen::MatrixXi CF;  ///< #T by 3 outward-oriented triangles
+  /// The cage against the shape (for a sequence, its reference frame):
+  /// closed shells, genus, volumes and their ratio, winding numbers and the
+  /// largest vertex distance. The far volume is left at 0: it costs a winding
+  /// number of the shape per grid cell (measure_cage computes it).
+  CageMeasures measures;
+  std::vector<Index> component_genus;  ///< genus of every shell
+  /// Offset of the accepted wrap, fraction of the diagonal, and absolute.
+  double offset = 0, offset_absolute = 0;
+  double alpha = 0;           ///< alpha of the wrap, absolute
+  double diagonal = 0;        ///< bounding-box diagonal of the enclosed points
+  int attempts = 0;           ///< wraps built before one passed
+  Index wrap_vertices = 0;    ///< vertices of the accepted wrap before simplification
   Index enclosed_points = 0;  ///< points checked (all frames for a sequence)
+  /// Smallest generalised winding number over the enclosed points (> 0.5).
+  double enclosed_min_winding_number = 0;
   CageGenTimings timings;
 };
 
@@ -148,32 +168,6 @@ struct CageValidity {
 /// Checks a cage (C #V by 3, CF #T by 3) against the points it must enclose
 /// (P #P by 3, may be empty). Never throws on a bad cage.
 CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P);
-
-/// Measures that compare cages around the same shape, whoever made them.
-struct CageMeasureOptions {
-  /// Distance, fraction of the diagonal, beyond which cage volume counts as far.
-  double far_distance = 0.05;
-  /// Grid cells over the cage's bounding box for the volume estimates.
-  Index samples = 20000;
-};
-
-struct CageMeasures {
-  Index vertices = 0, faces = 0, components = 0, genus = 0;
-  double volume = 0;        ///< signed volume of the cage
-  double shape_volume = 0;  ///< as CageGenResult::shape_volume
-  double hull_volume = 0;   ///< convex hull of the points
-  double volume_ratio = 0;  ///< cage / shape, or cage / hull for a point cloud
-  bool ratio_to_hull = false;
-  Index points_outside = 0;  ///< winding number <= 0.5
-  double min_winding_number = 0;
-  /// Largest distance from a cage vertex to the points, fraction of the diagonal.
-  double max_vertex_distance = 0;
-  /// Fraction of the cage's volume (grid cells inside it) that is outside
-  /// the shape (winding number <= 1/2; for a point cloud, any cell) and
-  /// farther than `far_distance` from every point: the room a cage wastes,
-  /// as between limbs it merges.
-  double far_volume_fraction = 0;
-};
 
 /// Measures a cage (C, CF) around a shape (V #V by 3; F #F by 3, empty for a
 /// point cloud). Throws InvalidInputError on an empty shape or cage.

@@ -50,7 +50,7 @@ struct HarmonicResult {
   /// Max over all right-hand sides of |A x - b|_inf / |b|_inf.
   double solver_residual = 0;
   double setup_ms = 0;           ///< grid classification, surface crossings, assembly
-  double factorization_ms = 0;   ///< sparse Cholesky (ordering included)
+  double factorisation_ms = 0;   ///< sparse Cholesky (ordering included)
   double solve_ms = 0;           ///< all #V right-hand sides
   double interpolation_ms = 0;   ///< trilinear interpolation at the points, exterior values
 };

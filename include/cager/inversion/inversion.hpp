@@ -1,9 +1,9 @@
 #pragma once
 /// \file
-/// Inversion of `P_t ~= F C_t` (SPEC section 4): the thin SVD of the fitting
-/// matrix A (F_H for MaxVol, F for full least squares), optional sub-spectral
+/// Inversion of `P_t ~= W C_t` (SPEC section 4): the thin SVD of the fitting
+/// matrix A (W_H for MaxVol, W for full least squares), optional sub-spectral
 /// (Thiery et al. 2012, section 5) or global regularization, all folded into
-/// one precomputed affine map `C_t = W b_t + offset` that encodes every frame
+/// one precomputed affine map `C_t = M b_t + offset` that encodes every frame
 /// in a single matrix product.
 
 #include <cager/inversion/terms.hpp>
@@ -45,9 +45,9 @@ struct InversionOptions {
   double ridge = 1e-12;
 };
 
-/// The precomputed map. `C_t = W b_t + offset (+ P C_{t-1} for temporal terms)`.
+/// The precomputed map. `C_t = M b_t + offset (+ P C_{t-1} for temporal terms)`.
 struct LinearInverse {
-  Eigen::MatrixXd W;               ///< m by k
+  Eigen::MatrixXd M;               ///< m by k
   Eigen::MatrixXd offset;          ///< m by 3 (zero when d = 0)
   Eigen::MatrixXd previous;        ///< m by m for a temporal term, else empty
   Eigen::VectorXd singular_values; ///< of A, descending (m)

@@ -23,57 +23,57 @@ struct SequenceMeasures {
 };
 
 /// Measures a cage animation.
-/// \param F        #P by m fitting matrix
+/// \param W        #P by m fitting matrix
 /// \param cages    m by 3T unknowns of every frame (the first #V rows of each frame are vertices)
 /// \param X        #P by 3T input frames
 /// \param C_R      #V by 3 reference cage
 /// \param CF       cage faces
 /// \param P_R      #P by 3 reference points (for the diagonal)
 /// Frames are reconstructed in chunks, never all at once.
-SequenceMeasures measure_sequence(MatrixCRef F, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
+SequenceMeasures measure_sequence(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
                                   IndexMatrixCRef CF, MatrixCRef P_R);
 
-/// Conditioning of F and of a row selection F_H = F[rows, :]: the numbers of
+/// Conditioning of W and of a row selection W_H = W[rows, :]: the numbers of
 /// the paper's Figs. 6 and 9 (SPEC section 5).
 ///
 /// Two comparisons, kept apart because they say different things. Against
-/// F itself (`cond_gain`, `gain`): how much better conditioned the square
+/// W itself (`cond_gain`, `gain`): how much better conditioned the square
 /// system is than the least-squares problem solved stably (QR or SVD); since
-/// F_H is a row subset of F, interlacing gives s_k(F_H) <= s_k(F), so this
-/// gain is below 1 as often as not. Against F^T F (`cond_gain_normal`,
-/// `gain_normal`): the matrix the paper's Eq. 1 inverts, cond(F)^2; this is
+/// W_H is a row subset of W, interlacing gives s_k(W_H) <= s_k(W), so this
+/// gain is below 1 as often as not. Against W^T W (`cond_gain_normal`,
+/// `gain_normal`): the matrix the paper's Eq. 1 inverts, cond(W)^2; this is
 /// the comparison of the paper's Fig. 9, where MaxVol always wins.
 struct Conditioning {
-  double cond_F = 0;      ///< s_1 / s_m of F
-  double cond_FtF = 0;    ///< cond(F)^2: the matrix the normal equations invert
-  double cond_FH = 0;     ///< s_1 / s_m of F_H (0 when no selection)
-  Eigen::VectorXd sv_F;   ///< singular values of F, descending
-  Eigen::VectorXd sv_FH;  ///< singular values of F_H, descending (empty when no selection)
-  /// cond(F) / cond(F_H) (0 when no selection).
+  double cond_W = 0;      ///< s_1 / s_m of W
+  double cond_WtW = 0;    ///< cond(W)^2: the matrix the normal equations invert
+  double cond_WH = 0;     ///< s_1 / s_m of W_H (0 when no selection)
+  Eigen::VectorXd sv_W;   ///< singular values of W, descending
+  Eigen::VectorXd sv_WH;  ///< singular values of W_H, descending (empty when no selection)
+  /// cond(W) / cond(W_H) (0 when no selection).
   double cond_gain = 0;
-  /// cond(F^T F) / cond(F_H) (0 when no selection).
+  /// cond(W^T W) / cond(W_H) (0 when no selection).
   double cond_gain_normal = 0;
-  /// Per index k, the normalised spectra's ratio (s_k(F_H) / s_1(F_H)) / (s_k(F) / s_1(F)):
+  /// Per index k, the normalised spectra's ratio (s_k(W_H) / s_1(W_H)) / (s_k(W) / s_1(W)):
   /// 1 at k = 1, `cond_gain` at k = m (the paper's Fig. 9, bottom row; empty when no selection).
   Eigen::VectorXd gain;
-  /// The same against F^T F: (s_k(F_H) / s_1(F_H)) / (s_k(F) / s_1(F))^2; `cond_gain_normal` at k = m.
+  /// The same against W^T W: (s_k(W_H) / s_1(W_H)) / (s_k(W) / s_1(W))^2; `cond_gain_normal` at k = m.
   Eigen::VectorXd gain_normal;
 };
 
-/// Condition numbers, spectra and gains of F (#P by m, #P >= m) and of its
-/// row selection F[rows, :] (rows: indices into F, any count >= m; empty: F alone).
-/// Costs one thin SVD of F (O(#P m^2)) and one of the selection.
+/// Condition numbers, spectra and gains of W (#P by m, #P >= m) and of its
+/// row selection W[rows, :] (rows: indices into W, any count >= m; empty: W alone).
+/// Costs one thin SVD of W (O(#P m^2)) and one of the selection.
 /// Throws InvalidInputError on a row index out of range.
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows);
+Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows);
 
-/// What the pipeline already knows about a square selection F_H = F[rows, :],
+/// What the pipeline already knows about a square selection W_H = W[rows, :],
 /// so that conditioning() need not compute it again. Empty members are computed.
 struct KnownSelection {
-  Eigen::VectorXd sv_FH;  ///< singular values of F_H, descending (the inversion takes its SVD)
-  Eigen::MatrixXd B;      ///< F F_H^{-1}, #P by m (MaxVol's coefficients, MaxVolOptions::keep_coefficients)
+  Eigen::VectorXd sv_WH;  ///< singular values of W_H, descending (the inversion takes its SVD)
+  Eigen::MatrixXd B;      ///< W W_H^{-1}, #P by m (MaxVol's coefficients, MaxVolOptions::keep_coefficients)
 };
 
 /// The same, reusing what is known of the selection.
-Conditioning conditioning(MatrixCRef F, IndexVectorCRef rows, const KnownSelection& known);
+Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows, const KnownSelection& known);
 
 }  // namespace cager

@@ -1,0 +1,21 @@
+#pragma once
+// The one clock behind every stage timing, the library's (StageTimings,
+// HarmonicResult, CageGenTimings) and the CLI's (never installed).
+
+#include <chrono>
+
+namespace cager::internal {
+
+using Clock = std::chrono::steady_clock;
+
+/// Milliseconds since `start`.
+inline double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+/// Seconds since `start`.
+inline double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+}  // namespace cager::internal
