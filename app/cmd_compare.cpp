@@ -1,6 +1,6 @@
 // `cager compare`: the grid {lsq, maxvol, rectmaxvol} x {none, global,
 // spectral} on one sequence. The coordinates are computed once and passed to
-// the later runs as user weights (the same F), so the grid costs one
+// the later runs as user weights (the same W), so the grid costs one
 // coordinate computation.
 
 #include "cmd_compare.hpp"
@@ -130,7 +130,7 @@ struct Grid {
       "L2 mean (noisy input) | L2 mean (clean input) |\n|---|---:|---:|---:|---:|---:|\n";
   std::optional<Eigen::MatrixXd> F;  // computed by the first run, reused by the rest
   double coordinates_ms = 0;
-  Eigen::VectorXd sv_F, sv_FH, sv_FS;
+  Eigen::VectorXd sv_W, sv_WH, sv_WS;
   std::map<std::string, Eigen::MatrixXd> displacement_cages;  // reg -> cages of displacement_solver
   std::vector<svg::Series> l2_series, linf_series;
   double best_l2 = INFINITY;
@@ -149,7 +149,7 @@ void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const 
   if (grid.F) options.weights = *grid.F;
   const EncodeResult result = encode(seq, in.cage.V, in.cage.F, options);
   if (!grid.F) {
-    grid.F = result.F;
+    grid.F = result.W;
     grid.coordinates_ms = result.timings.coordinates;
   }
   EncodeSettings s{.mesh = base.mesh, .frames = base.frames, .cage = base.cage, .coords = base.coords,
@@ -174,9 +174,9 @@ void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const 
                                  format_cell(n["l2_mean_noisy_input"]), format_cell(n["l2_mean_clean_input"]));
   }
   grid.best_l2 = std::min(grid.best_l2, result.measures.l2_mean);
-  if (grid.sv_F.size() == 0) grid.sv_F = result.conditioning.sv_F;
-  if (solver == "maxvol" && grid.sv_FH.size() == 0) grid.sv_FH = result.conditioning.sv_FH;
-  if (solver == "rectmaxvol" && grid.sv_FS.size() == 0) grid.sv_FS = result.conditioning.sv_FH;
+  if (grid.sv_W.size() == 0) grid.sv_W = result.conditioning.sv_W;
+  if (solver == "maxvol" && grid.sv_WH.size() == 0) grid.sv_WH = result.conditioning.sv_WH;
+  if (solver == "rectmaxvol" && grid.sv_WS.size() == 0) grid.sv_WS = result.conditioning.sv_WH;
   if (solver == o.displacement_solver) grid.displacement_cages[reg] = result.cages;
   const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
   grid.l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
@@ -224,9 +224,9 @@ std::pair<std::vector<std::string>, std::vector<std::string>> write_plots(const 
                                        const char* dash) {
     if (sv.size()) spectra.push_back({label, iota_from(sv.size(), 1), values(sv), color, dash});
   };
-  add_spectrum("F (all points)", grid.sv_F, "#d62728", "");
-  add_spectrum("F_H (MaxVol rows)", grid.sv_FH, "#1f77b4", "");
-  add_spectrum("F_S (rect. MaxVol rows)", grid.sv_FS, "#2ca02c", "6,3");
+  add_spectrum("F (all points)", grid.sv_W, "#d62728", "");
+  add_spectrum("F_H (MaxVol rows)", grid.sv_WH, "#1f77b4", "");
+  add_spectrum("F_S (rect. MaxVol rows)", grid.sv_WS, "#2ca02c", "6,3");
   if (!spectra.empty()) {
     write_text(o.out + "/spectra.svg",
                svg::line_chart(spectra, {.title = dataset + ": singular values of the fitting matrices",
@@ -332,7 +332,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
       {"best_l2_mean", grid.best_l2},
       {"noise", in.noisy ? nlohmann::json{{"sigma", base.noise}, {"seed", base.seed}} : nlohmann::json()},
       {"settings", grid.settings},
-      {"spectra", {{"F", to_json(grid.sv_F)}, {"F_H", to_json(grid.sv_FH)}, {"F_S", to_json(grid.sv_FS)}}},
+      {"spectra", {{"F", to_json(grid.sv_W)}, {"F_H", to_json(grid.sv_WH)}, {"F_S", to_json(grid.sv_WS)}}},
       {"displacement", displacement},
       {"plots", plots}};
   write_study(o.out, "compare", out, md, global);

@@ -22,8 +22,9 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
-#include "internal/cage_checks.hpp"
+#include "internal/checks.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
 
 #include <Eigen/Geometry>
 
@@ -239,7 +240,7 @@ Eigen::MatrixXd green_unknowns(MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef ca
 
 Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P,
                                   const GreenOptions& options) {
-  internal::check_cage_and_points("green_coordinates", C, CF, P);
+  internal::check_cage_and_points(C, CF, P, "green_coordinates");
   const Cage cage = prepare_cage(C, CF);
   const Index m = C.rows() + CF.rows();
   Eigen::MatrixXd G(P.rows(), m);
@@ -260,9 +261,8 @@ Eigen::MatrixXd green_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P
         for (Index c = 0; c < m; ++c) G(i, c) = row[static_cast<std::size_t>(c)];
       }
     });
-    if (options.progress &&
-        !options.progress("green coordinates", static_cast<double>(end) / P.rows()))
-      throw Cancelled("green_coordinates: cancelled");
+    internal::report_progress(options.progress, "green coordinates", static_cast<double>(end) / P.rows(),
+                              "green_coordinates");
   }
   return G;
 }

@@ -23,8 +23,10 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
-#include "internal/cage_checks.hpp"
+#include "internal/checks.hpp"
 #include "internal/parallel.hpp"
+#include "internal/progress.hpp"
+#include "internal/timer.hpp"
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
@@ -32,7 +34,6 @@
 
 #include <algorithm>
 #include <array>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -41,19 +42,15 @@
 namespace cager {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double elapsed_ms(Clock::time_point since) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - since).count();
-}
+using internal::Clock;
+using internal::ms_since;
 
 void report(const ProgressCallback& progress, double fraction) {
-  if (progress && !progress("harmonic coordinates", fraction))
-    throw Cancelled("harmonic_coordinates: cancelled");
+  internal::report_progress(progress, "harmonic coordinates", fraction, "harmonic_coordinates");
 }
 
 void check_inputs(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const HarmonicOptions& options) {
-  internal::check_cage_and_points("harmonic_coordinates", C, CF, P);
+  internal::check_cage_and_points(C, CF, P, "harmonic_coordinates");
   if (options.resolution < 4 || options.resolution > 4096)
     throw InvalidInputError("harmonic_coordinates: resolution must be in [4, 4096], got " +
                             std::to_string(options.resolution));
@@ -444,10 +441,10 @@ double solve_blocks(const Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double
       const double scale = std::max(rhs.col(c).cwiseAbs().maxCoeff(), 1e-300);
       result.solver_residual = std::max(result.solver_residual, R.col(c).cwiseAbs().maxCoeff() / scale);
     }
-    solve_ms += elapsed_ms(start);
+    solve_ms += ms_since(start);
     start = Clock::now();
     result.W.middleCols(c0, bs) = S * X;
-    interpolation_ms += elapsed_ms(start);
+    interpolation_ms += ms_since(start);
     report(options.progress, 0.2 + 0.7 * static_cast<double>(c0 + bs) / static_cast<double>(nv));
   }
   result.solve_ms = solve_ms;
@@ -516,7 +513,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   const Laplacian system = assemble(grid, crossings, nodes, closest, CF, nv);
   result.boundary_crossings = system.cut_edges;
   PointWeights weights = trilinear_weights(grid, nodes, P);
-  result.setup_ms = elapsed_ms(start);
+  result.setup_ms = ms_since(start);
   report(options.progress, 0.1);
 
   // 4. Factorisation. CHOLMOD's supernodal LL^T rather than Eigen's
@@ -529,7 +526,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   solver.compute(system.A);
   if (solver.info() != Eigen::Success)
     throw SolverError("harmonic_coordinates: the factorisation of the grid Laplacian failed");
-  result.factorization_ms = elapsed_ms(start);
+  result.factorisation_ms = ms_since(start);
   report(options.progress, 0.2);
 
   start = Clock::now();
@@ -537,13 +534,13 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   S.setFromTriplets(weights.s_entries.begin(), weights.s_entries.end());
   weights.s_entries = {};
   result.W.setZero(P.rows(), nv);
-  double interpolation_ms = elapsed_ms(start);
+  double interpolation_ms = ms_since(start);
   interpolation_ms += solve_blocks(solver, system, S, options, result);
 
   // 5. The hat functions where the grid does not reach.
   start = Clock::now();
   result.W += hat_weights(grid, closest, weights, P, nv);
-  result.interpolation_ms = interpolation_ms + elapsed_ms(start);
+  result.interpolation_ms = interpolation_ms + ms_since(start);
   report(options.progress, 1.0);
   return result;
 }
