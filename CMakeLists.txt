@@ -9,19 +9,34 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(CAGER_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+# Everything is on when cager is the top-level project. Under add_subdirectory
+# only the library is built by default: the parent does not need the tool's,
+# the tests' or the cage builder's dependencies.
+option(CAGER_BUILD_CLI "Build the command-line tool (needs CLI11, fmt, nlohmann_json)" ${PROJECT_IS_TOP_LEVEL})
+option(CAGER_BUILD_TESTS "Build the GoogleTest suite (needs GoogleTest, nlohmann_json)" ${PROJECT_IS_TOP_LEVEL})
+option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ${PROJECT_IS_TOP_LEVEL})
 # The automatic cage builder and `cager cage` (GPL parts of CGAL); the core
 # library never depends on it.
-option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ON)
+option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ${PROJECT_IS_TOP_LEVEL})
+# The instruction set cager's own code is compiled for (-march=VALUE; empty:
+# the compiler's default). It never reaches a consumer's code: see
+# "Instruction set and Eigen's ABI" in src/CMakeLists.txt.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  set(_cager_default_arch x86-64-v3)
+else()
+  set(_cager_default_arch "")
+endif()
+set(CAGER_ARCH "${_cager_default_arch}" CACHE STRING
+  "-march for cager's own code (empty: the compiler's default)")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)  # the install folders, also named in the targets' usage requirements
 
+# The library's own dependencies (cmake/cagerConfig.cmake.in finds the same
+# ones for an installed cager). The CLI's, the tests' and the cage builder's
+# are found in their own folders, only when they are built.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED)
-find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3.10 REQUIRED)
-find_package(fmt REQUIRED)
 find_package(zstd REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(TinyGLTF REQUIRED)
@@ -32,6 +47,8 @@ find_package(CHOLMOD REQUIRED)
 # Warnings apply to cager's own code only: third-party headers come in through
 # imported targets, whose include folders are SYSTEM, so they stay quiet.
 option(CAGER_WERROR "Turn warnings in cager's own code into errors (CI sets it)" OFF)
+# cager_warnings and cager_sanitizers (below) are linked as
+# $<BUILD_INTERFACE:...>: an installed cager carries neither.
 add_library(cager_warnings INTERFACE)
 target_compile_options(cager_warnings INTERFACE -Wall -Wextra -Wpedantic)
 if(CAGER_WERROR)
@@ -51,7 +68,9 @@ if(CAGER_SANITIZE OR CAGER_LIBFUZZER)
 endif()
 
 add_subdirectory(src)
-add_subdirectory(app)
+if(CAGER_BUILD_CLI)
+  add_subdirectory(app)
+endif()
 
 if(CAGER_BUILD_TESTS)
   enable_testing()

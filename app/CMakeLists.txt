@@ -1,5 +1,11 @@
 # The command-line tool: a thin layer over the library. Parsing lives in
-# main.cpp; each subcommand's work is a function in its own file.
+# main.cpp; each subcommand's work is a function in its own file. Its
+# dependencies are its own: a library-only build (CAGER_BUILD_CLI=OFF)
+# never looks for them.
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+
 add_executable(cager_cli
   main.cpp
   cli_common.cpp
@@ -19,7 +25,7 @@ add_executable(cager_cli
 set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(cager_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(cager_cli PRIVATE cager CLI11::CLI11 nlohmann_json::nlohmann_json fmt::fmt
-  OpenMP::OpenMP_CXX cager_warnings)
+  OpenMP::OpenMP_CXX cager_warnings cager_arch)
 
 # `cager cage` needs the automatic cage builder (GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)

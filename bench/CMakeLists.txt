@@ -6,7 +6,7 @@ add_executable(cager_bench
   bench_codec.cpp
   bench_validity.cpp
 )
-target_link_libraries(cager_bench PRIVATE cager benchmark::benchmark OpenMP::OpenMP_CXX)
+target_link_libraries(cager_bench PRIVATE cager cager_arch benchmark::benchmark OpenMP::OpenMP_CXX)
 target_compile_definitions(cager_bench PRIVATE
   CAGER_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
@@ -15,7 +15,7 @@ if(CAGER_BUILD_CAGEGEN)
   add_executable(cager_cagegen_bench
     bench_cagegen.cpp
   )
-  target_link_libraries(cager_cagegen_bench PRIVATE cager_cagegen benchmark::benchmark)
+  target_link_libraries(cager_cagegen_bench PRIVATE cager_cagegen cager_arch benchmark::benchmark)
   target_compile_definitions(cager_cagegen_bench PRIVATE
     CAGER_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 endif()

@@ -1,11 +1,12 @@
 find_package(GTest REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)  # cager_tests, below
 include(GoogleTest)
 
 add_library(cager_test_support STATIC
   support/shapes.cpp
 )
 target_include_directories(cager_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(cager_test_support PUBLIC cager GTest::gtest PRIVATE cager_warnings)
+target_link_libraries(cager_test_support PUBLIC cager cager_arch GTest::gtest PRIVATE cager_warnings)
 target_compile_definitions(cager_test_support PUBLIC
   CAGER_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 
@@ -58,21 +59,23 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake
   "set_tests_properties(\${regression_tests} PROPERTIES LABELS \"regression;data\")\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake)
 
-# CLI tests drive the real binary: one CMake script per area, each with its
-# own scratch folder, all labelled "cli".
-function(cager_cli_test name script)
-  add_test(NAME ${name} COMMAND ${CMAKE_COMMAND}
-    -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/${name}_work
-    -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script})
-  set_tests_properties(${name} PROPERTIES LABELS "cli")
-endfunction()
-cager_cli_test(cli run_cli_tests.cmake)
-cager_cli_test(cli_timing run_cli_timing_tests.cmake)
-cager_cli_test(cli_codec run_cli_codec_tests.cmake)
-cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
-cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
-cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
+# CLI tests drive the real binary (not built when CAGER_BUILD_CLI is off).
+if(CAGER_BUILD_CLI)
+  # One CMake script per area, each with its own scratch folder, all labelled "cli".
+  function(cager_cli_test name script)
+    add_test(NAME ${name} COMMAND ${CMAKE_COMMAND}
+      -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/${name}_work
+      -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script})
+    set_tests_properties(${name} PROPERTIES LABELS "cli")
+  endfunction()
+  cager_cli_test(cli run_cli_tests.cmake)
+  cager_cli_test(cli_timing run_cli_timing_tests.cmake)
+  cager_cli_test(cli_codec run_cli_codec_tests.cmake)
+  cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
+  cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
+  cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
+endif()
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
@@ -101,7 +104,7 @@ set(CAGER_FUZZ_TARGETS fuzz/fuzz_obj.cpp fuzz/fuzz_pc2.cpp fuzz/fuzz_npy.cpp fuz
 add_executable(cager_fuzz_driver fuzz/fuzz_driver.cpp ${CAGER_FUZZ_TARGETS})
 target_include_directories(cager_fuzz_driver PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(cager_fuzz_driver PRIVATE CAGER_FUZZ_DRIVER)
-target_link_libraries(cager_fuzz_driver PRIVATE cager cager_warnings)
+target_link_libraries(cager_fuzz_driver PRIVATE cager cager_arch cager_warnings)
 # fuzz/regression/<parser>/ holds inputs that once failed (crashed, overflowed,
 # timed out): each is replayed on every run.
 add_test(NAME fuzz COMMAND cager_fuzz_driver 2000 --regression ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regression)
@@ -116,11 +119,14 @@ if(CAGER_LIBFUZZER)
     target_include_directories(cager_${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
     target_compile_options(cager_${name} PRIVATE -fsanitize=fuzzer)
     target_link_options(cager_${name} PRIVATE -fsanitize=fuzzer)
-    target_link_libraries(cager_${name} PRIVATE cager cager_warnings)
+    target_link_libraries(cager_${name} PRIVATE cager cager_arch cager_warnings)
   endforeach()
 endif()
 
-# Optional: Blender reads what cager writes (skipped when Blender is absent).
-add_test(NAME blender COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh
-  $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
-set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)
+if(CAGER_BUILD_CLI)
+  # Optional: Blender reads what cager writes (skipped when Blender is absent).
+  add_test(NAME blender COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh
+    $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
+  set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)
+endif()
+

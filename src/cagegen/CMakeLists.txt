@@ -10,7 +10,8 @@ add_library(cager_cagegen
   wrap.cpp
 )
 add_library(cager::cagegen ALIAS cager_cagegen)
+set_target_properties(cager_cagegen PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(cager_cagegen PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(cager_cagegen
   PUBLIC cager
-  PRIVATE CGAL::CGAL OpenMP::OpenMP_CXX cager_warnings)
+  PRIVATE CGAL::CGAL OpenMP::OpenMP_CXX $<BUILD_INTERFACE:cager_warnings> $<BUILD_INTERFACE:cager_arch>)
