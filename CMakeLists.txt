@@ -18,6 +18,7 @@ option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ${PROJECT_IS_TOP_L
 # The automatic cage builder and `cager cage` (GPL parts of CGAL); the core
 # library never depends on it.
 option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ${PROJECT_IS_TOP_LEVEL})
+option(CAGER_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 # The instruction set cager's own code is compiled for (-march=VALUE; empty:
 # the compiler's default). It never reaches a consumer's code: see
 # "Instruction set and Eigen's ABI" in src/CMakeLists.txt.
@@ -78,4 +79,8 @@ if(CAGER_BUILD_TESTS)
 endif()
 if(CAGER_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+
+if(CAGER_INSTALL)
+  include(cmake/install.cmake)
 endif()

@@ -130,3 +130,15 @@ if(CAGER_BUILD_CLI)
   set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)
 endif()
 
+# The CMake package: this tree's library installed into a temporary prefix
+# and used by tests/package/consumer through find_package(cager) (about a
+# minute: the consumer's own configure and build). The library-only build
+# (CAGER_BUILD_CLI=OFF and the rest) is scripts/test_package.sh without
+# arguments, which CI runs. Not under the sanitizers: an installed cager
+# carries no sanitizer flags, so a consumer could not link the instrumented
+# library.
+if(CAGER_INSTALL AND NOT (CAGER_SANITIZE OR CAGER_LIBFUZZER))
+  add_test(NAME package COMMAND ${CMAKE_COMMAND} -E env CXX=${CMAKE_CXX_COMPILER}
+    bash ${PROJECT_SOURCE_DIR}/scripts/test_package.sh --installed-from ${PROJECT_BINARY_DIR})
+  set_tests_properties(package PROPERTIES LABELS "package" TIMEOUT 600)
+endif()
