@@ -26,6 +26,11 @@ foreach(target cager::cager cager::arch)
     message(FATAL_ERROR "the cager package has no ${target} target")
   endif()
 endforeach()
+# cager's instruction set is opt-in (cager::arch), never forced on this code.
+get_target_property(cager_options cager::cager INTERFACE_COMPILE_OPTIONS)
+if(cager_options MATCHES "-march")
+  message(FATAL_ERROR "cager::cager imposes its -march on its users: ${cager_options}")
+endif()
 message(STATUS "cager ${cager_VERSION} from ${cager_DIR}")
 
 # The consumer's own code is compiled with its own flags: cager::arch is not
