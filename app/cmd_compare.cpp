@@ -128,7 +128,7 @@ struct Grid {
   std::string noise_md =
       "| solver:reg | Linf max (noisy input) | Linf max (clean input) | Linf mean (clean) | "
       "L2 mean (noisy input) | L2 mean (clean input) |\n|---|---:|---:|---:|---:|---:|\n";
-  std::optional<Eigen::MatrixXd> F;  // computed by the first run, reused by the rest
+  std::optional<Eigen::MatrixXd> W;  // computed by the first run, reused by the rest
   double coordinates_ms = 0;
   Eigen::VectorXd sv_W, sv_WH, sv_WS;
   std::map<std::string, Eigen::MatrixXd> displacement_cages;  // reg -> cages of displacement_solver
@@ -146,10 +146,10 @@ void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const 
   e.solver = solver;
   e.reg = reg;
   EncodeOptions options = make_encode_options(e, in.cage.V.rows(), in.cage.F.rows(), make_progress(global));
-  if (grid.F) options.weights = *grid.F;
+  if (grid.W) options.weights = *grid.W;
   const EncodeResult result = encode(seq, in.cage.V, in.cage.F, options);
-  if (!grid.F) {
-    grid.F = result.W;
+  if (!grid.W) {
+    grid.W = result.W;
     grid.coordinates_ms = result.timings.coordinates;
   }
   EncodeSettings s{.mesh = base.mesh, .frames = base.frames, .cage = base.cage, .coords = base.coords,

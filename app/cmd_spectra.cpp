@@ -134,39 +134,39 @@ SystemSpectra study_system(CoordsChoice& c, const SpectraInputs& in, const Spect
   say(global, fmt::format("spectra: {} ...\n", spec));
   c.options.progress = make_progress(global);
   auto t0 = std::chrono::steady_clock::now();
-  const Eigen::MatrixXd F = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
+  const Eigen::MatrixXd W = c.weights ? *c.weights : compute_coordinates(cage.V, cage.F, P_R, c.options);
   const double coordinates_ms = ms_since(t0);
-  if (F.rows() != P_R.rows() || (c.weights && F.cols() != cage.V.rows()))
-    throw InvalidInputError(spec + ": weights are " + std::to_string(F.rows()) + " by " + std::to_string(F.cols()) +
+  if (W.rows() != P_R.rows() || (c.weights && W.cols() != cage.V.rows()))
+    throw InvalidInputError(spec + ": weights are " + std::to_string(W.rows()) + " by " + std::to_string(W.cols()) +
                             ", expected " + std::to_string(P_R.rows()) + " by " + std::to_string(cage.V.rows()));
-  require_finite(F, spec);
+  require_finite(W, spec);
   const Eigen::MatrixXd U = cage_unknowns(c.options.system, cage.V, cage.F);
-  const double residual = (F * U - P_R).rowwise().norm().maxCoeff() / (in.diag > 0 ? in.diag : 1.0);
+  const double residual = (W * U - P_R).rowwise().norm().maxCoeff() / (in.diag > 0 ? in.diag : 1.0);
 
   t0 = std::chrono::steady_clock::now();
-  MaxVolResult mv = maxvol(F, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
+  MaxVolResult mv = maxvol(W, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
   const double maxvol_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const Conditioning k = conditioning(F, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  const Conditioning k = conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
   const double svd_ms = ms_since(t0);
 
   SystemSpectra out;
-  const Index m = F.cols();
-  const Eigen::ArrayXd sF = k.sv_W.array() / k.sv_W(0), sH = k.sv_WH.array() / k.sv_WH(0);
+  const Index m = W.cols();
+  const Eigen::ArrayXd sW = k.sv_W.array() / k.sv_W(0), sH = k.sv_WH.array() / k.sv_WH(0);
   const std::string color = system_color(spec);
-  out.spectra.push_back({spec + ": F", normalised_index(m), values(sF), color, ""});
+  out.spectra.push_back({spec + ": F", normalised_index(m), values(sW), color, ""});
   out.spectra.push_back({spec + ": F_H (MaxVol)", normalised_index(m), values(sH), color, "6,3"});
   out.gains.push_back({spec + ": vs F^T F", normalised_index(k.gain_normal.size()), values(k.gain_normal.array()), color, ""});
   out.gains.push_back({spec + ": vs F", normalised_index(k.gain.size()), values(k.gain.array()), color, "6,3"});
 
   out.row = fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n", spec, m,
                         cell(residual), cell(k.cond_W), cell(k.cond_WtW), cell(k.cond_WH), cell(k.cond_gain),
-                        cell(k.cond_gain_normal), cell(sF(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
+                        cell(k.cond_gain_normal), cell(sW(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
                         cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
   auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
   out.json = {{"coords", spec},
               {"hc_resolution", c.options.harmonic.resolution},
-              {"points", F.rows()},
+              {"points", W.rows()},
               {"unknowns", m},
               {"reference_residual", residual},
               {"cond_F", finite(k.cond_W)},
