@@ -14,7 +14,15 @@ add_executable(cager_cli
   cmd_coords.cpp
   cmd_spectra.cpp
   cmd_compare.cpp svg_plot.cpp
+  cmd_report.cpp report_page.cpp ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp
 )
+# `cager report`'s page: web/ (committed) and three.js from npm (web/node_modules,
+# `npm ci --prefix web`), embedded into a generated source.
+set(CAGER_WEB_MODULES "${PROJECT_SOURCE_DIR}/web/node_modules" CACHE PATH
+    "node_modules folder holding three (npm ci --prefix web)")
+include(EmbedWebAssets)
+cager_embed_web_assets(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/report_assets.cpp
+                       WEB ${PROJECT_SOURCE_DIR}/web MODULES ${CAGER_WEB_MODULES})
 # build/cager, the path the README and scripts use.
 set_target_properties(cager_cli PROPERTIES OUTPUT_NAME cager RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 target_include_directories(cager_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

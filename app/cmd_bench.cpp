@@ -3,6 +3,7 @@
 // `cager encode` in a child process, so peak memory is per run.
 
 #include "cmd_encode.hpp"
+#include "cmd_report.hpp"
 #include "commands.hpp"
 #include "report.hpp"
 
@@ -195,6 +196,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
     write_text(o.out + "/compression.md", compression_md);
     say(global, "\n" + compression_md);
   }
+  write_runs_index(o.out, "cager bench", global);
 }
 
 void add_bench_command(CLI::App& app, GlobalOptions& global) {

@@ -5,6 +5,7 @@
 
 #include "cmd_compare.hpp"
 
+#include "cmd_report.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
@@ -180,6 +181,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
         const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
         l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
         linf_series.push_back({config, frames_x, values(r["per_frame"]["linf"]), solver_color(solver), reg_dash(reg)});
+        r["report_html"] = write_run_report(o.out, solver + "-" + reg, seq, mesh, cage, result, r);
         settings.push_back(std::move(r));
       } catch (const Error& err) {
         say(global, fmt::format("compare: {} {} FAILED: {}\n", dataset, config, err.what()));
@@ -272,6 +274,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
   write_json(o.out + "/compare.json", out);
   write_text(o.out + "/compare.md", md);
   say(global, md);
+  write_compare_index(o.out, out, global);
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "cmd_encode.hpp"
 
 #include "cmd_codec.hpp"
+#include "cmd_report.hpp"
 #ifdef CAGER_WITH_CAGEGEN
 #include "cmd_cage.hpp"
 #endif
@@ -84,6 +85,7 @@ nlohmann::json noise_report(const EncodeResult& result, const Sequence& clean, c
 nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   RunClock clock(global);
+  if (o.report) require_report_viewer();  // before the work
   if (!o.gltf.empty() && !is_gltf_path(o.gltf))
     throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
   // A glTF animation carries its triangles: --mesh may then be left out.
@@ -255,6 +257,11 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
                          : std::string()) +
                   "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (with_unknowns ? "unknowns.npy, " : "") +
                   "report.json}\n");
+  if (o.report) {
+    ReportCommandOptions page;
+    page.input = o.out;
+    run_report(page, global);
+  }
   return report;
 }
 
@@ -302,6 +309,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--noise", o->noise, "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed of --noise")->capture_default_str();
+  cmd->add_flag("--report", o->report, "Also write OUT/report.html: the animation, cage and error in 3D (cager report)");
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_encode(*o, global); });
 }

@@ -36,6 +36,7 @@ struct EncodeCommandOptions {
   /// Noise study: displace every input point by up to noise x diagonal (0: off).
   double noise = 0.0;
   unsigned seed = 1;  ///< seed of the noise
+  bool report = false;  ///< also write OUT/report.html (cager report)
 };
 
 /// Builds the library options from the command's (parses names, reads .npy terms).

@@ -21,5 +21,7 @@ void add_cage_command(CLI::App& app, GlobalOptions& global);
 /// unpack, info and transfer.
 void add_codec_commands(CLI::App& app, GlobalOptions& global);
 void add_compare_command(CLI::App& app, GlobalOptions& global);
+/// `cager report`, in cmd_report.cpp.
+void add_report_command(CLI::App& app, GlobalOptions& global);
 
 }  // namespace cager::cli

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   cager::cli::add_cage_command(app, global);
 #endif
   cager::cli::add_compare_command(app, global);
+  cager::cli::add_report_command(app, global);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -73,6 +73,10 @@ cager_cli_test(cli_codec run_cli_codec_tests.cmake)
 cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
 cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
 cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
+add_test(NAME cli_report COMMAND ${CMAKE_COMMAND}
+  -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_report_work -DVIEWER=${CAGER_REPORT_VIEWER}
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_cli_report_tests.cmake)
+set_tests_properties(cli_report PROPERTIES LABELS "cli")
 
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
@@ -124,3 +128,10 @@ endif()
 add_test(NAME blender COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh
   $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
 set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# `cager report`'s pages in headless Chromium (skipped without Chromium,
+# node or puppeteer-core; scripts/install_deps.sh installs them). Leaves the
+# screenshot report_browser_work/report-demo.png.
+add_test(NAME report_browser COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/browser/run_report_browser_test.sh
+  $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/report_browser_work ${PROJECT_SOURCE_DIR})
+set_tests_properties(report_browser PROPERTIES LABELS "browser" SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -1,0 +1,79 @@
+# `cager report` without a browser: the page is written, holds what it
+# should (its worst error is the encode's Linf max), stays small, and bad
+# inputs get clear errors. VIEWER (ON/OFF): whether this build embedded
+# three.js; without it every page request must fail naming the package.
+include(${CMAKE_CURRENT_LIST_DIR}/cli_helpers.cmake)
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK})
+set(D ${WORK}/demo)
+run_ok(demo demo -o ${D} --quiet)
+
+if(NOT VIEWER)
+  run_fail(report_without_three "npm ci --prefix web" report ${D}/encoded -o ${WORK}/r.html)
+  run_fail(encode_report_without_three "three" encode --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2
+           --cage ${D}/input/cage.obj -o ${WORK}/enc --report --quiet)
+  if(EXISTS ${WORK}/enc/report.json)
+    message(SEND_ERROR "[encode_report_without_three] encoded although the page could not be written")
+  endif()
+  return()
+endif()
+
+run_ok(report report ${D}/encoded -o ${WORK}/r.html)
+if(NOT EXISTS ${WORK}/r.html)
+  message(SEND_ERROR "[report] no page written")
+endif()
+file(SIZE ${WORK}/r.html size)
+if(size GREATER 10000000)
+  message(SEND_ERROR "[report] page of ${size} bytes, over 10 MB")
+endif()
+file(READ ${WORK}/r.html page)
+foreach(part "id=\"cager-data\"" "type=\"importmap\"" "data:text/javascript;base64," "id=\"bin-decoded\""
+             "id=\"bin-error\"" "id=\"bin-cage\"")
+  string(FIND "${page}" "${part}" at)
+  if(at EQUAL -1)
+    message(SEND_ERROR "[report] the page has no ${part}")
+  endif()
+endforeach()
+# The page's worst error (float32 decode) is report.json's Linf max x diagonal.
+string(REGEX MATCH "id=\"cager-data\">[^<]*" data "${page}")
+string(REPLACE "id=\"cager-data\">" "" data "${data}")
+string(JSON error_max GET "${data}" error_max)
+string(JSON diagonal GET "${data}" diagonal)
+file(READ ${D}/encoded/report.json report)
+string(JSON linf_max GET "${report}" linf_max)
+execute_process(COMMAND awk "BEGIN { d = ${error_max} / ${diagonal} - ${linf_max}; if (d < 0) d = -d;
+                                    exit !(d <= 1e-3 * ${linf_max} + 1e-6) }" RESULT_VARIABLE same)
+if(NOT same EQUAL 0)
+  message(SEND_ERROR "[report] the page's worst error ${error_max} / ${diagonal} is not report.json's Linf max ${linf_max}")
+else()
+  message(STATUS "[report] worst error ${error_max} / ${diagonal} = Linf max ${linf_max}")
+endif()
+
+# encode --report writes OUT/report.html beside the rest.
+run_ok(encode_report encode --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj
+       -o ${WORK}/enc --report --quiet)
+if(NOT EXISTS ${WORK}/enc/report.html)
+  message(SEND_ERROR "[encode_report] no ${WORK}/enc/report.html")
+endif()
+
+# A .cager file, alone and against its frames.
+run_ok(pack encode --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj
+       -o ${WORK}/packed --pack ${WORK}/bar.cager --quiet)
+run_ok(report_cager report ${WORK}/bar.cager)
+if(NOT EXISTS ${WORK}/bar.html)
+  message(SEND_ERROR "[report_cager] no ${WORK}/bar.html beside the .cager file")
+endif()
+run_ok(report_cager_frames report ${WORK}/bar.cager --frames ${D}/input/bar.pc2 -o ${WORK}/bar-frames.html)
+
+run_fail(report_not_input "neither an encode output folder nor a .cager file" report ${D}/input/bar.obj)
+run_fail(report_no_report_json "not a `cager encode` output folder" report ${D}/input)
+run_fail(report_not_html "must end in .html" report ${D}/encoded -o ${WORK}/r.txt)
+run_fail(report_cager_mesh "carries its own mesh" report ${WORK}/bar.cager --mesh ${D}/input/bar.obj)
+run_fail(report_cager_frames_mismatch "cages.pc2" report ${WORK}/bar.cager --frames ${WORK}/enc/cages.pc2)
+run_fail(report_too_small "cannot hold" report ${D}/encoded -o ${WORK}/tiny.html --max-mb 0.5)
+# Inputs that moved since the encode: the error names the field and the option.
+file(COPY ${D}/encoded DESTINATION ${WORK}/moved)
+file(READ ${WORK}/moved/encoded/report.json moved)
+string(REPLACE "bar.obj" "gone.obj" moved "${moved}")
+file(WRITE ${WORK}/moved/encoded/report.json "${moved}")
+run_fail(report_inputs_moved "inputs.mesh.*give --mesh" report ${WORK}/moved/encoded)
