@@ -146,6 +146,16 @@ ReportPage render_report_page(const ReportScene& scene, const ReportPageOptions&
     E.maxCoeff(&worst_i, &worst_t);
   }
 
+  // The default colour scale: the 99th percentile of every point's error in
+  // every frame (the worst alone would leave most of the shape one colour).
+  double error_p99 = 0;
+  if (with_original) {
+    std::vector<double> all(E.data(), E.data() + E.size());
+    const auto k = static_cast<std::ptrdiff_t>(0.99 * static_cast<double>(all.size() - 1));
+    std::nth_element(all.begin(), all.begin() + k, all.end());
+    error_p99 = all[static_cast<std::size_t>(k)];
+  }
+
   // Curves over every frame.
   nlohmann::json curves = nlohmann::json::array();
   auto add_curve = [&](const std::string& name, const std::string& unit_name, nlohmann::json values,
@@ -342,6 +352,7 @@ ReportPage render_report_page(const ReportScene& scene, const ReportPageOptions&
                          {"original", original_json},
                          {"has_error", with_original},
                          {"error_max", with_original ? E(worst_i, worst_t) : 0.0},
+                         {"error_p99", error_p99},
                          {"worst", with_original ? nlohmann::json{{"frame", worst_t}, {"vertex", worst_i},
                                                                   {"error", E(worst_i, worst_t)}}
                                                  : nlohmann::json()},

@@ -102,13 +102,14 @@ const showOriginal = original ? check('show-original', 'original (input frames)'
 const showDecoded = check('show-decoded', 'decoded (from the cage)', true);
 const showCage = check('show-cage', 'cage (wireframe)', true);
 const showWorst = error ? check('show-worst', 'worst vertex marker', true) : null;
-const scaleMode = el('select', { id: 'scale-mode' }, el('option', { value: 'all', text: 'worst of all frames' }),
+const scaleMode = el('select', { id: 'scale-mode' }, el('option', { value: 'p99', text: '99th percentile of all' }),
+  el('option', { value: 'all', text: 'worst of all frames' }),
   el('option', { value: 'frame', text: 'worst of this frame' }));
 const legend = el('div', { id: 'legend' });
 const worstInfo = el('div', { id: 'worst' });
 if (error) {
-  controls.append(el('div', { class: 'row' }, el('div', { text: 'per-vertex error (colour scale up to the ' }), scaleMode,
-    el('span', { text: ')' })), legend, el('div', { class: 'row' }, worstInfo));
+  controls.append(el('div', { class: 'row' }, el('div', { text: 'per-vertex error, colours up to the' }), scaleMode),
+    legend, el('div', { class: 'row' }, worstInfo));
 } else {
   controls.append(el('div', { class: 'row', text: 'No input frames: the decoded animation only, without error.' }));
 }
@@ -132,7 +133,16 @@ for (let i = 0; i < decoded.length; ++i) {
 }
 const size = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) || 1;
 const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
-const shift = 1.15 * (hi[0] - lo[0] || size);  // the original's offset side by side
+// The camera looks along the thinner horizontal axis (y is up), so the
+// shape shows its broad side; the original stands beside it along the other.
+const ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+const alongX = ext[0] <= ext[2];
+const viewDir = alongX ? new THREE.Vector3(1, 0.3, 0.25) : new THREE.Vector3(0.25, 0.3, 1);
+viewDir.normalize();
+const right = new THREE.Vector3().crossVectors(new THREE.Vector3(0, 1, 0), viewDir).normalize();
+const across = alongX ? ext[2] : ext[0];  // extent along the screen's horizontal
+const deep = alongX ? ext[0] : ext[2];
+const shift = 1.1 * (across || size);  // the original's offset side by side
 
 function meshOf(colourful) {
   const g = new THREE.BufferGeometry();
@@ -170,7 +180,7 @@ const cagePos = new THREE.BufferAttribute(new Float32Array(cv * 3), 3);
 cagePos.setUsage(THREE.DynamicDrawUsage);
 cageGeom.setAttribute('position', cagePos);
 cageGeom.setIndex(edgeList);
-const cageLines = new THREE.LineSegments(cageGeom, new THREE.LineBasicMaterial({ color: 0xffa040 }));
+const cageLines = new THREE.LineSegments(cageGeom, new THREE.LineBasicMaterial({ color: 0xffa040, transparent: true, opacity: 0.45 }));
 scene.add(cageLines);
 
 const marker = new THREE.Mesh(new THREE.SphereGeometry(0.015 * size, 16, 12),
@@ -184,13 +194,12 @@ const orbit = new OrbitControls(camera, renderer.domElement);
 function frameCamera() {
   const side = originalMesh && layout.value === 'side' && showOriginal.checked;
   const target = centre.clone();
-  if (side) target.x += shift / 2;
+  if (side) target.addScaledVector(right, shift / 2);
   // Near enough that the shapes fill the view, whatever its aspect.
-  const width = (hi[0] - lo[0]) + (side ? shift : 0), height = hi[1] - lo[1], depth = hi[2] - lo[2];
+  const width = across + (side ? shift : 0), height = ext[1];
   const tanHalf = Math.tan(THREE.MathUtils.degToRad(camera.fov / 2));
-  const distance = 1.15 * Math.max(height / 2 / tanHalf, width / 2 / (tanHalf * camera.aspect), size / 4) + depth / 2;
-  const dir = new THREE.Vector3(0.15, 0.25, 1).normalize();
-  camera.position.copy(target).addScaledVector(dir, distance);
+  const distance = 1.1 * Math.max(height / 2 / tanHalf, width / 2 / (tanHalf * camera.aspect), size / 4) + deep / 2;
+  camera.position.copy(target).addScaledVector(viewDir, distance);
   orbit.target.copy(target);
   orbit.update();
   dirty = true;
@@ -220,6 +229,7 @@ function scaleMax(s) {
     for (let i = s * n; i < (s + 1) * n; ++i) m = Math.max(m, error[i]);
     return m || 1;
   }
+  if (scaleMode.value === 'p99') return data.error_p99 || data.error_max || 1;
   return data.error_max || 1;
 }
 function drawLegend(max) {
@@ -233,7 +243,7 @@ function drawLegend(max) {
   }
   const d = data.diagonal;
   const ticks = el('div', { class: 'ticks' });
-  for (const f of [0, 0.5, 1]) ticks.append(el('span', { text: fmt(f * max / d, 2) }));
+  for (const f of [0, 0.5, 1]) ticks.append(el('span', { text: fmt(f * max / d, 2) + (f === 1 && max < data.error_max ? '+' : '') }));
   const units = el('div', { class: 'ticks' });
   for (const f of [0, 0.5, 1]) units.append(el('span', { text: fmt(f * max, 2) }));
   legend.append(c, ticks, el('div', { class: 'ticks', text: 'fraction of the diagonal' }), units,
@@ -284,7 +294,7 @@ function applyVisibility() {
   if (originalMesh) {
     originalMesh.visible = showOriginal.checked;
     const overlay = layout.value === 'overlay';
-    originalMesh.position.x = overlay ? 0 : shift;
+    originalMesh.position.copy(right).multiplyScalar(overlay ? 0 : shift);
     originalMesh.material.transparent = overlay;
     originalMesh.material.opacity = overlay ? 0.35 : 1;
     originalMesh.material.depthWrite = !overlay;
