@@ -61,7 +61,10 @@ ReportScene encode_folder_scene(const ReportCommandOptions& o, Warnings& warning
   const Index reference = r.value("reference_frame", Index{0});
   check_reference(reference, seq);
   ReportScene s;
-  // An encode of noisy input was measured against what it encoded: the same noise again.
+  // The frames as encode saw them: the reference frame as the mesh's doubles
+  // when it is their float32 rounding, and a noisy encode's noise again
+  // (the same seed), so the error is what encode measured.
+  use_exact_reference(seq, mesh.V, reference);
   if (r.contains("noise") && r["noise"].is_object()) {
     const double sigma = r["noise"].value("sigma", 0.0);
     const unsigned seed = r["noise"].value("seed", 1u);
@@ -73,9 +76,7 @@ ReportScene encode_folder_scene(const ReportCommandOptions& o, Warnings& warning
   t0 = std::chrono::steady_clock::now();
   // As `cager decode` does: the coordinates of the reference points once,
   // then every frame in one product.
-  const Eigen::MatrixXd P_R = r.value("reference_points", std::string("mesh")) == "frames"
-                                  ? Eigen::MatrixXd(seq.frame(reference))
-                                  : mesh.V;
+  const Eigen::MatrixXd P_R = seq.frame(reference);
   std::optional<FrameDecoder> decoder;
   if (f.user_weights) {
     const CoordsChoice c = parse_coords(f.coords, f.coordinates.hc_resolution);

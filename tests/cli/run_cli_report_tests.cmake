@@ -34,20 +34,29 @@ foreach(part "id=\"cager-data\"" "type=\"importmap\"" "data:text/javascript;base
     message(SEND_ERROR "[report] the page has no ${part}")
   endif()
 endforeach()
-# The page's worst error (float32 decode) is report.json's Linf max x diagonal.
-string(REGEX MATCH "id=\"cager-data\">[^<]*" data "${page}")
-string(REPLACE "id=\"cager-data\">" "" data "${data}")
-string(JSON error_max GET "${data}" error_max)
-string(JSON diagonal GET "${data}" diagonal)
-file(READ ${D}/encoded/report.json report)
-string(JSON linf_max GET "${report}" linf_max)
-execute_process(COMMAND awk "BEGIN { d = ${error_max} / ${diagonal} - ${linf_max}; if (d < 0) d = -d;
-                                    exit !(d <= 1e-3 * ${linf_max} + 1e-6) }" RESULT_VARIABLE same)
-if(NOT same EQUAL 0)
-  message(SEND_ERROR "[report] the page's worst error ${error_max} / ${diagonal} is not report.json's Linf max ${linf_max}")
-else()
-  message(STATUS "[report] worst error ${error_max} / ${diagonal} = Linf max ${linf_max}")
-endif()
+# The page's worst error (float32 decode) is report.json's Linf max x diagonal:
+# the page rebuilt the frames encode measured.
+function(check_worst name page_file report_file)
+  file(READ ${page_file} page)
+  string(REGEX MATCH "id=\"cager-data\">[^<]*" data "${page}")
+  string(REPLACE "id=\"cager-data\">" "" data "${data}")
+  string(JSON error_max GET "${data}" error_max)
+  string(JSON diagonal GET "${data}" diagonal)
+  file(READ ${report_file} report)
+  string(JSON linf_max GET "${report}" linf_max)
+  execute_process(COMMAND awk "BEGIN { d = ${error_max} / ${diagonal} - ${linf_max}; if (d < 0) d = -d;
+                                      exit !(d <= 1e-3 * ${linf_max} + 1e-6) }" RESULT_VARIABLE same)
+  if(NOT same EQUAL 0)
+    message(SEND_ERROR "[${name}] the page's worst error ${error_max} / ${diagonal} is not report.json's Linf max ${linf_max}")
+  else()
+    message(STATUS "[${name}] worst error ${error_max} / ${diagonal} = Linf max ${linf_max}")
+  endif()
+endfunction()
+check_worst(report_worst ${WORK}/r.html ${D}/encoded/report.json)
+# A noisy encode: the page adds the same noise again.
+run_ok(noisy encode --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj
+       -o ${WORK}/noisy --noise 0.002 --report --quiet)
+check_worst(report_noisy ${WORK}/noisy/report.html ${WORK}/noisy/report.json)
 
 # encode --report writes OUT/report.html beside the rest.
 run_ok(encode_report encode --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj
