@@ -439,7 +439,7 @@ if (report) {
   const settingsKeys = ['inputs', 'coords', 'hc_resolution', 'solver', 'reference_frame', 'regularization', 'maxvol',
     'auto_cage', 'noise', 'pack', 'reference_points'];
   const skip = new Set([...settingsKeys, 'timings_ms', 'per_frame', 'singular_values', 'validity', 'files', 'warnings',
-    'frame_times', 'quality']);
+    'frame_times', 'quality', 'format', 'format_version', 'cage_fnv1a64']);
   const summary = Object.entries(report).filter(([k, v]) => !skip.has(k) && (v === null || typeof v !== 'object'));
   tableBox('Summary (report.json)', summary);
   if (report.validity) tableBox('Cage validity', flatten(report.validity).filter(([k]) => !k.startsWith('per_frame')));
