@@ -3,6 +3,7 @@
 // `cager encode` in a child process, so peak memory is per run.
 
 #include "cmd_encode.hpp"
+#include "cmd_report.hpp"
 #include "commands.hpp"
 #include "report.hpp"
 #include "study.hpp"
@@ -207,6 +208,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   if (o.scaling) tables.md += scaling_table(o, global);
   write_study(o.out, "bench", tables.all, tables.md, global);
   if (o.compression) write_study(o.out, "compression", tables.compression, tables.compression_md, global, "\n");
+  write_runs_index(o.out, "cager bench", global);
 }
 
 void add_bench_command(CLI::App& app, GlobalOptions& global) {

@@ -5,6 +5,7 @@
 
 #include "cmd_compare.hpp"
 
+#include "cmd_report.hpp"
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "report.hpp"
@@ -93,6 +94,7 @@ bool svg_to_png(const std::string& svg, const std::string& png) {
 
 /// The sequence the grid encodes, read once.
 struct CompareInputs {
+  Mesh mesh;
   Mesh cage;
   Sequence clean;
   Sequence input;  // the noisy copy, empty without --noise
@@ -106,9 +108,9 @@ struct CompareInputs {
 CompareInputs read_compare_inputs(const EncodeCommandOptions& base) {
   CompareInputs in;
   const auto t_read = std::chrono::steady_clock::now();
-  const Mesh mesh = read_obj(base.mesh);
+  in.mesh = read_obj(base.mesh);
   in.cage = read_cage(base.cage);
-  in.clean = read_frames_for(base.frames, mesh, base.mesh);
+  in.clean = read_frames_for(base.frames, in.mesh, base.mesh);
   check_reference(base.reference, in.clean);
   in.read_ms = ms_since(t_read);
   in.noisy = base.noise > 0.0;
@@ -181,6 +183,7 @@ void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const 
   const std::vector<double> frames_x = iota_from(static_cast<std::size_t>(seq.frames()), 0.0);
   grid.l2_series.push_back({config, frames_x, values(r["per_frame"]["l2"]), solver_color(solver), reg_dash(reg)});
   grid.linf_series.push_back({config, frames_x, values(r["per_frame"]["linf"]), solver_color(solver), reg_dash(reg)});
+  r["report_html"] = write_run_report(o.out, solver + "-" + reg, seq, in.mesh, in.cage, result, r);
   grid.settings.push_back(std::move(r));
 }
 
@@ -336,6 +339,7 @@ nlohmann::json run_compare(const CompareCommandOptions& o, const GlobalOptions& 
       {"displacement", displacement},
       {"plots", plots}};
   write_study(o.out, "compare", out, md, global);
+  write_compare_index(o.out, out, global);
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "cmd_encode.hpp"
 
 #include "cmd_codec.hpp"
+#include "cmd_report.hpp"
 #ifdef CAGER_WITH_CAGEGEN
 #include "cmd_cage.hpp"
 #endif
@@ -237,6 +238,7 @@ std::string encode_terminal_summary(const EncodeCommandOptions& o, const EncodeR
 nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   RunClock clock(global);
+  if (o.report) require_report_viewer();  // before the work
   const EncodeInputs in = read_encode_inputs(o, clock);
   const Mesh& cage = in.cage;
   const Sequence& seq = in.seq;
@@ -309,6 +311,11 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   write_json(outputs.staged(paths.report), report);
   outputs.commit();
   say(global, encode_terminal_summary(o, result, report, paths));
+  if (o.report) {
+    ReportCommandOptions page;
+    page.input = o.out;
+    run_report(page, global);
+  }
   return report;
 }
 
@@ -359,6 +366,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
   cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2; a warning if 24 bits do not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
+  cmd->add_flag("--report", o->report, "Also write OUT/report.html: the animation, cage and error in 3D (cager report)");
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_encode(*o, global); });
 }
