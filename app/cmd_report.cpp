@@ -79,7 +79,7 @@ ReportScene encode_folder_scene(const ReportCommandOptions& o, Warnings& warning
   const Eigen::MatrixXd P_R = seq.frame(reference);
   std::optional<FrameDecoder> decoder;
   if (f.user_weights) {
-    const CoordsChoice c = parse_coords(f.coords, f.coordinates.hc_resolution);
+    const CoordsChoice c = parse_coords(f.coords, f.coordinates.harmonic.resolution);
     check_weights_shape(c, seq.points(), frames_path, f.cage.V.rows(), o.input + "/cage.obj");
     decoder = make_frame_decoder(*c.weights, f.cage.V);
   } else {
@@ -119,8 +119,10 @@ ReportScene cager_file_scene(const ReportCommandOptions& o, nlohmann::json& timi
   }
   timings["read_ms"] = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces,
-                                                  {.system = a.coordinates, .hc_resolution = a.hc_resolution});
+  CoordinatesOptions coordinates;
+  coordinates.system = a.coordinates;
+  coordinates.harmonic.resolution = a.hc_resolution;
+  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coordinates);
   s.decoded = decode_frames(decoder, a.cages);
   timings["decode_ms"] = ms_since(t0);
   s.faces = a.reference_faces;
@@ -192,7 +194,7 @@ std::string write_run_report(const std::string& dir, const std::string& name, co
   const auto start = std::chrono::steady_clock::now();
   ReportScene s;
   s.decoded.resize(input.points(), result.cages.cols());
-  for (Index t = 0; t < input.frames(); ++t) s.decoded.middleCols(3 * t, 3) = result.F * result.cages.middleCols(3 * t, 3);
+  for (Index t = 0; t < input.frames(); ++t) s.decoded.middleCols(3 * t, 3) = result.W * result.cages.middleCols(3 * t, 3);
   s.original = input.X;
   s.faces = mesh.F;
   s.cage_faces = cage.F;
