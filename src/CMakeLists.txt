@@ -17,8 +17,13 @@ add_library(cager
   io/mdd.cpp
   io/gltf.cpp
   # codec
+  codec/bytes.cpp
   codec/cager_file.cpp
   codec/decoder.cpp
+  codec/face_codec.cpp
+  codec/frame_codec.cpp
+  codec/point_codec.cpp
+  codec/prediction.cpp
   # coordinates
   coordinates/coordinates.cpp
   coordinates/green.cpp

@@ -1,9 +1,10 @@
 #pragma once
 // Helpers shared by the readers and writers of src/io (never installed):
-// a read-only file with positional reads, whole-file reads in one call, and
-// fixed-endian loads and stores. The binary formats are defined byte by byte
-// (PC2 and NPY little-endian, MDD big-endian), so values are assembled
-// explicitly rather than read through a host-order struct.
+// a read-only file with positional reads and whole-file reads in one call.
+// The fixed-endian loads and stores (PC2 and NPY little-endian, MDD
+// big-endian) and checked_size live with the codecs' byte helpers.
+
+#include "codec/bytes.hpp"
 
 #include <cager/errors.hpp>
 
@@ -11,12 +12,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <bit>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <string>
-#include <type_traits>
 
 namespace cager::internal {
 
@@ -80,55 +79,5 @@ class InputFile {
 
 /// Reads a whole file in one call (IoError naming it on failure).
 inline std::string read_whole_file(const std::string& path) { return InputFile(path).read_all(); }
-
-// std::byteswap is C++23; these cover the widths the formats use.
-inline std::uint8_t byteswap(std::uint8_t v) { return v; }
-inline std::uint16_t byteswap(std::uint16_t v) { return __builtin_bswap16(v); }
-inline std::uint32_t byteswap(std::uint32_t v) { return __builtin_bswap32(v); }
-inline std::uint64_t byteswap(std::uint64_t v) { return __builtin_bswap64(v); }
-
-/// a * b + c in 64 bits; false on overflow. Sizes announced by a header are
-/// computed with it, so that a corrupted count cannot wrap to a small size.
-inline bool checked_size(std::uint64_t a, std::uint64_t b, std::uint64_t c, std::uint64_t& out) {
-  return !__builtin_mul_overflow(a, b, &out) && !__builtin_add_overflow(out, c, &out);
-}
-
-/// Unsigned integer of `sizeof(T)` bytes, for byte-level reinterpretation.
-template <typename T>
-using UintOf = std::conditional_t<
-    sizeof(T) == 1, std::uint8_t,
-    std::conditional_t<sizeof(T) == 2, std::uint16_t,
-                       std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>>;
-
-/// Loads a T stored in little-endian (`big == false`) or big-endian order.
-template <typename T>
-T load(const void* src, bool big) {
-  static_assert(std::is_trivially_copyable_v<T>);
-  UintOf<T> u;
-  std::memcpy(&u, src, sizeof(T));
-  if constexpr (sizeof(T) > 1) {
-    if (big != (std::endian::native == std::endian::big)) u = byteswap(u);
-  }
-  return std::bit_cast<T>(u);
-}
-
-/// Stores `value` in little-endian (`big == false`) or big-endian order.
-template <typename T>
-void store(void* dst, T value, bool big) {
-  static_assert(std::is_trivially_copyable_v<T>);
-  auto u = std::bit_cast<UintOf<T>>(value);
-  if constexpr (sizeof(T) > 1) {
-    if (big != (std::endian::native == std::endian::big)) u = byteswap(u);
-  }
-  std::memcpy(dst, &u, sizeof(T));
-}
-
-/// Appends `value` to `out` in the given byte order.
-template <typename T>
-void append(std::string& out, T value, bool big) {
-  char bytes[sizeof(T)];
-  store(bytes, value, big);
-  out.append(bytes, sizeof(T));
-}
 
 }  // namespace cager::internal
