@@ -18,7 +18,6 @@
 #include <memory>
 #include <mutex>
 
-#include "../src/internal/atomic_file.hpp"
 
 #include <cager/io/sequence_io.hpp>
 
@@ -282,20 +281,20 @@ void say(const GlobalOptions& global, const std::string& text) {
 }
 
 void write_json(const std::string& path, const nlohmann::json& j) {
-  internal::write_file_atomic(path, j.dump(2) + "\n");
+  write_file_atomic(path, j.dump(2) + "\n");
 }
 
 void write_text(const std::string& path, const std::string& text) {
-  internal::write_file_atomic(path, text);
+  write_file_atomic(path, text);
 }
 
-std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path) {
+std::string stage_sequence_output(OutputSet& outputs, const std::string& path) {
   const bool folder = check_sequence_output_path(path);
   const std::string staged = outputs.stage(path, folder);
   return folder ? staged + "/" : staged;
 }
 
-std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option) {
+std::string stage_obj_output(OutputSet& outputs, const std::string& path, const std::string& option) {
   const std::size_t dot = path.find_last_of('.');
   std::string ext = dot == std::string::npos ? "" : path.substr(dot);
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -303,7 +302,7 @@ std::string stage_obj_output(internal::OutputSet& outputs, const std::string& pa
   return outputs.stage(path);
 }
 
-void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings) {
+void warn_unremovable(const OutputSet& outputs, Warnings& warnings) {
   for (const std::string& line : outputs.unremovable())
     warnings.warn("stale temporary file of a dead run not removed: " + line);
 }

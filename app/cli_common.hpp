@@ -2,12 +2,11 @@
 // Shared pieces of the command line: global flags, progress display,
 // resource usage, atomic JSON output. Never included by the library.
 
+#include <cager/io/output_set.hpp>
 #include <cager/types.hpp>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
-
-#include "../src/internal/output_set.hpp"
 
 #include <chrono>
 #include <memory>
@@ -122,13 +121,13 @@ void write_text(const std::string& path, const std::string& text);
 /// after checking its format (InvalidInputError listing the supported ones);
 /// a folder of OBJ frames is staged whole, to be swapped in at commit.
 /// Returns the path to write it to (a folder's ends in '/').
-std::string stage_sequence_output(internal::OutputSet& outputs, const std::string& path);
+std::string stage_sequence_output(OutputSet& outputs, const std::string& path);
 
 /// Reserves a mesh output (OBJ): InvalidInputError unless it ends in .obj.
-std::string stage_obj_output(internal::OutputSet& outputs, const std::string& path, const std::string& option);
+std::string stage_obj_output(OutputSet& outputs, const std::string& path, const std::string& option);
 
 /// One warning for each stale temporary the output set could not remove.
-void warn_unremovable(const internal::OutputSet& outputs, Warnings& warnings);
+void warn_unremovable(const OutputSet& outputs, Warnings& warnings);
 
 /// Milliseconds since `start`.
 double ms_since(std::chrono::steady_clock::time_point start);

@@ -131,7 +131,7 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
       report_path.resize(report_path.size() - 4);
     report_path += ".json";
   }
-  internal::OutputSet outputs;
+  OutputSet outputs;
   Warnings warnings(global);
   const std::string cage_out = stage_obj_output(outputs, o.out, "-o");
   const std::string report_out = outputs.stage(report_path);

@@ -26,179 +26,33 @@ namespace cager::cli {
 
 namespace fs = std::filesystem;
 
-PackPlan plan_pack(const EncodeResult& result, const Mesh& mesh, const Mesh& cage, const Sequence& frames,
-                   const CoordinatesOptions& coords, Index reference_frame, int bits) {
-  CagerArchive a;
-  a.reference_points = frames.frame(reference_frame);
-  a.reference_faces = mesh.F;
-  a.cage_vertices = cage.V;
-  a.cage_faces = cage.F;
-  a.coordinates = coords.system;
-  a.hc_resolution = coords.hc_resolution;
-  a.reference_frame = reference_frame;
-  a.cages = result.cages;
-  a.fps = frames.fps;
-  a.start_frame = frames.start_frame;
-  // What quantisation adds: the same measures on the cages a decoder sees.
-  // bits = 0 picks the fewest bits whose quantisation adds under 1% to the
-  // mean L2, then, between that count and one bit less, the fewest levels
-  // that still do (the step need not be a power of two: each level saved
-  // narrows the residuals). Tried with row steps (each row's step scaling
-  // with 1 / its influence on the points, F's column norms) and without: row
-  // steps win on well-conditioned cages, but where cages fly far (a huge
-  // range) their coarsest steps can exceed the budget at any bit count.
-  const double l2 = result.measures.l2_mean;
-  auto within_budget = [&](const SequenceMeasures& q) { return q.l2_mean <= 1.01 * l2; };
-  auto choose = [&](const Eigen::VectorXd& influence) {
-    PackPlan c;
-    c.options.influence = influence;
-    auto measure = [&](int b, std::int64_t levels) {
-      c.options.bits = b;
-      c.options.levels = levels;
-      const Eigen::MatrixXd q = quantised_cages(result.cages, cage.V.rows(), c.options);
-      return measure_sequence(result.F, q, frames.X, cage.V, cage.F, frames.frame(reference_frame));
-    };
-    std::int64_t levels = 0;
-    int b = bits;
-    if (b == 0) {
-      for (b = 6; b <= 24; ++b) {
-        c.measures = measure(b, 0);
-        if (within_budget(c.measures) || b == 24) break;
-      }
-      if (within_budget(c.measures)) {
-        // Bisection on [lo, hi]: lo = 2^(b-1) - 1 misses the budget, hi meets it.
-        std::int64_t lo = (std::int64_t{1} << (b - 1)) - 1, hi = (std::int64_t{1} << b) - 1;
-        for (int step = 0; step < 6 && hi - lo > 1; ++step) {
-          const std::int64_t mid = lo + (hi - lo) / 2;
-          const SequenceMeasures q = measure(b, mid);
-          if (within_budget(q)) {
-            hi = mid;
-            c.measures = q;
-          } else {
-            lo = mid;
-          }
-        }
-        levels = hi;
-      }
-    } else {
-      c.measures = measure(b, 0);
-    }
-    c.options.bits = b;
-    c.options.levels = levels;
-    const auto t0 = std::chrono::steady_clock::now();
-    c.bytes = pack_cager(a, c.options);
-    c.pack_ms = ms_since(t0);
-    return c;
-  };
-  PackPlan best = choose(result.F.colwise().norm().transpose());
-  {
-    PackPlan uniform = choose(Eigen::VectorXd());
-    const bool a_ok = within_budget(best.measures), b_ok = within_budget(uniform.measures);
-    if ((b_ok && !a_ok) || (a_ok == b_ok && (a_ok ? uniform.bytes.size() < best.bytes.size()
-                                                  : uniform.measures.l2_mean < best.measures.l2_mean)))
-      best = std::move(uniform);
-  }
-  best.archive = std::move(a);
-  best.searched = bits == 0;
-  best.encode_l2_mean = l2;
-  best.within_budget = within_budget(best.measures);
-  return best;
-}
-
-std::string pack_budget_warning(const PackPlan& plan) {
-  if (!plan.searched || plan.within_budget) return {};
-  const double increase = plan.encode_l2_mean > 0 ? plan.measures.l2_mean / plan.encode_l2_mean - 1.0 : 0.0;
-  return fmt::format("--pack: quantisation at {} bits, the most, adds {:.2f}% to the mean L2 of the fit "
-                     "({:.3e} of the diagonal, {:.3e} quantised), over the 1% budget; the file keeps that error",
-                     plan.options.bits, 100.0 * increase, plan.encode_l2_mean, plan.measures.l2_mean);
-}
-
-namespace {
-
-bool bit_equal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
-  return A.rows() == B.rows() && A.cols() == B.cols() &&
-         std::equal(A.data(), A.data() + A.size(), B.data(),
-                    [](double x, double y) { return std::bit_cast<std::uint64_t>(x) == std::bit_cast<std::uint64_t>(y); });
-}
-
-}  // namespace
-
 nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const Sequence& frames) {
-  const CagerArchive& a = plan.archive;
+  const PackVerification v = write_verified_pack(path, plan, frames);
   const SequenceMeasures& m = plan.measures;
   const int bits = plan.options.bits;
   const std::int64_t levels = plan.options.levels;
-  const std::string& bytes = plan.bytes;
-  write_text(path, bytes);
-  // What a player does with the file alone, from the disk: parse it, compute
-  // the coordinates, rebuild every frame; and the error of what it rebuilds.
-  // The file is kept only if it gives back what was packed.
-  auto reject = [&](const std::string& what) {
-    std::error_code ignored;
-    fs::remove(path, ignored);
-    throw Error(path + ": the packed file does not read back as written (" + what + "); removed it");
-  };
-  auto t1 = std::chrono::steady_clock::now();
-  CagerArchive back;
-  try {
-    back = read_cager_file(path);
-  } catch (const FormatError& e) {
-    reject(e.what());  // a file this program cannot read is not left behind
-  }
-  const double unpack_ms = ms_since(t1);
-  if (!bit_equal(back.reference_points, a.reference_points)) reject("reference points differ");
-  if (back.reference_faces != a.reference_faces) reject("mesh triangles differ");
-  if (!bit_equal(back.cage_vertices, a.cage_vertices) || back.cage_faces != a.cage_faces) reject("cage differs");
-  if (back.coordinates != a.coordinates || back.hc_resolution != a.hc_resolution ||
-      back.reference_frame != a.reference_frame || back.fps != a.fps || back.start_frame != a.start_frame)
-    reject("parameters differ");
-  if (!bit_equal(back.cages, quantised_cages(a.cages, a.cage_vertices.rows(), plan.options)))
-    reject("cage frames differ from their quantisation");
-  t1 = std::chrono::steady_clock::now();
-  const FrameDecoder decoder = make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces,
-                                                  {.system = back.coordinates, .hc_resolution = back.hc_resolution});
-  const double coordinates_ms = ms_since(t1);
-  t1 = std::chrono::steady_clock::now();
-  const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);
-  const double decode_ms = ms_since(t1);
-  const Index reference_frame = a.reference_frame;
-  const double diag = bounding_box_diagonal(frames.frame(reference_frame));
-  double l2_decoded = 0, linf_decoded = 0;
-  for (Index t = 0; t < frames.frames(); ++t) {
-    const Eigen::VectorXd e = (decoded.middleCols(3 * t, 3) - frames.frame(t)).rowwise().norm();
-    l2_decoded += std::sqrt(e.squaredNorm() / static_cast<double>(e.size())) / diag;
-    linf_decoded = std::max(linf_decoded, e.maxCoeff() / diag);
-  }
-  l2_decoded /= static_cast<double>(frames.frames());
-  // The decoder rebuilds the points in float32 within 1e-4 of the cage's
-  // diagonal (decoder.hpp); beyond that, what it rebuilds is not what was measured.
-  const double slack = decoder.tolerance / (diag > 0 ? diag : 1.0);
-  if (!(l2_decoded <= m.l2_mean + slack) || !(linf_decoded <= m.linf_max + slack))
-    reject(fmt::format("decoded frames: L2 mean {:.3e}, Linf max {:.3e} against the {:.3e} and {:.3e} measured",
-                       l2_decoded, linf_decoded, m.l2_mean, m.linf_max));
-  const double verify_ms = ms_since(t1) + coordinates_ms + unpack_ms;
   const double l2 = plan.encode_l2_mean;
   const double raw = static_cast<double>(frames.X.size()) * 4.0;  // float32 x, y, z
   return {{"path", path},
           {"bits", bits},
           {"levels", levels > 0 ? levels : (std::int64_t{1} << bits) - 1},
           {"row_steps", plan.options.influence.size() > 0},
-          {"bytes", bytes.size()},
+          {"bytes", plan.bytes.size()},
           {"raw_float32_bytes", raw},
-          {"ratio", raw / static_cast<double>(bytes.size())},
+          {"ratio", raw / static_cast<double>(plan.bytes.size())},
           {"l2_mean_quantised", m.l2_mean},
           {"linf_max_quantised", m.linf_max},
           {"l2_mean_increase", l2 > 0 ? m.l2_mean / l2 - 1.0 : 0.0},
           {"within_budget", plan.within_budget},
           {"pack_ms", plan.pack_ms},
           {"verified", true},
-          {"verify_ms", verify_ms},
-          {"l2_mean_decoded", l2_decoded},
-          {"linf_max_decoded", linf_decoded},
-          {"unpack_ms", unpack_ms},
-          {"decode_coordinates_ms", coordinates_ms},
-          {"decode_frames_ms", decode_ms},
-          {"decode_ms_per_frame", decode_ms / static_cast<double>(frames.frames())}};
+          {"verify_ms", v.verify_ms},
+          {"l2_mean_decoded", v.l2_mean_decoded},
+          {"linf_max_decoded", v.linf_max_decoded},
+          {"unpack_ms", v.unpack_ms},
+          {"decode_coordinates_ms", v.decode_coordinates_ms},
+          {"decode_frames_ms", v.decode_frames_ms},
+          {"decode_ms_per_frame", v.decode_frames_ms / static_cast<double>(frames.frames())}};
 }
 
 CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
@@ -239,7 +93,7 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const auto start = std::chrono::steady_clock::now();
   // Both outputs checked before the work and moved into place together.
   Warnings warnings(global);
-  internal::OutputSet outputs;
+  OutputSet outputs;
   const std::string out_path = stage_sequence_output(outputs, o.out);
   const std::string mesh_out = o.mesh_out.empty() ? "" : stage_obj_output(outputs, o.mesh_out, "--mesh-out");
   warn_unremovable(outputs, warnings);
@@ -252,7 +106,8 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const double coords_ms = ms_since(t_coords);
   const auto t_decode = std::chrono::steady_clock::now();
   Sequence seq;
-  seq.X = decode_frames(decoder, a.cages);
+  seq.X = decode_frames(decoder, frame_unknowns(a.coordinates, decoder.unknowns(), a.cage_vertices, a.cage_faces,
+                                                a.cages));
   seq.fps = a.fps;
   seq.start_frame = a.start_frame;
   const double decode_ms = ms_since(t_decode);
@@ -319,7 +174,7 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
   Warnings warnings(global);
-  internal::OutputSet outputs;
+  OutputSet outputs;
   const std::string out_path = stage_sequence_output(outputs, o.out);
   warn_unremovable(outputs, warnings);
   CageAnimation a = load_cage_animation(o.anim, warnings);
@@ -331,7 +186,8 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
   Sequence out;
-  out.X = decode_frames(make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords), a.cages);
+  const FrameDecoder decoder = make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords);
+  out.X = decode_frames(decoder, frame_unknowns(a.coords.system, decoder.unknowns(), a.cage.V, a.cage.F, a.cages));
   out.fps = a.fps;
   out.start_frame = a.start_frame;
   write_sequence_timed(out_path, out, other.F, a.frame_times);

@@ -37,7 +37,7 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
   // Both outputs checked before the work and moved into place together.
   if (o.out.size() < 4 || o.out.substr(o.out.size() - 4) != ".npy")
     throw InvalidInputError("-o " + o.out + ": the weights are written as NumPy: the name must end in .npy");
-  internal::OutputSet outputs;
+  OutputSet outputs;
   Warnings warnings(global);
   const std::string out = outputs.stage(o.out);
   const std::string json = o.json.empty() ? "" : outputs.stage(o.json);

@@ -2,7 +2,6 @@
 #include "inputs.hpp"
 #include "quality.hpp"
 
-#include <cager/coordinates/green.hpp>
 #include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
 #include <cager/io/npy.hpp>
@@ -27,11 +26,71 @@ struct DecodeCommandOptions {
   bool coords_given = false, hc_resolution_given = false;  ///< set on the command line
 };
 
+/// The cage, its frames and the coordinates to decode them with: from the
+/// encode folder --cages is in (checked against the options given), or from
+/// the options alone.
+struct DecodeInputs {
+  Mesh cage;
+  std::string coords_spec;
+  int hc_resolution = 0;
+  std::string note;  ///< appended to the summary
+  Sequence cages;
+};
+
+DecodeInputs read_decode_inputs(const DecodeCommandOptions& o, const std::optional<EncodeFolder>& folder,
+                                const std::string& dir, const std::string& name) {
+  namespace fs = std::filesystem;
+  DecodeInputs in;
+  in.coords_spec = o.coords;
+  in.hc_resolution = o.hc_resolution;
+  if (folder) {
+    const std::string report = (fs::path(dir) / "report.json").string();
+    if (o.coords_given && o.coords != folder->coords &&
+        !(folder->user_weights && o.coords.size() > 4 && o.coords.substr(o.coords.size() - 4) == ".npy"))
+      throw InvalidInputError("--coords " + o.coords + " differs from the encode: " + report + " has `coords` " +
+                              folder->coords + " (leave --coords out to use it)");
+    if (!o.coords_given) {
+      in.coords_spec = folder->coords;
+      if (folder->user_weights && !fs::exists(in.coords_spec))
+        throw InvalidInputError(o.cages + ": encoded with user weights " + in.coords_spec +
+                                ", which is not there: give --coords W.npy");
+    }
+    if (o.hc_resolution_given && folder->coordinates.system == CoordinateSystem::harmonic &&
+        o.hc_resolution != folder->coordinates.hc_resolution)
+      throw InvalidInputError("--hc-resolution " + std::to_string(o.hc_resolution) + " differs from the encode: " +
+                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.hc_resolution));
+    in.hc_resolution = folder->coordinates.hc_resolution;
+    if (o.cage.empty()) {
+      in.cage = folder->cage;
+    } else {
+      in.cage = read_cage(o.cage);
+      check_same_cage(in.cage, o.cage, *folder);
+    }
+    in.cages = folder->vertices;  // its fps and start frame
+    if (folder->unknowns) {
+      // Green: the fitted face vectors, not the standard Green deformation of
+      // the vertices alone (which can be far from what encode reconstructed).
+      if (name == "cages.pc2")
+        in.note = " (" + (fs::path(dir) / "unknowns.npy").string() + ": the fitted face vectors of the encode)";
+      in.cages.X = *folder->unknowns;
+    }
+  } else {
+    if (o.cage.empty())
+      throw InvalidInputError("--cage is required unless --cages is in a `cager encode` output folder");
+    in.cage = read_cage(o.cage);
+    const bool npy = o.cages.size() > 4 && o.cages.substr(o.cages.size() - 4) == ".npy";
+    if (npy) in.cages.X = read_npy(o.cages);
+    else in.cages = read_pc2(o.cages);
+  }
+  return in;
+}
+
+
 void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
   const auto start = std::chrono::steady_clock::now();
   Warnings warnings(global);
-  internal::OutputSet outputs;
+  OutputSet outputs;
   const std::string out_path = stage_sequence_output(outputs, o.out);
   warn_unremovable(outputs, warnings);
   const Mesh mesh = read_mesh(o.mesh);
@@ -46,50 +105,12 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   if ((name == "cages.pc2" || name == "unknowns.npy") && is_encode_folder(dir))
     folder = read_encode_folder(dir, warnings);
 
-  Mesh cage;
-  std::string coords_spec = o.coords;
-  int hc_resolution = o.hc_resolution;
-  std::string note;
-  Sequence cages;
-  if (folder) {
-    const std::string report = (fs::path(dir) / "report.json").string();
-    if (o.coords_given && o.coords != folder->coords &&
-        !(folder->user_weights && o.coords.size() > 4 && o.coords.substr(o.coords.size() - 4) == ".npy"))
-      throw InvalidInputError("--coords " + o.coords + " differs from the encode: " + report + " has `coords` " +
-                              folder->coords + " (leave --coords out to use it)");
-    if (!o.coords_given) {
-      coords_spec = folder->coords;
-      if (folder->user_weights && !fs::exists(coords_spec))
-        throw InvalidInputError(o.cages + ": encoded with user weights " + coords_spec +
-                                ", which is not there: give --coords W.npy");
-    }
-    if (o.hc_resolution_given && folder->coordinates.system == CoordinateSystem::harmonic &&
-        o.hc_resolution != folder->coordinates.hc_resolution)
-      throw InvalidInputError("--hc-resolution " + std::to_string(o.hc_resolution) + " differs from the encode: " +
-                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.hc_resolution));
-    hc_resolution = folder->coordinates.hc_resolution;
-    if (o.cage.empty()) {
-      cage = folder->cage;
-    } else {
-      cage = read_cage(o.cage);
-      check_same_cage(cage, o.cage, *folder);
-    }
-    cages = folder->vertices;  // its fps and start frame
-    if (folder->unknowns) {
-      // Green: the fitted face vectors, not the standard Green deformation of
-      // the vertices alone (which can be far from what encode reconstructed).
-      if (name == "cages.pc2")
-        note = " (" + (fs::path(dir) / "unknowns.npy").string() + ": the fitted face vectors of the encode)";
-      cages.X = *folder->unknowns;
-    }
-  } else {
-    if (o.cage.empty())
-      throw InvalidInputError("--cage is required unless --cages is in a `cager encode` output folder");
-    cage = read_cage(o.cage);
-    const bool npy = o.cages.size() > 4 && o.cages.substr(o.cages.size() - 4) == ".npy";
-    if (npy) cages.X = read_npy(o.cages);
-    else cages = read_pc2(o.cages);
-  }
+  DecodeInputs in = read_decode_inputs(o, folder, dir, name);
+  const Mesh& cage = in.cage;
+  const std::string& coords_spec = in.coords_spec;
+  const int hc_resolution = in.hc_resolution;
+  const std::string& note = in.note;
+  const Sequence& cages = in.cages;
   CoordsChoice coords = parse_coords(coords_spec, hc_resolution);
   coords.options.progress = make_progress(global);
   // Cage frames: a PC2 of vertex positions, or the full unknowns (m by 3T) as
@@ -97,7 +118,8 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   // PC2 (vertices only) is decoded by the standard Green deformation: each
   // face vector is the deformed face's normal times its stretch factor.
   const Index m = unknown_count(coords.options.system, cage.V.rows(), cage.F.rows());
-  const bool green_vertices = m > cage.V.rows() && cages.X.rows() == cage.V.rows();
+  const bool green_vertices =
+      green_vertex_only(coords.options.system, m, cage.V.rows(), cage.F.rows(), cages.X.rows());
   if ((cages.X.rows() != m && !green_vertices) || cages.X.cols() % 3 != 0)
     throw InvalidInputError(o.cages + ": " + std::to_string(cages.X.rows()) + " rows per frame, but " +
                             (o.cage.empty() ? dir + "/cage.obj" : o.cage) + " with " + coords_spec +
@@ -119,8 +141,8 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   if (decoder.points() != mesh.V.rows())
     throw InvalidInputError(coords_spec + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
-  // The Green deformation: the face vectors of every frame from its deformed cage.
-  out.X = decode_frames(decoder, green_vertices ? green_unknowns(cage.V, cage.F, cages.X) : cages.X);
+  // Green from the vertices alone: the face vectors of every frame from its deformed cage.
+  out.X = decode_frames(decoder, frame_unknowns(coords.options.system, m, cage.V, cage.F, cages.X));
   out.fps = cages.fps;
   out.start_frame = cages.start_frame;
   write_sequence_timed(out_path, out, mesh.F, folder ? folder->frame_times : std::vector<double>{});

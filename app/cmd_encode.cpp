@@ -153,7 +153,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // Every output is checked and staged before the work, and all are moved
   // into place together at the end: a run that fails (a bad --pack or --gltf
   // path, an unwritable folder, a crash) leaves the previous outputs as they were.
-  internal::OutputSet outputs;
+  OutputSet outputs;
   Warnings warnings(global);
   if (!o.pack.empty()) {
     const std::size_t dot = o.pack.find_last_of('.');
@@ -195,7 +195,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   PackPlan pack;
   if (!o.pack.empty()) {
     pack = clock.stage("pack", [&] {
-      return plan_pack(result, mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
+      return plan_pack(result, mesh.F, cage, noisy ? input : seq, options.coordinates, o.reference, {.bits = o.bits});
     });
     if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
   }

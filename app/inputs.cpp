@@ -109,22 +109,6 @@ void check_reference(Index reference, const Sequence& seq) {
                             std::to_string(seq.frames()) + " frames");
 }
 
-std::string file_fnv1a64(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError(path + ": cannot open for reading");
-  std::uint64_t h = 14695981039346656037ull;
-  char buffer[1 << 16];
-  while (in) {
-    in.read(buffer, sizeof buffer);
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      h ^= static_cast<unsigned char>(buffer[i]);
-      h *= 1099511628211ull;
-    }
-  }
-  if (in.bad()) throw IoError(path + ": read failed");
-  return fmt::format("{:016x}", h);
-}
-
 nlohmann::json encode_manifest(const std::vector<std::pair<std::string, std::string>>& files,
                                double fps, double start_frame) {
   nlohmann::json j;
@@ -141,123 +125,8 @@ nlohmann::json encode_manifest(const std::vector<std::pair<std::string, std::str
   return j;
 }
 
-bool is_encode_folder(const std::string& dir) {
-  std::error_code ec;
-  return fs::is_directory(dir, ec) && fs::is_regular_file(fs::path(dir) / "report.json", ec);
-}
-
-namespace {
-
-/// The integer field `key` of report.json (FormatError naming the file and field).
-Index report_int(const nlohmann::json& report, const std::string& report_path, const char* key) {
-  if (!report.contains(key) || !report[key].is_number_integer())
-    throw FormatError(report_path, std::string("field `") + key + "` must be an integer" +
-                                       (report.contains(key) ? ", got " + report[key].dump() : " (missing)"));
-  return report[key].get<Index>();
-}
-
-}  // namespace
-
 EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings) {
-  EncodeFolder f;
-  f.dir = dir;
-  const std::string report_path = (fs::path(dir) / "report.json").string();
-  {
-    std::ifstream in(report_path);
-    if (!in) throw IoError(report_path + ": cannot open (is " + dir + " a `cager encode` output folder?)");
-    f.report = nlohmann::json::parse(in, nullptr, false);
-  }
-  const nlohmann::json& r = f.report;
-  if (r.is_discarded() || !r.is_object()) throw FormatError(report_path, "not valid JSON (not a cager encode report)");
-  if (!r.contains("coords")) throw FormatError(report_path, "not a cager encode report: no field `coords`");
-  if (!r["coords"].is_string())
-    throw FormatError(report_path, "field `coords` must be a string (mvc, green, harmonic or a W.npy path), got " +
-                                       r["coords"].dump());
-  f.coords = r["coords"].get<std::string>();
-  f.user_weights = f.coords.size() > 4 && f.coords.substr(f.coords.size() - 4) == ".npy";
-  if (!f.user_weights) {
-    try {
-      f.coordinates.system = parse_coordinate_system(f.coords);
-    } catch (const Error& e) {
-      throw FormatError(report_path, "field `coords`: " + std::string(e.what()));
-    }
-  }
-  if (r.contains("hc_resolution")) f.coordinates.hc_resolution = static_cast<int>(report_int(r, report_path, "hc_resolution"));
-
-  // The manifest: the files the run that wrote report.json wrote.
-  const char* const known[] = {"cage.obj", "cages.pc2", "unknowns.npy"};
-  auto path_of = [&](const std::string& name) { return (fs::path(dir) / name).string(); };
-  std::error_code ec;
-  f.manifest = r.contains("format_version");
-  if (f.manifest) {
-    const Index version = report_int(r, report_path, "format_version");
-    if (version > kEncodeFolderVersion || version < 1)
-      throw FormatError(report_path, "field `format_version` is " + std::to_string(version) +
-                                         "; this cager reads version " + std::to_string(kEncodeFolderVersion));
-    if (!r.contains("files") || !r["files"].is_object())
-      throw FormatError(report_path, "field `files` (the files the run wrote) must be an object");
-    const nlohmann::json& files = r["files"];
-    for (const char* name : {"cage.obj", "cages.pc2"})
-      if (!files.contains(name)) throw FormatError(report_path, std::string("field `files` does not list ") + name);
-    for (const auto& [name, entry] : files.items()) {
-      const std::string path = path_of(name);
-      if (!entry.is_object() || !entry.contains("bytes") || !entry["bytes"].is_number_unsigned() ||
-          !entry.contains("fnv1a64") || !entry["fnv1a64"].is_string())
-        throw FormatError(report_path, "field `files." + name + "` must be {\"bytes\": N, \"fnv1a64\": \"hex\"}");
-      if (!fs::is_regular_file(path, ec))
-        throw IoError(path + ": missing (listed in " + report_path + " `files`)");
-      const auto bytes = fs::file_size(path);
-      const std::string hash = file_fnv1a64(path);
-      const auto want_bytes = entry["bytes"].get<std::uintmax_t>();
-      const std::string want_hash = entry["fnv1a64"].get<std::string>();
-      if (bytes != want_bytes || hash != want_hash)
-        throw InvalidInputError(fmt::format(
-            "{}: not the file the run that wrote {} wrote (`files.{}`: {} bytes, fnv1a64 {}; found {} bytes, "
-            "fnv1a64 {}): changed since, or written by another run; encode again",
-            path, report_path, name, want_bytes, want_hash, bytes, hash));
-    }
-    for (const char* name : known)
-      if (fs::exists(path_of(name), ec) && !files.contains(name))
-        throw InvalidInputError(path_of(name) + ": not written by the run that wrote " + report_path +
-                                " (not in its `files`): a stale file of an earlier run? Remove it or encode again");
-  } else {
-    warnings.warn(report_path + " has no file manifest (`format_version`, `files`; written by an older cager): "
-                  "the folder's files are checked by their shapes only");
-  }
-
-  if (r.contains("frame_times")) {
-    const nlohmann::json& t = r["frame_times"];
-    if (!t.is_array() || !std::all_of(t.begin(), t.end(), [](const nlohmann::json& x) { return x.is_number(); }))
-      throw FormatError(report_path, "field `frame_times` must be an array of numbers (seconds)");
-    for (const auto& x : t) f.frame_times.push_back(x.get<double>());
-  }
-  f.cage = read_cage(path_of("cage.obj"));
-  f.vertices = read_pc2(path_of("cages.pc2"));
-  const bool has_unknowns = f.manifest ? r["files"].contains("unknowns.npy") : fs::exists(path_of("unknowns.npy"), ec);
-  if (has_unknowns) f.unknowns = read_npy(path_of("unknowns.npy"));
-
-  // Shapes against the report.
-  const Index cage_vertices = report_int(r, report_path, "cage_vertices");
-  const Index frames = report_int(r, report_path, "frames");
-  const Index unknowns = report_int(r, report_path, "unknowns");
-  if (f.cage.V.rows() != cage_vertices)
-    throw InvalidInputError(fmt::format("{}: {} vertices, but {} says `cage_vertices` {}", path_of("cage.obj"),
-                                        f.cage.V.rows(), report_path, cage_vertices));
-  if (f.vertices.points() != cage_vertices || f.vertices.frames() != frames)
-    throw InvalidInputError(fmt::format("{}: {} points by {} frames, but {} says `cage_vertices` {}, `frames` {}",
-                                        path_of("cages.pc2"), f.vertices.points(), f.vertices.frames(),
-                                        report_path, cage_vertices, frames));
-  if (f.unknowns && (f.unknowns->rows() != unknowns || f.unknowns->cols() != 3 * frames))
-    throw InvalidInputError(fmt::format("{}: {} by {}, but {} says `unknowns` {}, `frames` {} (expected {} by {})",
-                                        path_of("unknowns.npy"), f.unknowns->rows(), f.unknowns->cols(),
-                                        report_path, unknowns, frames, unknowns, 3 * frames));
-  if (!f.frame_times.empty() && static_cast<Index>(f.frame_times.size()) != frames)
-    throw FormatError(report_path, fmt::format("field `frame_times` has {} times, but `frames` is {}",
-                                               f.frame_times.size(), frames));
-  if (!f.unknowns && unknowns != cage_vertices)
-    throw InvalidInputError(fmt::format("{}: missing: {} says `unknowns` {} (more than the {} cage vertices)",
-                                        path_of("unknowns.npy"), report_path, unknowns, cage_vertices));
-  return f;
+  return cager::read_encode_folder(dir, {.warning = [&warnings](const std::string& w) { warnings.warn(w); }});
 }
 
 void check_same_cage(const Mesh& cage, const std::string& cage_path, const EncodeFolder& folder) {

@@ -2,6 +2,7 @@
 // Reading and checking the inputs the subcommands share.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/io/encode_folder.hpp>
 #include <cager/io/sequence_io.hpp>
 #include <cager/mesh.hpp>
 
@@ -58,12 +59,6 @@ void write_sequence_timed(const std::string& path, const Sequence& seq, IndexMat
 /// `--reference K`: the frame whose points the cage encloses.
 void check_reference(Index reference, const Sequence& seq);
 
-/// Version of the manifest `encode` writes into report.json (`format_version`).
-inline constexpr int kEncodeFolderVersion = 1;
-
-/// FNV-1a 64-bit hash of a file's bytes, 16 hex digits (IoError naming it).
-std::string file_fnv1a64(const std::string& path);
-
 /// The manifest fields of report.json for the files of one encode run, each
 /// given by its name in the folder and the path it was written to:
 /// `format` ("cager-encode"), `format_version`, `files` (name: {bytes,
@@ -71,37 +66,8 @@ std::string file_fnv1a64(const std::string& path);
 nlohmann::json encode_manifest(const std::vector<std::pair<std::string, std::string>>& files,
                                double fps, double start_frame);
 
-/// An encode output folder, read and checked.
-struct EncodeFolder {
-  std::string dir;
-  nlohmann::json report;  ///< report.json
-  Mesh cage;              ///< cage.obj
-  std::string coords;     ///< report.json `coords`: mvc, green, harmonic or the W.npy path
-  CoordinatesOptions coordinates;  ///< system and hc_resolution (mvc for user weights)
-  bool user_weights = false;       ///< encoded with --coords W.npy
-  Sequence vertices;  ///< cages.pc2: #cage vertices by 3T, with its fps and start frame
-  /// unknowns.npy (m by 3T; Green: the vertices then the fitted face vectors),
-  /// when the run that wrote report.json wrote it.
-  std::optional<Eigen::MatrixXd> unknowns;
-  bool manifest = false;  ///< report.json has the file manifest (format_version >= 1)
-  /// report.json `frame_times`: the input MDD's frame times when uneven (else empty).
-  std::vector<double> frame_times;
-  /// Every unknown of each frame: unknowns.npy when present, else the vertices.
-  const Eigen::MatrixXd& cages() const { return unknowns ? *unknowns : vertices.X; }
-};
-
-/// True when `dir` holds a report.json (an encode output folder).
-bool is_encode_folder(const std::string& dir);
-
-/// Reads the folder `cager encode` wrote: report.json, cage.obj, cages.pc2 and
-/// (when listed) unknowns.npy. Every file is checked against the manifest in
-/// report.json: a listed file missing or differing in size or hash, or one of
-/// cage.obj, cages.pc2, unknowns.npy present but not written by the run that
-/// wrote report.json (a stale file of an earlier run), is an error naming the
-/// file and the field; so are shapes that disagree with report.json
-/// (`cage_vertices`, `unknowns`, `frames`) and a malformed field. A report
-/// without a manifest (an older cager) is read with a warning, checked by
-/// shapes only.
+/// read_encode_folder (cager/io/encode_folder.hpp), its warning raised
+/// through `warnings` (an error under --strict).
 EncodeFolder read_encode_folder(const std::string& dir, Warnings& warnings);
 
 /// Checks a user-given cage against the encode folder's: same vertices (to

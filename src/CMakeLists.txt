@@ -7,7 +7,6 @@ add_library(cager
   noise.cpp
   internal/atomic_file.cpp
   internal/blocked_lu.cpp
-  internal/output_set.cpp
   # io
   io/obj.cpp
   io/pc2.cpp
@@ -15,6 +14,8 @@ add_library(cager
   io/npy.cpp
   io/sequence_io.cpp
   io/mdd.cpp
+  io/encode_folder.cpp
+  io/output_set.cpp
   io/gltf.cpp
   # codec
   codec/bytes.cpp
@@ -22,6 +23,7 @@ add_library(cager
   codec/decoder.cpp
   codec/face_codec.cpp
   codec/frame_codec.cpp
+  codec/pack.cpp
   codec/point_codec.cpp
   codec/prediction.cpp
   # coordinates
@@ -51,6 +53,8 @@ target_link_libraries(cager
   PRIVATE OpenMP::OpenMP_CXX cager_warnings)
 # Container codecs and glTF parsing stay private to the library.
 target_link_libraries(cager PRIVATE zstd::libzstd_shared meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF)
+# The encode folder's report.json; public headers never show JSON.
+target_link_libraries(cager PRIVATE nlohmann_json::nlohmann_json)
 # The sparse Cholesky of harmonic coordinates; public headers stay Eigen-only.
 target_link_libraries(cager PRIVATE CHOLMOD::CHOLMOD)
 # Eigen's own products use OpenMP too (the caller sets the thread count).

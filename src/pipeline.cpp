@@ -1,3 +1,4 @@
+#include <cager/codec/decoder.hpp>
 #include <cager/coordinates/green.hpp>
 #include <cager/errors.hpp>
 #include <cager/pipeline.hpp>
@@ -223,15 +224,13 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
   require_valid_cage(C, CF, "decode: reference cage");
   const Eigen::MatrixXd F = fitting_matrix(P_R, C, CF, coordinates, weights);
   // Green coordinates from vertex positions alone: the standard Green
-  // deformation, face vectors from each deformed cage.
-  if (coordinates.system == CoordinateSystem::green && cages.rows() == C.rows() &&
-      F.cols() == C.rows() + CF.rows())
-    return internal::panel_product(F, green_unknowns(C, CF, cages));
-  if (cages.rows() != F.cols() || cages.cols() % 3 != 0)
+  // deformation (frame_unknowns, the rule every decoder shares).
+  const Eigen::MatrixXd U = frame_unknowns(coordinates.system, F.cols(), C, CF, cages);
+  if (U.rows() != F.cols() || U.cols() % 3 != 0)
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +
                             std::to_string(F.cols()) + " (unknowns) by 3T");
-  return internal::panel_product(F, cages);
+  return internal::panel_product(F, U);
 }
 
 }  // namespace cager

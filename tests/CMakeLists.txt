@@ -17,10 +17,12 @@ add_executable(cager_tests
   io/test_obj_sequence.cpp
   io/test_mdd.cpp
   io/test_gltf.cpp
+  io/test_encode_folder.cpp
   io/test_output_set.cpp
   io/test_sequence_io.cpp
   codec/test_cager_file.cpp
   codec/test_decoder.cpp
+  codec/test_pack.cpp
   codec/test_transfer.cpp
   test_mesh.cpp
   coordinates/test_coordinates.cpp

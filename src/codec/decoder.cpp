@@ -1,5 +1,6 @@
 #include <cager/codec/decoder.hpp>
 
+#include <cager/coordinates/green.hpp>
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
@@ -90,6 +91,17 @@ Eigen::MatrixXd decode_frames(const FrameDecoder& d, MatrixCRef cages) {
       P.col(c).segment(r0, rows) = Pb.col(c).cast<double>() + s * d.origin(c % 3);
   });
   return P;
+}
+
+bool green_vertex_only(CoordinateSystem system, Index unknowns, Index cage_vertices, Index cage_faces,
+                       Index rows) {
+  return system == CoordinateSystem::green && unknowns == cage_vertices + cage_faces && rows == cage_vertices;
+}
+
+Eigen::MatrixXd frame_unknowns(CoordinateSystem system, Index unknowns, MatrixCRef C, IndexMatrixCRef CF,
+                               MatrixCRef cages) {
+  if (green_vertex_only(system, unknowns, C.rows(), CF.rows(), cages.rows())) return green_unknowns(C, CF, cages);
+  return cages;
 }
 
 void decode_frame(const FrameDecoder& d, MatrixCRef cage, Eigen::MatrixXf& P) {

@@ -1,4 +1,5 @@
 #include <cager/codec/decoder.hpp>
+#include <cager/coordinates/green.hpp>
 #include <cager/errors.hpp>
 #include <cager/pipeline.hpp>
 
@@ -106,6 +107,24 @@ TEST(FrameDecoder, RejectsBadShapesAndValues) {
   Mesh open = s.cage;
   open.F.conservativeResize(open.F.rows() - 1, 3);
   EXPECT_THROW(make_frame_decoder(s.P, open.V, open.F), InvalidInputError);
+}
+
+TEST(FrameUnknowns, GreenVertexOnlyFramesGetTheGreenDeformationsFaceVectors) {
+  const Scene s;
+  const Index nv = s.cage.V.rows(), nt = s.cage.F.rows();
+  EXPECT_TRUE(green_vertex_only(CoordinateSystem::green, nv + nt, nv, nt, nv));
+  EXPECT_FALSE(green_vertex_only(CoordinateSystem::green, nv + nt, nv, nt, nv + nt));  // the fitted unknowns
+  EXPECT_FALSE(green_vertex_only(CoordinateSystem::mvc, nv, nv, nt, nv));
+  EXPECT_FALSE(green_vertex_only(CoordinateSystem::green, nv, nv, nt, nv));  // weights over the vertices only
+  const Eigen::MatrixXd U = frame_unknowns(CoordinateSystem::green, nv + nt, s.cage.V, s.cage.F, s.cages);
+  EXPECT_EQ(U, green_unknowns(s.cage.V, s.cage.F, s.cages));
+  EXPECT_EQ(frame_unknowns(CoordinateSystem::mvc, nv, s.cage.V, s.cage.F, s.cages), s.cages);
+  // Through the decoder: the same points as the pipeline's decode, which reads frames the same way.
+  const CoordinatesOptions green{.system = CoordinateSystem::green};
+  const FrameDecoder d = make_frame_decoder(s.P, s.cage.V, s.cage.F, green);
+  const Eigen::MatrixXd fast = decode_frames(d, frame_unknowns(green.system, d.unknowns(), s.cage.V, s.cage.F, s.cages));
+  const Eigen::MatrixXd exact = decode(s.P, s.cage.V, s.cage.F, s.cages, green);
+  EXPECT_LT((fast - exact).cwiseAbs().maxCoeff(), 1e-5 * s.extent());
 }
 
 }  // namespace

@@ -2,9 +2,9 @@
 // refusal of output formats write_sequence does not have.
 
 #include <cager/errors.hpp>
+#include <cager/io/output_set.hpp>
 #include <cager/io/sequence_io.hpp>
 
-#include "../../src/internal/output_set.hpp"
 #include "io_test_util.hpp"
 
 #include <gtest/gtest.h>
@@ -18,8 +18,6 @@ namespace cager {
 namespace {
 
 namespace fs = std::filesystem;
-using internal::OutputSet;
-
 void put(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 std::string get(const std::string& path) {
   std::ifstream in(path);
@@ -118,15 +116,15 @@ TEST(OutputSet, StaleTemporariesOfDeadProcessesAreRemoved) {
   put(dir.file("b.pc2.tmp.1"), "pid 1 is alive");
   put(dir.file("notes.tmp.txt"), "not a temporary");
   fs::create_directories(dir.file("user.tmp." + dead));  // a folder not named like ours
-  EXPECT_TRUE(internal::remove_stale_temporaries(dir.path().string()).empty());
+  EXPECT_TRUE(remove_stale_temporaries(dir.path().string()).empty());
   EXPECT_FALSE(fs::exists(dir.file("a.pc2.tmp." + dead)));
   EXPECT_FALSE(fs::exists(dir.file(".cager.tmp." + dead)));
   EXPECT_TRUE(fs::exists(dir.file("b.pc2.tmp.1")));
   EXPECT_TRUE(fs::exists(dir.file("notes.tmp.txt")));
   EXPECT_TRUE(fs::exists(dir.file("user.tmp." + dead)));
-  EXPECT_EQ(internal::temporary_owner("x.obj.tmp.123"), 123);
-  EXPECT_EQ(internal::temporary_owner("x.tmp.12a"), -1);
-  EXPECT_EQ(internal::temporary_owner(".tmp.5"), -1);
+  EXPECT_EQ(temporary_owner("x.obj.tmp.123"), 123);
+  EXPECT_EQ(temporary_owner("x.tmp.12a"), -1);
+  EXPECT_EQ(temporary_owner(".tmp.5"), -1);
 }
 
 TEST(SequenceOutput, AnUnknownExtensionIsRefusedNotAFolder) {

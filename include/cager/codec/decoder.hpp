@@ -58,6 +58,24 @@ FrameDecoder make_frame_decoder(MatrixCRef F, MatrixCRef C);
 /// in float32 unless its worst-case round-off exceeds `tolerance`.
 Eigen::MatrixXd decode_frames(const FrameDecoder& decoder, MatrixCRef cages);
 
+/// The one rule for cage frames given by their vertices alone: true when
+/// `system` is Green, the coordinates have `unknowns` = #V + #T columns (cage
+/// of `cage_vertices` #V and `cage_faces` #T) and the frames have #V rows.
+/// Such frames are decoded by the standard Green deformation (frame_unknowns).
+bool green_vertex_only(CoordinateSystem system, Index unknowns, Index cage_vertices, Index cage_faces,
+                       Index rows);
+
+/// The m by 3T unknowns that coordinates of `unknowns` columns multiply for
+/// the cage frames `cages` of the reference cage (C #V by 3, CF #T by 3):
+/// `cages` itself, or, when green_vertex_only, the standard Green
+/// deformation's unknowns green_unknowns(C, CF, cages): each face vector the
+/// deformed face's unit normal times its stretch factor. That is exact for
+/// similarity transforms of the cage, but not the free face vectors an encode
+/// fitted, so not what encode reconstructed. Every decoder (decode,
+/// `cager decode`, `unpack`, `transfer`) reads frames through it.
+Eigen::MatrixXd frame_unknowns(CoordinateSystem system, Index unknowns, MatrixCRef C, IndexMatrixCRef CF,
+                               MatrixCRef cages);
+
 /// One frame: `cage` is m by 3 (the unknowns of the frame); writes the #P by
 /// 3 points into `P` (resized), float32 as a player uploads them.
 void decode_frame(const FrameDecoder& decoder, MatrixCRef cage, Eigen::MatrixXf& P);

@@ -1,15 +1,29 @@
 #pragma once
-// A set of output files written as one: every output is first written into
-// a staging folder beside its target, and only once all of them are complete
-// are they renamed into place. A run that fails (or is killed) before then
-// leaves every previous output untouched, and the staging folder is removed
-// (by the destructor, or by the next run writing there when the process was
-// killed). Never installed.
+/// \file
+/// Outputs that appear together or not at all, for programs built on the
+/// library (the CLI writes every command's outputs this way).
+///
+/// An OutputSet is a set of output files written as one: every output is
+/// first written into a staging folder beside its target, and only once all
+/// of them are complete are they renamed into place. A run that fails (or is
+/// killed) before then leaves every previous output untouched, and the
+/// staging folder is removed (by the destructor, or by the next run writing
+/// there when the process was killed). A single file is written atomically
+/// by write_file_atomic. Errors are IoError naming the target, or
+/// InvalidInputError for a target reserved twice or of the wrong kind.
+/// POSIX only (rename, renameat2 where the file system has it, kill(pid, 0)
+/// to tell a dead writer's temporaries); not thread-safe: one set per thread.
 
 #include <string>
+#include <utility>
 #include <vector>
 
-namespace cager::internal {
+namespace cager {
+
+/// Writes `bytes` to `path` atomically: into `path.tmp.PID`, then renamed
+/// over `path`, so a crash or an error never leaves a half-written file
+/// under the final name (IoError naming `path` on failure).
+void write_file_atomic(const std::string& path, const std::string& bytes);
 
 /// The temporaries of a process: `NAME.tmp.PID` (an atomic file write, see
 /// AtomicOutputFile) and `.cager[-K].tmp.PID` (a staging folder of OutputSet).
@@ -62,6 +76,8 @@ class OutputSet {
     bool folder = false;
   };
   std::string staging_folder(const std::string& parent, const std::string& target);
+  /// Removes the staging folders, and the folders stage() created when they are left empty.
+  void remove_staging();
 
   std::vector<Entry> entries_;
   std::vector<std::pair<std::string, std::string>> staging_;  ///< parent, staging folder
@@ -71,4 +87,4 @@ class OutputSet {
   bool committed_ = false;
 };
 
-}  // namespace cager::internal
+}  // namespace cager

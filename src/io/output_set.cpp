@@ -1,6 +1,8 @@
-#include "internal/output_set.hpp"
+#include <cager/io/output_set.hpp>
 
 #include <cager/errors.hpp>
+
+#include "internal/atomic_file.hpp"
 
 #include <fcntl.h>
 #include <signal.h>
@@ -13,7 +15,7 @@
 #include <cstring>
 #include <filesystem>
 
-namespace cager::internal {
+namespace cager {
 
 namespace fs = std::filesystem;
 
@@ -67,13 +69,21 @@ std::vector<std::string> remove_stale_temporaries(const std::string& dir) {
   return failed;
 }
 
+void write_file_atomic(const std::string& path, const std::string& bytes) {
+  internal::write_file_atomic(path, bytes);
+}
+
 OutputSet::~OutputSet() {
-  if (committed_) return;
+  if (!committed_) remove_staging();
+}
+
+void OutputSet::remove_staging() {
   for (const auto& [parent, staging] : staging_) {
     std::error_code ec;
     fs::remove_all(staging, ec);
   }
-  // The folders stage() created, deepest first, if nothing else went into them.
+  // The folders stage() created, deepest first, if nothing else went into them
+  // (after a commit, those that hold a target stay).
   for (auto it = created_.rbegin(); it != created_.rend(); ++it) {
     std::error_code ec;
     fs::remove(*it, ec);  // fails, harmlessly, on a folder that is not empty
@@ -164,15 +174,7 @@ void OutputSet::commit() {
     fs::remove(r, ec);
   }
   committed_ = true;
-  for (const auto& [parent, staging] : staging_) {
-    std::error_code ec;
-    fs::remove_all(staging, ec);
-  }
-  // The folders stage() created, deepest first, if nothing else went into them.
-  for (auto it = created_.rbegin(); it != created_.rend(); ++it) {
-    std::error_code ec;
-    fs::remove(*it, ec);  // fails, harmlessly, on a folder that is not empty
-  }
+  remove_staging();
 }
 
-}  // namespace cager::internal
+}  // namespace cager
