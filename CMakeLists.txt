@@ -41,6 +41,10 @@ find_package(OpenMP REQUIRED)
 find_package(zstd REQUIRED)
 find_package(meshoptimizer REQUIRED)
 find_package(TinyGLTF REQUIRED)
+# Header-only, and only for the library's own build (the report.json of an
+# encode folder, cager/io/encode_folder.hpp): public headers never show JSON
+# and the installed package does not need it.
+find_package(nlohmann_json 3.10 REQUIRED)
 # SuiteSparse 5 has no CMake config: cmake/FindCHOLMOD.cmake.
 find_package(CHOLMOD REQUIRED)
 

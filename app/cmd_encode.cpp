@@ -176,7 +176,7 @@ struct EncodePaths {
 /// into place together at the end: a run that fails (a bad --pack or --gltf
 /// path, an unwritable folder, a crash) leaves the previous outputs as they were.
 EncodePaths stage_encode_outputs(const EncodeCommandOptions& o, const EncodeOptions& options, const Mesh& cage,
-                                 internal::OutputSet& outputs, Warnings& warnings) {
+                                 OutputSet& outputs, Warnings& warnings) {
   const Index nv = cage.V.rows();
   EncodePaths paths{.cage = o.out + "/cage.obj", .cages = o.out + "/cages.pc2", .unknowns = o.out + "/unknowns.npy",
                     .report = o.out + "/report.json",
@@ -198,7 +198,7 @@ EncodePaths stage_encode_outputs(const EncodeCommandOptions& o, const EncodeOpti
 std::vector<std::pair<std::string, std::string>> write_encode_files(const EncodeCommandOptions& o,
                                                                     const EncodeResult& result, const Mesh& cage,
                                                                     const Sequence& seq, const EncodePaths& paths,
-                                                                    internal::OutputSet& outputs) {
+                                                                    OutputSet& outputs) {
   const Index nv = cage.V.rows();
   write_obj(outputs.staged(paths.cage), cage.V, cage.F, "cager reference cage");
   Eigen::MatrixXd vertices(nv, result.cages.cols());
@@ -248,7 +248,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
 
   const EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
   check_encode_options(o, options, in);
-  internal::OutputSet outputs;
+  OutputSet outputs;
   Warnings warnings(global);
   const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
 
@@ -274,7 +274,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   PackPlan pack;
   if (!o.pack.empty()) {
     pack = clock.stage("pack", [&] {
-      return plan_pack(result, in.mesh, cage, noisy ? input : seq, options.coordinates, o.reference, o.bits);
+      return plan_pack(result, in.mesh.F, cage, noisy ? input : seq, options.coordinates, o.reference, {.bits = o.bits});
     });
     if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
   }

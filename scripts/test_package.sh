@@ -3,7 +3,8 @@
 #   1. configures and builds the library alone (CAGER_BUILD_CLI, _TESTS,
 #      _BENCH and _CAGEGEN off) in build-package/, and checks that configure
 #      never looked for the dependencies of what is off (CLI11, fmt,
-#      nlohmann_json, GoogleTest, benchmark, CGAL);
+#      GoogleTest, benchmark, CGAL; nlohmann_json, header-only, is a build
+#      dependency of the library itself and never of its users);
 #   2. installs it (`cmake --install`) into a temporary prefix and checks
 #      what is there;
 #   3. configures, builds and runs tests/package/consumer against that
@@ -39,7 +40,7 @@ if [[ -z "$from" ]]; then
     -DCAGER_WERROR="${CAGER_WERROR:-OFF}" -DCAGER_BUILD_CLI=OFF -DCAGER_BUILD_TESTS=OFF \
     -DCAGER_BUILD_BENCH=OFF -DCAGER_BUILD_CAGEGEN=OFF >/dev/null
   # find_package leaves <Package>_DIR in the cache, found or not.
-  for pkg in CLI11 fmt nlohmann_json GTest benchmark CGAL; do
+  for pkg in CLI11 fmt GTest benchmark CGAL; do
     if grep -q "^${pkg}_DIR:" "$from/CMakeCache.txt"; then
       fail "a library-only configure looked for $pkg"
     fi

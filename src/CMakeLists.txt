@@ -8,7 +8,6 @@ add_library(cager
   internal/atomic_file.cpp
   internal/blocked_lu.cpp
   internal/checks.cpp
-  internal/output_set.cpp
   # io
   io/obj.cpp
   io/pc2.cpp
@@ -16,11 +15,19 @@ add_library(cager
   io/npy.cpp
   io/sequence_io.cpp
   io/mdd.cpp
+  io/encode_folder.cpp
+  io/output_set.cpp
   io/gltf.cpp
   io/gltf_write.cpp
   # codec
+  codec/bytes.cpp
   codec/cager_file.cpp
   codec/decoder.cpp
+  codec/face_codec.cpp
+  codec/frame_codec.cpp
+  codec/pack.cpp
+  codec/point_codec.cpp
+  codec/prediction.cpp
   # coordinates
   coordinates/coordinates.cpp
   coordinates/green.cpp
@@ -54,6 +61,8 @@ target_link_libraries(cager
   PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:cager_warnings> $<BUILD_INTERFACE:cager_arch>)
 # Container codecs and glTF parsing stay private to the library.
 target_link_libraries(cager PRIVATE zstd::libzstd_shared meshoptimizer::meshoptimizer TinyGLTF::TinyGLTF)
+# The encode folder's report.json; public headers never show JSON.
+target_link_libraries(cager PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 # The sparse Cholesky of harmonic coordinates; public headers stay Eigen-only.
 target_link_libraries(cager PRIVATE CHOLMOD::CHOLMOD)
 

@@ -1,3 +1,4 @@
+#include <cager/codec/decoder.hpp>
 #include <cager/coordinates/green.hpp>
 #include <cager/errors.hpp>
 #include <cager/pipeline.hpp>
@@ -7,7 +8,7 @@
 #include "internal/panel_product.hpp"
 #include "internal/progress.hpp"
 #include "internal/rows.hpp"
-#include "internal/timer.hpp"
+#include <cager/timer.hpp>
 
 #include <algorithm>
 #include <cstdio>
@@ -25,8 +26,6 @@ Solver parse_solver(std::string_view name) {
 
 namespace {
 
-using internal::Clock;
-using internal::ms_since;
 
 std::string fmt_g(double v) {
   char buf[32];
@@ -210,15 +209,13 @@ Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixC
   require_valid_cage(C, CF, "decode: reference cage");
   const Eigen::MatrixXd W = fitting_matrix(P_R, C, CF, coordinates, weights);
   // Green coordinates from vertex positions alone: the standard Green
-  // deformation, face vectors from each deformed cage.
-  if (coordinates.system == CoordinateSystem::green && cages.rows() == C.rows() &&
-      W.cols() == C.rows() + CF.rows())
-    return internal::panel_product(W, green_unknowns(C, CF, cages));
-  if (cages.rows() != W.cols() || cages.cols() % 3 != 0)
+  // deformation (frame_unknowns, the rule every decoder shares).
+  const Eigen::MatrixXd U = frame_unknowns(coordinates.system, W.cols(), C, CF, cages);
+  if (U.rows() != W.cols() || U.cols() % 3 != 0)
     throw InvalidInputError("decode: cage frames are " + std::to_string(cages.rows()) + " by " +
                             std::to_string(cages.cols()) + ", expected " +
                             std::to_string(W.cols()) + " (unknowns) by 3T");
-  return internal::panel_product(W, cages);
+  return internal::panel_product(W, U);
 }
 
 }  // namespace cager

@@ -7,7 +7,7 @@
 #include "cagegen/cgal_steps.hpp"
 #include "internal/parallel.hpp"
 #include "internal/progress.hpp"
-#include "internal/timer.hpp"
+#include <cager/timer.hpp>
 
 #include <Eigen/Dense>
 
@@ -25,8 +25,6 @@
 namespace cager {
 namespace {
 
-using internal::Clock;
-using internal::ms_since;
 
 /// Union-find with path halving.
 class DisjointSets {

@@ -26,7 +26,7 @@
 #include "internal/checks.hpp"
 #include "internal/parallel.hpp"
 #include "internal/progress.hpp"
-#include "internal/timer.hpp"
+#include <cager/timer.hpp>
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/Geometry>
@@ -42,8 +42,6 @@
 namespace cager {
 namespace {
 
-using internal::Clock;
-using internal::ms_since;
 
 void report(const ProgressCallback& progress, double fraction) {
   internal::report_progress(progress, "harmonic coordinates", fraction, "harmonic_coordinates");

@@ -1,10 +1,11 @@
 #pragma once
-// The one clock behind every stage timing, the library's (StageTimings,
-// HarmonicResult, CageGenTimings) and the CLI's (never installed).
+/// \file
+/// The one clock behind every stage timing: the library's (StageTimings,
+/// HarmonicResult, CageGenTimings, PackPlan) and the CLI's.
 
 #include <chrono>
 
-namespace cager::internal {
+namespace cager {
 
 using Clock = std::chrono::steady_clock;
 
@@ -18,4 +19,4 @@ inline double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-}  // namespace cager::internal
+}  // namespace cager
