@@ -275,6 +275,16 @@ void say(const GlobalOptions& global, const std::string& text) {
   if (!global.quiet) std::fputs(text.c_str(), stdout);
 }
 
+nlohmann::json read_json(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InvalidInputError(path + ": not JSON (" + e.what() + ")");
+  }
+}
+
 void write_json(const std::string& path, const nlohmann::json& j) {
   write_file_atomic(path, j.dump(2) + "\n");
 }

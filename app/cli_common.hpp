@@ -115,6 +115,8 @@ void say(const GlobalOptions& global, const std::string& text);
 
 /// Writes JSON (indented) to a file atomically.
 void write_json(const std::string& path, const nlohmann::json& j);
+/// Reads a JSON file; a missing or malformed one is an error naming it.
+nlohmann::json read_json(const std::string& path);
 
 /// Writes text to a file atomically.
 void write_text(const std::string& path, const std::string& text);

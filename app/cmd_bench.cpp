@@ -67,12 +67,6 @@ bool in_child(Work&& work) {
   return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
-nlohmann::json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError(path + ": cannot open");
-  return nlohmann::json::parse(in);
-}
-
 /// One row of the compression table from an encode report with a "pack" object.
 std::string compression_row(const std::string& name, const nlohmann::json& r) {
   const nlohmann::json& p = r["pack"];

@@ -56,10 +56,10 @@ DecodeInputs read_decode_inputs(const DecodeCommandOptions& o, const std::option
                                 ", which is not there: give --coords W.npy");
     }
     if (o.hc_resolution_given && folder->coordinates.system == CoordinateSystem::harmonic &&
-        o.hc_resolution != folder->coordinates.hc_resolution)
+        o.hc_resolution != folder->coordinates.harmonic.resolution)
       throw InvalidInputError("--hc-resolution " + std::to_string(o.hc_resolution) + " differs from the encode: " +
-                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.hc_resolution));
-    in.hc_resolution = folder->coordinates.hc_resolution;
+                              report + " has `hc_resolution` " + std::to_string(folder->coordinates.harmonic.resolution));
+    in.hc_resolution = folder->coordinates.harmonic.resolution;
     if (o.cage.empty()) {
       in.cage = folder->cage;
     } else {

@@ -48,7 +48,7 @@ std::string dataset_name(const std::string& mesh_path) {
 ReportScene encode_folder_scene(const ReportCommandOptions& o, Warnings& warnings, nlohmann::json& timings) {
   auto t0 = std::chrono::steady_clock::now();
   const EncodeFolder f = load_encode_folder(o.input, warnings);
-  const nlohmann::json& r = f.report;
+  const nlohmann::json r = read_json((fs::path(o.input) / "report.json").string());  // checked by the read above
   const std::string mesh_path = input_path(r, "mesh", o.mesh, o.input, "--mesh");
   const std::string frames_path = input_path(r, "frames", o.frames, o.input, "--frames");
   const Mesh mesh = read_mesh(mesh_path);

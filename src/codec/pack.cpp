@@ -24,7 +24,7 @@ CagerArchive make_archive(const EncodeResult& result, IndexMatrixCRef faces, con
   a.cage_vertices = cage.V;
   a.cage_faces = cage.F;
   a.coordinates = coordinates.system;
-  a.hc_resolution = coordinates.hc_resolution;
+  a.hc_resolution = coordinates.harmonic.resolution;
   a.reference_frame = reference_frame;
   a.cages = result.cages;
   a.fps = frames.fps;
@@ -70,7 +70,7 @@ class QuantisationSearch {
     options.bits = bits;
     options.levels = levels;
     const Eigen::MatrixXd q = quantised_cages(result_.cages, cage_.V.rows(), options);
-    return measure_sequence(result_.F, q, frames_.X, cage_.V, cage_.F, frames_.frame(reference_frame_));
+    return measure_sequence(result_.W, q, frames_.X, cage_.V, cage_.F, frames_.frame(reference_frame_));
   }
 
   /// Bisection on [lo, hi]: lo = 2^(b-1) - 1 misses the budget, hi = 2^b - 1
@@ -130,7 +130,7 @@ PackPlan plan_pack(const EncodeResult& result, IndexMatrixCRef faces, const Mesh
   CagerArchive a = make_archive(result, faces, cage, frames, coordinates, reference_frame);
   const double l2 = result.measures.l2_mean;
   const QuantisationSearch search(result, cage, frames, reference_frame, (1.0 + options.max_l2_increase) * l2);
-  PackPlan best = search.choose(a, result.F.colwise().norm().transpose(), options.bits);
+  PackPlan best = search.choose(a, result.W.colwise().norm().transpose(), options.bits);
   {
     PackPlan uniform = search.choose(a, Eigen::VectorXd(), options.bits);
     const bool a_ok = search.within_budget(best.measures), b_ok = search.within_budget(uniform.measures);
@@ -177,8 +177,11 @@ PackVerification write_verified_pack(const std::string& path, const PackPlan& pl
   if (const std::string difference = archive_difference(back, a, plan.options); !difference.empty())
     reject(difference);
   t1 = Clock::now();
-  const FrameDecoder decoder = make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces,
-                                                  {.system = back.coordinates, .hc_resolution = back.hc_resolution});
+  CoordinatesOptions coordinates;
+  coordinates.system = back.coordinates;
+  coordinates.harmonic.resolution = back.hc_resolution;
+  const FrameDecoder decoder =
+      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, coordinates);
   v.decode_coordinates_ms = ms_since(t1);
   t1 = Clock::now();
   const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);

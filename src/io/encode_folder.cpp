@@ -167,7 +167,7 @@ EncodeFolder read_encode_folder(const std::string& dir, const EncodeFolderOption
       throw FormatError(report_path, "field `coords`: " + std::string(e.what()));
     }
   }
-  if (r.contains("hc_resolution")) f.coordinates.hc_resolution = static_cast<int>(report_int(r, report_path, "hc_resolution"));
+  if (r.contains("hc_resolution")) f.coordinates.harmonic.resolution = static_cast<int>(report_int(r, report_path, "hc_resolution"));
 
   check_manifest(r, report_path, dir, options, f);
 

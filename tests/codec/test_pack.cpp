@@ -49,7 +49,7 @@ struct Encoded {
     PackOptions o = like.options;
     o.bits = bits;
     o.levels = levels;
-    return measure_sequence(result.F, quantised_cages(result.cages, cage.V.rows(), o), frames.X, cage.V, cage.F,
+    return measure_sequence(result.W, quantised_cages(result.cages, cage.V.rows(), o), frames.X, cage.V, cage.F,
                             frames.frame(reference));
   }
 };

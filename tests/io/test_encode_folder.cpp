@@ -67,7 +67,7 @@ TEST(EncodeFolder, ReadsEveryFileTheManifestLists) {
   EXPECT_TRUE(e.manifest);
   EXPECT_EQ(e.coords, "green");
   EXPECT_EQ(e.coordinates.system, CoordinateSystem::green);
-  EXPECT_EQ(e.coordinates.hc_resolution, 40);
+  EXPECT_EQ(e.coordinates.harmonic.resolution, 40);
   EXPECT_FALSE(e.user_weights);
   EXPECT_EQ(e.cage.F, f.cage.F);
   EXPECT_EQ(e.vertices.frames(), 4);

@@ -35,7 +35,7 @@ struct EncodeFolder {
   std::string dir;
   Mesh cage;                       ///< cage.obj (#V by 3, #T by 3), closed and outward oriented
   std::string coords;              ///< report.json `coords`: mvc, green, harmonic or the W.npy path
-  CoordinatesOptions coordinates;  ///< system and hc_resolution (mvc for user weights)
+  CoordinatesOptions coordinates;  ///< system and harmonic resolution (mvc for user weights)
   bool user_weights = false;       ///< encoded with --coords W.npy
   Sequence vertices;               ///< cages.pc2: #V by 3T, with its fps and start frame
   /// unknowns.npy (m by 3T; Green: the vertices then the fitted face vectors),
