@@ -23,7 +23,7 @@ target_link_libraries(cager_cli PRIVATE cager CLI11::CLI11 nlohmann_json::nlohma
 
 # `cager cage` needs the automatic cage builder (GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
-  target_sources(cager_cli PRIVATE cmd_cage.cpp)
+  target_sources(cager_cli PRIVATE cmd_cage.cpp cage_size_search.cpp)
   target_link_libraries(cager_cli PRIVATE cager_cagegen)
   target_compile_definitions(cager_cli PRIVATE CAGER_WITH_CAGEGEN)
 endif()

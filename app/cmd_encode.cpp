@@ -2,6 +2,7 @@
 
 #include "cmd_codec.hpp"
 #ifdef CAGER_WITH_CAGEGEN
+#include "cage_size_search.hpp"
 #include "cmd_cage.hpp"
 #endif
 #include "commands.hpp"
@@ -35,6 +36,9 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.reference_frame = o.reference;
   e.rect_rows = o.rows;
   e.maxvol.delta = o.delta;
+  e.lawson.iterations = o.lawson_iterations;
+  e.lawson.exponent = o.lawson_exponent;
+  e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
   e.inversion.regularization = parse_regularization(o.reg);
   e.inversion.spectrum = o.spectrum;
   e.inversion.spectrum_tau = o.spectrum_tau;
@@ -99,11 +103,19 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const bool exact_reference = use_exact_reference(seq, mesh.V, o.reference);
   // `--cage auto`: build the reference cage from the reference frame.
   Mesh cage;
-  nlohmann::json auto_cage;
+  nlohmann::json auto_cage, cage_size;
+  Warnings warnings(global);
   if (o.cage == "auto") {
 #ifdef CAGER_WITH_CAGEGEN
     CageCommandOptions c;
     c.vertices = o.cage_vertices;
+    // --target-linf, --target-l2, --max-bytes: the size is searched first.
+    if (const std::optional<CageSizeOptions> goal = cage_size_goal(o)) {
+      CageSizeChoice choice = clock.stage(
+          "cage size", [&] { return choose_cage_size(o, *goal, mesh, seq, global, warnings, clock.progress()); });
+      c.vertices = choice.target_vertices;
+      cage_size = std::move(choice.report);
+    }
     const CageGenOptions copt = make_cage_options(c, clock.progress());
     const CageGenResult built =
         clock.stage("cage", [&] { return build_auto_cage(mesh, seq, o.reference, false, copt); });
@@ -113,6 +125,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
     throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
 #endif
   } else {
+    if (o.target_linf > 0 || o.target_l2 > 0 || o.max_bytes > 0)
+      throw InvalidInputError("--target-linf, --target-l2 and --max-bytes choose the size of an automatic cage: "
+                              "they need --cage auto");
     cage = clock.stage("read", [&] { return read_cage(o.cage); });
   }
   require_components_enclose(cage.V, cage.F, seq.frame(o.reference), o.cage);
@@ -154,7 +169,6 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   // into place together at the end: a run that fails (a bad --pack or --gltf
   // path, an unwritable folder, a crash) leaves the previous outputs as they were.
   internal::OutputSet outputs;
-  Warnings warnings(global);
   if (!o.pack.empty()) {
     const std::size_t dot = o.pack.find_last_of('.');
     if (dot == std::string::npos || o.pack.substr(dot) != ".cager")
@@ -230,6 +244,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
     report["frame_times"] = times;
   if (!auto_cage.is_null()) report["auto_cage"] = auto_cage;
+  if (!cage_size.is_null()) report["cage_size"] = cage_size;
   add_encode_quality(report, result);
   report["reference_points"] = exact_reference ? "mesh" : "frames";
   report["warnings"] = warnings.json();
@@ -271,12 +286,30 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str()->check(positive_number());
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
+  cmd->add_option("--target-linf", o->target_linf, "With --cage auto: the smallest cage whose Linf max reaches this "
+                  "fraction of the diagonal (sizes searched from --cage-vertices)")->check(CLI::PositiveNumber);
+  cmd->add_option("--target-l2", o->target_l2, "With --cage auto: the smallest cage whose mean L2 reaches this "
+                  "fraction of the diagonal")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-bytes", o->max_bytes, "With --cage auto: the most accurate cage (lowest Linf max) whose "
+                  "--pack file (--bits) fits in this many bytes")->check(CLI::PositiveNumber);
+  cmd->add_option("--min-cage-vertices", o->min_cage_vertices, "Size search: smallest target vertex count")
+      ->capture_default_str()->check(CLI::Range(Index{4}, Index{1} << 30));
+  cmd->add_option("--max-cage-vertices", o->max_cage_vertices, "Size search: largest target vertex count")
+      ->capture_default_str()->check(CLI::Range(Index{4}, Index{1} << 30));
+  cmd->add_option("--size-trials", o->size_trials, "Size search: cage sizes tried at most")
+      ->capture_default_str()->check(CLI::Range(1, 64));
   cmd->add_option("-o,--out", o->out, "Output directory")->required();
   cmd->add_option("--coords", o->coords, "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)")
       ->capture_default_str();
   cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
       ->capture_default_str();
-  cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares)")
+  cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares), lawson (least squares reweighted toward the worst points)")
+      ->capture_default_str();
+  cmd->add_option("--lawson-iterations", o->lawson_iterations, "Lawson: reweighted solves after the plain least squares, at most")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lawson-exponent", o->lawson_exponent, "Lawson: p in w <- w r^p (1: Lawson's; below 1 damps)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--lawson-norm", o->lawson_norm, "Lawson: a point's residual over the frames, worst or rms")
       ->capture_default_str();
   cmd->add_option("--rows", o->rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();
   cmd->add_option("--reference", o->reference, "Reference frame (the one the cage encloses)")

@@ -27,10 +27,19 @@ struct EncodeCommandOptions {
   std::string term = "laplacian";  ///< a TermKind name or a D.npy path
   std::string target;              ///< d.npy for a user term
   double delta = MaxVolOptions{}.delta;
+  int lawson_iterations = LawsonOptions{}.iterations;  ///< --solver lawson
+  double lawson_exponent = LawsonOptions{}.exponent;
+  std::string lawson_norm = to_string(LawsonOptions{}.frame_norm);
   std::string pack;  ///< also write a .cager file here
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames
   Index cage_vertices = 400;  ///< with cage = "auto": target vertices of the generated cage
+  /// With cage = "auto", at most one (0: off): the smallest cage reaching this
+  /// Linf max or mean L2 (fractions of the diagonal), or the most accurate
+  /// one packing within these bytes; the search starts at cage_vertices.
+  double target_linf = 0, target_l2 = 0, max_bytes = 0;
+  Index min_cage_vertices = 50, max_cage_vertices = 2000;  ///< range of the search
+  int size_trials = 8;                                     ///< sizes tried at most
   /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
   int bits = 0;
   /// Noise study: displace every input point by up to noise x diagonal (0: off).

@@ -43,6 +43,28 @@ nlohmann::json validity_json(const ValidityResult& v) {
             {"winding_min", to_json(v.winding_min)},
             {"winding_max", to_json(v.winding_max)}}}};
 }
+// The iterations of the Lawson solver, errors as fractions of the diagonal.
+nlohmann::json lawson_json(const LawsonTrace& t, const LawsonOptions& o, double diagonal) {
+  const auto scaled = [&](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(finite(x / (diagonal > 0 ? diagonal : 1.0)));
+    return a;
+  };
+  return {{"iterations", o.iterations},
+          {"exponent", o.exponent},
+          {"frame_norm", to_string(o.frame_norm)},
+          {"tolerance", o.tolerance},
+          {"patience", o.patience},
+          {"weight_floor", o.weight_floor},
+          {"solves", t.max_error.size()},
+          {"best", t.best},
+          {"stalled", t.stalled},
+          {"max_error", scaled(t.max_error)},
+          {"rms_error", scaled(t.rms_error)},
+          {"lower_bound", scaled(t.lower_bound)},
+          {"weight_min", t.weights.size() > 0 ? t.weights.minCoeff() : 0.0},
+          {"weight_max", t.weights.size() > 0 ? t.weights.maxCoeff() : 0.0}};
+}
 }  // namespace
 
 nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
@@ -68,6 +90,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
       {"mu", o.inversion.mu},
       {"regularized_directions", r.inverse.regularized_directions},
       {"ridge_added", r.inverse.ridge_added}};
+  if (o.solver == Solver::lawson) j["lawson"] = lawson_json(r.lawson, o.lawson, m.diagonal);
   j["diagonal"] = m.diagonal;
   j["l2_mean"] = m.l2_mean;
   j["l2_max"] = m.l2_max;
@@ -161,6 +184,13 @@ std::string encode_summary(const nlohmann::json& j) {
                    j["solver"].get<std::string>(),
                    j["regularization"]["kind"].get<std::string>(),
                    j["maxvol_iterations"].get<long>());
+  if (j.contains("lawson")) {
+    const auto& l = j["lawson"];
+    const auto& e = l["max_error"];
+    s += fmt::format("  lawson: {} solves, best {} (Linf max {:.3e} -> {:.3e}){}\n", l["solves"].get<long>(),
+                     l["best"].get<long>(), num(e.front()), num(e[l["best"].get<std::size_t>()]),
+                     l["stalled"].get<bool>() ? ", stopped on stall" : "");
+  }
   s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
                    num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));
   s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",

@@ -29,6 +29,7 @@ add_library(cager
   selection/rect_maxvol.cpp
   # inversion
   inversion/inversion.cpp
+  inversion/lawson.cpp
   inversion/terms.cpp
   # measures
   measures/enclosure.cpp

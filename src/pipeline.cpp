@@ -19,6 +19,7 @@ std::string to_string(Solver solver) {
     case Solver::maxvol: return "maxvol";
     case Solver::rect_maxvol: return "rectmaxvol";
     case Solver::lsq: return "lsq";
+    case Solver::lawson: return "lawson";
   }
   return "?";
 }
@@ -27,8 +28,9 @@ Solver parse_solver(std::string_view name) {
   if (name == "maxvol") return Solver::maxvol;
   if (name == "rectmaxvol" || name == "rect_maxvol") return Solver::rect_maxvol;
   if (name == "lsq") return Solver::lsq;
+  if (name == "lawson") return Solver::lawson;
   throw InvalidInputError("unknown solver '" + std::string(name) +
-                          "' (expected maxvol, rectmaxvol or lsq)");
+                          "' (expected maxvol, rectmaxvol, lsq or lawson)");
 }
 
 namespace {
@@ -168,6 +170,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
       break;
     }
     case Solver::lsq:
+    case Solver::lawson:
       r.rows = Eigen::VectorXi::LinSpaced(static_cast<int>(n), 0, static_cast<int>(n) - 1);
       break;
   }
@@ -178,14 +181,24 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   report(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
       options.user_term ? *options.user_term : make_term(options.term, C, CF, m);
-  const Eigen::MatrixXd A = options.solver == Solver::lsq ? r.F : internal::gather_rows(r.F, r.rows);
-  r.inverse = precompute_inverse(A, term, options.inversion);
+  const bool all_rows = options.solver == Solver::lsq || options.solver == Solver::lawson;
+  const Eigen::MatrixXd A = all_rows ? r.F : internal::gather_rows(r.F, r.rows);
+  if (options.solver == Solver::lawson) {
+    LawsonOptions lo = options.lawson;
+    lo.inversion = options.inversion;
+    if (!lo.progress) lo.progress = options.progress;
+    LawsonResult lawson = lawson_inverse(A, sequence.X, term, r.reference_unknowns, lo);
+    r.inverse = std::move(lawson.inverse);
+    r.lawson = std::move(lawson.trace);
+  } else {
+    r.inverse = precompute_inverse(A, term, options.inversion);
+  }
   report(options.progress, "factorisation", 1.0);
   r.timings.factorisation = ms_since(t0);
 
   // 4. Inversion of every frame in one product.
   t0 = Clock::now();
-  if (options.solver == Solver::lsq) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
+  if (all_rows) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
   else r.cages = apply_inverse(r.inverse, internal::gather_rows(sequence.X, r.rows), r.reference_unknowns);
   r.timings.inversion = ms_since(t0);
 
@@ -209,7 +222,7 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
       known.sv_FH = r.inverse.singular_values;
       known.B = std::move(r.selection.coefficients);
     }
-    r.conditioning = conditioning(r.F, options.solver == Solver::lsq ? Eigen::VectorXi() : r.rows, known);
+    r.conditioning = conditioning(r.F, all_rows ? Eigen::VectorXi() : r.rows, known);
     r.timings.conditioning = ms_since(t0);
     report(options.progress, "measures", 1.0);
   }

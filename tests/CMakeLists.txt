@@ -30,6 +30,7 @@ add_executable(cager_tests
   selection/test_maxvol.cpp
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
+  inversion/test_lawson.cpp
   measures/test_enclosure.cpp
   measures/test_fast_winding.cpp
   measures/test_measures.cpp
@@ -77,6 +78,7 @@ cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
   add_executable(cager_cagegen_tests
+    cagegen/test_cage_size.cpp
     cagegen/test_cagegen.cpp
   )
   target_link_libraries(cager_cagegen_tests PRIVATE cager_cagegen cager_test_support

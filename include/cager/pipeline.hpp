@@ -5,6 +5,7 @@
 
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/inversion/inversion.hpp>
+#include <cager/inversion/lawson.hpp>
 #include <cager/inversion/terms.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/measures/measures.hpp>
@@ -26,6 +27,7 @@ enum class Solver {
   maxvol,      ///< A = F_H, the m MaxVol rows (the paper)
   rect_maxvol, ///< A = F[I, :] with k > m rows by rectangular maxvol
   lsq,         ///< A = F, full least squares (the baseline)
+  lawson,      ///< A = F, reweighted toward the worst points (lawson.hpp)
 };
 
 std::string to_string(Solver solver);
@@ -45,6 +47,8 @@ struct EncodeOptions {
   /// The paper's default: sub-spectral, s = 20, lambda = 1 (with `term` = laplacian).
   InversionOptions inversion = {.regularization = Regularization::spectral};
   TermKind term = TermKind::laplacian;
+  /// Solver::lawson: its iterations (`lawson.inversion` is replaced by `inversion`).
+  LawsonOptions lawson = {};
   /// A user term replacing `term` when set (D r by m, d r by 3 or empty).
   std::optional<RegularizationTerm> user_term = std::nullopt;
   bool compute_measures = true;
@@ -64,6 +68,7 @@ struct EncodeResult {
   Eigen::VectorXi rows;                ///< rows of F used by the solver (all for lsq)
   MaxVolResult selection;              ///< statistics of the selection (maxvol solvers)
   LinearInverse inverse;
+  LawsonTrace lawson;                  ///< Solver::lawson: its iterations (else empty)
   Conditioning conditioning;
   SequenceMeasures measures;           ///< when compute_measures
   StageTimings timings;
