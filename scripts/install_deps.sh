@@ -10,6 +10,7 @@ PKGS=(cmake ninja-build g++ pkg-config
       libtinyobjloader-dev libtinygltf-dev libmeshoptimizer-dev libzstd-dev
       libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev libtbb-dev libopenvdb-dev)
 PKGS+=(librsvg2-bin)  # optional: rsvg-convert turns cager compare's SVG plots into PNG
+PKGS+=(jq)  # optional: scripts/quality_table.sh reads the encode reports
 if [ "${1:-}" = --sanitizers ]; then
   PKGS+=(clang libclang-rt-14-dev libomp-14-dev)
 fi
