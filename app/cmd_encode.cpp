@@ -39,6 +39,7 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.lawson.iterations = o.lawson_iterations;
   e.lawson.exponent = o.lawson_exponent;
   e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
+  e.lawson.rms_budget = o.lawson_budget;
   e.inversion.regularization = parse_regularization(o.reg);
   e.inversion.spectrum = o.spectrum;
   e.inversion.spectrum_tau = o.spectrum_tau;
@@ -309,6 +310,9 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--lawson-exponent", o->lawson_exponent, "Lawson: p in w <- w r^p (1: Lawson's; below 1 damps)")
       ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--lawson-budget", o->lawson_budget, "Lawson: the rms error may grow by this fraction over least squares' "
+                  "(the solves stop beyond it; inf: no limit)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd->add_option("--lawson-norm", o->lawson_norm, "Lawson: a point's residual over the frames, worst or rms")
       ->capture_default_str();
   cmd->add_option("--rows", o->rows, "Rows selected by rectmaxvol (0: 2 x unknowns)")->capture_default_str();

@@ -30,6 +30,7 @@ struct EncodeCommandOptions {
   int lawson_iterations = LawsonOptions{}.iterations;  ///< --solver lawson
   double lawson_exponent = LawsonOptions{}.exponent;
   std::string lawson_norm = to_string(LawsonOptions{}.frame_norm);
+  double lawson_budget = LawsonOptions{}.rms_budget;
   std::string pack;  ///< also write a .cager file here
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames

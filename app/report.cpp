@@ -58,7 +58,9 @@ nlohmann::json lawson_json(const LawsonTrace& t, const LawsonOptions& o, double 
           {"weight_floor", o.weight_floor},
           {"solves", t.max_error.size()},
           {"best", t.best},
+          {"rms_budget", finite(o.rms_budget)},
           {"stalled", t.stalled},
+          {"over_budget", t.over_budget},
           {"max_error", scaled(t.max_error)},
           {"rms_error", scaled(t.rms_error)},
           {"lower_bound", scaled(t.lower_bound)},
@@ -189,7 +191,8 @@ std::string encode_summary(const nlohmann::json& j) {
     const auto& e = l["max_error"];
     s += fmt::format("  lawson: {} solves, best {} (Linf max {:.3e} -> {:.3e}){}\n", l["solves"].get<long>(),
                      l["best"].get<long>(), num(e.front()), num(e[l["best"].get<std::size_t>()]),
-                     l["stalled"].get<bool>() ? ", stopped on stall" : "");
+                     l["stalled"].get<bool>() ? ", stopped on stall"
+                     : l["over_budget"].get<bool>() ? ", stopped at the rms budget" : "");
   }
   s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
                    num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));

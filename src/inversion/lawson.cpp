@@ -16,7 +16,8 @@
 // E_k^2 = sum_i w_i <r_i, r_i(x)> <= sum_i w_i |r_i| |r_i(x)| for any x, and
 // Cauchy-Schwarz twice gives E_k <= E_{k+1}: the weighted errors rise toward
 // the minimax error. The largest error itself need not fall at every solve,
-// so the best solve is kept.
+// so the best solve is kept; the mean error it may cost is bounded by
+// `rms_budget`.
 
 #include <cager/errors.hpp>
 #include <cager/inversion/lawson.hpp>
@@ -58,6 +59,7 @@ void check_options(MatrixCRef A, MatrixCRef B, const LawsonOptions& o) {
   if (!(o.tolerance >= 0.0 && o.tolerance < 1.0))
     throw InvalidInputError("lawson: tolerance must be in [0, 1)");
   if (o.patience < 1) throw InvalidInputError("lawson: patience must be >= 1");
+  if (!(o.rms_budget >= 0.0)) throw InvalidInputError("lawson: rms budget must be >= 0");
   if (!(o.weight_floor >= 0.0 && o.weight_floor < 1.0))
     throw InvalidInputError("lawson: weight floor must be in [0, 1)");
 }
@@ -111,6 +113,10 @@ LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm
     if (bounded) {
       const Eigen::VectorXd weighted = (w.transpose() * s.E.cwiseAbs2()).transpose() / w.sum();
       trace.lower_bound.push_back(std::sqrt(weighted.maxCoeff()));
+    }
+    if (it > 0 && trace.rms_error.back() > (1.0 + options.rms_budget) * trace.rms_error.front()) {
+      trace.over_budget = true;
+      break;
     }
     const bool progress = it == 0 || max_error < best_error * (1.0 - options.tolerance);
     if (it == 0 || max_error < best_error) {

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace {
@@ -47,6 +48,7 @@ cager::LawsonOptions unregularized(int iterations) {
   cager::LawsonOptions o;
   o.iterations = iterations;
   o.inversion.regularization = cager::Regularization::none;
+  o.rms_budget = std::numeric_limits<double>::infinity();
   return o;
 }
 
@@ -177,6 +179,31 @@ TEST(Lawson, RegularizedIterationsLowerTheLargestError) {
   EXPECT_LT(max_point_error(p.A, p.B, r.inverse), 0.9 * lsq);
 }
 
+TEST(Lawson, RmsBudgetBoundsTheMeanErrorSpent) {
+  const Noisy p(240, 10, 4, 3);
+  for (const double budget : {0.0, 0.05, 0.3}) {
+    cager::LawsonOptions o = unregularized(30);
+    o.rms_budget = budget;
+    o.tolerance = 0.0;
+    o.patience = 30;
+    const cager::LawsonTrace t = cager::lawson_inverse(p.A, p.B, {}, Eigen::MatrixXd(), o).trace;
+    const std::size_t best = static_cast<std::size_t>(t.best);
+    EXPECT_LE(t.rms_error[best], (1.0 + budget) * t.rms_error[0]) << budget;
+    // The iterations stopped at the first solve over the budget.
+    ASSERT_TRUE(t.over_budget) << budget;
+    EXPECT_GT(t.rms_error.back(), (1.0 + budget) * t.rms_error[0]);
+    for (std::size_t k = 1; k + 1 < t.rms_error.size(); ++k) {
+      EXPECT_LE(t.rms_error[k], (1.0 + budget) * t.rms_error[0]);
+    }
+    if (budget == 0.0) {
+      EXPECT_EQ(t.best, 0);
+    }
+    if (budget == 0.3) {
+      EXPECT_LT(t.max_error[best], t.max_error[0]);
+    }
+  }
+}
+
 TEST(Lawson, StopsAfterPatienceSolvesWithoutProgress) {
   const Noisy p(100, 6, 2, 13);
   cager::LawsonOptions o = unregularized(20);
@@ -206,6 +233,9 @@ TEST(Lawson, RejectsBadOptionsAndShapes) {
   EXPECT_THROW(run(o), cager::InvalidInputError);
   o = unregularized(2);
   o.weight_floor = 1.0;
+  EXPECT_THROW(run(o), cager::InvalidInputError);
+  o = unregularized(2);
+  o.rms_budget = -0.1;
   EXPECT_THROW(run(o), cager::InvalidInputError);
   EXPECT_THROW(cager::lawson_inverse(p.A, p.B.topRows(10), {}, Eigen::MatrixXd(), unregularized(2)), cager::InvalidInputError);
   EXPECT_THROW(cager::parse_frame_norm("mean"), cager::InvalidInputError);

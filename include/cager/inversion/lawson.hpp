@@ -65,6 +65,11 @@ struct LawsonOptions {
   double tolerance = 1e-3;
   /// Stop after this many solves in a row without progress.
   int patience = 2;
+  /// The mean error the reweighting may spend: a solve whose rms point
+  /// error exceeds (1 + rms_budget) times the plain fit's is not returned,
+  /// and the iterations stop there (the rms error grows as the weights
+  /// concentrate). Infinity: no limit.
+  double rms_budget = 0.25;
   /// Weights are kept at or above this fraction of their mean: a point that
   /// the fit happens to meet exactly keeps a say, and no row of A is ever
   /// dropped entirely (which could leave the weighted fit rank deficient).
@@ -90,6 +95,7 @@ struct LawsonTrace {
   Eigen::VectorXd weights;
   int best = 0;          ///< the solve returned
   bool stalled = false;  ///< stopped by `patience` before `iterations`
+  bool over_budget = false;  ///< stopped at a solve over `rms_budget`
 };
 
 struct LawsonResult {
