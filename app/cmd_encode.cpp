@@ -3,6 +3,7 @@
 #include "cmd_codec.hpp"
 #include "cmd_report.hpp"
 #ifdef CAGER_WITH_CAGEGEN
+#include "cage_size_search.hpp"
 #include "cmd_cage.hpp"
 #endif
 #include "commands.hpp"
@@ -38,6 +39,10 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.maxvol.delta = o.delta;
   e.rect_maxvol.rows = o.rows;
   e.rect_maxvol.maxvol.delta = o.delta;
+  e.lawson.iterations = o.lawson_iterations;
+  e.lawson.exponent = o.lawson_exponent;
+  e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
+  e.lawson.rms_budget = o.lawson_budget;
   e.inversion.regularization = parse_regularization(o.reg);
   e.inversion.spectrum = o.spectrum;
   e.inversion.spectrum_tau = o.spectrum_tau;
@@ -94,9 +99,11 @@ struct EncodeInputs {
   bool exact_reference = false;
   Mesh cage;
   nlohmann::json auto_cage;  // the cage builder's report under --cage auto
+  nlohmann::json cage_size;  // the size search under --target-linf, --target-l2, --max-bytes
 };
 
-EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock) {
+EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock, const GlobalOptions& global,
+                                Warnings& warnings) {
   if (!o.gltf.empty() && !is_gltf_path(o.gltf))
     throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
   // A glTF animation carries its triangles: --mesh may then be left out.
@@ -116,6 +123,13 @@ EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock) 
 #ifdef CAGER_WITH_CAGEGEN
     CageCommandOptions c;
     c.vertices = o.cage_vertices;
+    // --target-linf, --target-l2, --max-bytes: the size is searched first.
+    if (const std::optional<CageSizeOptions> goal = cage_size_goal(o)) {
+      CageSizeChoice choice = clock.stage(
+          "cage size", [&] { return choose_cage_size(o, *goal, in.mesh, in.seq, global, warnings, clock.progress()); });
+      c.vertices = choice.target_vertices;
+      in.cage_size = std::move(choice.report);
+    }
     const CageGenOptions copt = make_cage_options(c, clock.progress());
     const CageGenResult built =
         clock.stage("cage", [&] { return build_auto_cage(in.mesh, in.seq, o.reference, false, copt); });
@@ -125,6 +139,9 @@ EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock) 
     throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
 #endif
   } else {
+    if (o.target_linf > 0 || o.target_l2 > 0 || o.max_bytes > 0)
+      throw InvalidInputError("--target-linf, --target-l2 and --max-bytes choose the size of an automatic cage: "
+                              "they need --cage auto");
     in.cage = clock.stage("read", [&] { return read_cage(o.cage); });
   }
   require_components_enclose(in.cage.V, in.cage.F, in.seq.frame(o.reference), o.cage);
@@ -239,7 +256,8 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   apply_threads(global);
   RunClock clock(global);
   if (o.report) require_report_viewer();  // before the work
-  const EncodeInputs in = read_encode_inputs(o, clock);
+  Warnings warnings(global);
+  const EncodeInputs in = read_encode_inputs(o, clock, global, warnings);
   const Mesh& cage = in.cage;
   const Sequence& seq = in.seq;
   EncodeSettings settings{.mesh = in.mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
@@ -249,7 +267,6 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
   check_encode_options(o, options, in);
   OutputSet outputs;
-  Warnings warnings(global);
   const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
 
   // Noise study: encode a perturbed copy, measure against both.
@@ -292,6 +309,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
     report["frame_times"] = times;
   if (!in.auto_cage.is_null()) report["auto_cage"] = in.auto_cage;
+  if (!in.cage_size.is_null()) report["cage_size"] = in.cage_size;
   add_encode_quality(report, result);
   report["reference_points"] = in.exact_reference ? "mesh" : "frames";
   report["warnings"] = warnings.json();
@@ -355,10 +373,31 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str()->check(positive_number());
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
+  cmd->add_option("--target-linf", o->target_linf, "With --cage auto: the smallest cage whose Linf max reaches this "
+                  "fraction of the diagonal (sizes searched from --cage-vertices)")->check(CLI::PositiveNumber);
+  cmd->add_option("--target-l2", o->target_l2, "With --cage auto: the smallest cage whose mean L2 reaches this "
+                  "fraction of the diagonal")->check(CLI::PositiveNumber);
+  cmd->add_option("--max-bytes", o->max_bytes, "With --cage auto: the most accurate cage (lowest Linf max) whose "
+                  "--pack file (--bits) fits in this many bytes")->check(CLI::PositiveNumber);
+  cmd->add_option("--min-cage-vertices", o->min_cage_vertices, "Size search: smallest target vertex count")
+      ->capture_default_str()->check(CLI::Range(Index{4}, Index{1} << 30));
+  cmd->add_option("--max-cage-vertices", o->max_cage_vertices, "Size search: largest target vertex count")
+      ->capture_default_str()->check(CLI::Range(Index{4}, Index{1} << 30));
+  cmd->add_option("--size-trials", o->size_trials, "Size search: cage sizes tried at most")
+      ->capture_default_str()->check(CLI::Range(1, 64));
   cmd->add_option("-o,--out", o->out, "Output directory")->required();
   add_coords_options(*cmd, o->coords, o->hc_resolution,
                      "Coordinates: mvc, green, harmonic, or a weights file W.npy (#points by #cage vertices)");
-  cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares)")
+  cmd->add_option("--solver", o->solver, "Inversion: maxvol (handles), rectmaxvol, lsq (full least squares), lawson (least squares reweighted toward the worst points)")
+      ->capture_default_str();
+  cmd->add_option("--lawson-iterations", o->lawson_iterations, "Lawson: reweighted solves after the plain least squares, at most")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lawson-exponent", o->lawson_exponent, "Lawson: p in w <- w r^p (1: Lawson's; below 1 damps)")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--lawson-budget", o->lawson_budget, "Lawson: the rms error may grow by this fraction over least squares' "
+                  "(the solves stop beyond it; inf: no limit)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--lawson-norm", o->lawson_norm, "Lawson: a point's residual over the frames, worst or rms")
       ->capture_default_str();
   cmd->add_option("--reg", o->reg, "Regularization: none, spectral (the paper's), global")->capture_default_str();
   add_fit_options(*cmd, *o);

@@ -17,6 +17,7 @@ PKGS+=(librsvg2-bin)  # optional: rsvg-convert turns cager compare's SVG plots i
 command -v node >/dev/null || PKGS+=(nodejs)
 command -v npm >/dev/null || PKGS+=(npm)
 PKGS+=(chromium)
+PKGS+=(jq)  # optional: scripts/quality_table.sh reads the encode reports
 if [ "${1:-}" = --sanitizers ]; then
   PKGS+=(clang libclang-rt-14-dev libomp-14-dev)
 fi

@@ -23,8 +23,8 @@ using EnumNames = std::array<std::pair<Enum, std::string_view>, N>;
 inline constexpr EnumNames<CoordinateSystem, 3> kCoordinateSystemNames = {
     {{CoordinateSystem::mvc, "mvc"}, {CoordinateSystem::green, "green"}, {CoordinateSystem::harmonic, "harmonic"}}};
 
-inline constexpr EnumNames<Solver, 3> kSolverNames = {
-    {{Solver::maxvol, "maxvol"}, {Solver::rect_maxvol, "rectmaxvol"}, {Solver::lsq, "lsq"}}};
+inline constexpr EnumNames<Solver, 4> kSolverNames = {
+    {{Solver::maxvol, "maxvol"}, {Solver::rect_maxvol, "rectmaxvol"}, {Solver::lsq, "lsq"}, {Solver::lawson, "lawson"}}};
 
 inline constexpr EnumNames<Regularization, 3> kRegularizationNames = {
     {{Regularization::none, "none"}, {Regularization::spectral, "spectral"}, {Regularization::global, "global"}}};
