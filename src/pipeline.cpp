@@ -99,9 +99,9 @@ std::vector<QualityWarning> quality_warnings(const EncodeResult& r, const Qualit
   return w;
 }
 
-EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
-                    const EncodeOptions& options) {
-  const auto start = Clock::now();
+namespace {
+
+void check_encode_inputs(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options) {
   const Index n = sequence.points(), T = sequence.frames();
   if (T == 0 || n == 0) throw InvalidInputError("encode: the sequence has no frames or no points");
   if (sequence.X.cols() != 3 * T)
@@ -111,30 +111,12 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                             " out of range [0, " + std::to_string(T) + ")");
   require_finite(sequence.X, "encode: sequence");
   require_valid_cage(C, CF, "encode: reference cage");
+}
 
-  EncodeResult r;
-  const Eigen::MatrixXd P_R = sequence.frame(options.reference_frame);
-  const double diag = bounding_box_diagonal(P_R);
-  // A component with no point inside leaves its vertices undetermined: say
-  // so here rather than as a rank-deficient selection.
-  require_components_enclose(C, CF, P_R, "encode: reference cage");
-
-  // 1. Coordinates.
-  auto t0 = Clock::now();
-  CoordinatesOptions coords = options.coordinates;
-  if (!coords.progress) coords.progress = options.progress;
-  r.W = fitting_matrix(P_R, C, CF, coords, options.weights);
-  r.reference_unknowns = cage_unknowns(coords.system, C, CF);
-  const Index m = r.W.cols();
-  if (n < m)
-    throw InvalidInputError("encode: " + std::to_string(n) + " points cannot determine " +
-                            std::to_string(m) + " cage unknowns");
-  r.reference_residual =
-      (r.W * r.reference_unknowns - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
-  r.timings.coordinates = ms_since(t0);
-
-  // 2. Selection.
-  t0 = Clock::now();
+/// Stage 2, the rows of W the solver uses (all of them for lsq and lawson),
+/// with MaxVol's statistics.
+void select_rows(EncodeResult& r, const EncodeOptions& options) {
+  const Index n = r.W.rows();
   switch (options.solver) {
     case Solver::maxvol: {
       MaxVolOptions mo = options.maxvol;
@@ -158,15 +140,17 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
       r.rows = Eigen::VectorXi::LinSpaced(static_cast<int>(n), 0, static_cast<int>(n) - 1);
       break;
   }
-  r.timings.selection = ms_since(t0);
+}
 
-  // 3. Factorisation: the whole map b_t -> C_t, once.
-  t0 = Clock::now();
+bool uses_all_rows(Solver solver) { return solver == Solver::lsq || solver == Solver::lawson; }
+
+/// Stage 3, the whole map b_t -> C_t, once (Lawson's reweighted solves too).
+void factorise(EncodeResult& r, const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
+               const EncodeOptions& options) {
   internal::report_progress(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
-      options.user_term ? *options.user_term : make_term(options.term, C, CF, m);
-  const bool all_rows = options.solver == Solver::lsq || options.solver == Solver::lawson;
-  const Eigen::MatrixXd A = all_rows ? r.W : internal::gather_rows(r.W, r.rows);
+      options.user_term ? *options.user_term : make_term(options.term, C, CF, r.W.cols());
+  const Eigen::MatrixXd A = uses_all_rows(options.solver) ? r.W : internal::gather_rows(r.W, r.rows);
   if (options.solver == Solver::lawson) {
     LawsonOptions lo = options.lawson;
     lo.inversion = options.inversion;
@@ -178,38 +162,81 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
     r.inverse = precompute_inverse(A, term, options.inversion);
   }
   internal::report_progress(options.progress, "factorisation", 1.0);
+}
+
+/// Stage 5, the measures: errors, enclosure, the Green vertex-only decode,
+/// per-frame validity and conditioning.
+void measure_encoding(EncodeResult& r, const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                      CoordinateSystem system, const EncodeOptions& options) {
+  auto t0 = Clock::now();
+  internal::report_progress(options.progress, "measures", 0.0);
+  r.measures = measure_sequence(r.W, r.cages, sequence.X, C, CF, P_R);
+  r.enclosure = enclosure(C, CF, P_R);
+  if (system == CoordinateSystem::green && r.W.cols() == C.rows() + CF.rows())
+    r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
+  r.timings.measures = ms_since(t0);
+  t0 = Clock::now();
+  r.validity = cage_validity(r.cages.topRows(C.rows()), CF, sequence.X);
+  r.timings.validity = ms_since(t0);
+  t0 = Clock::now();
+  // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
+  // computed B = W W_H^{-1}: conditioning() reuses both.
+  KnownSelection known;
+  if (options.solver == Solver::maxvol) {
+    known.sv_WH = r.inverse.singular_values;
+    known.B = std::move(r.selection.coefficients);
+  }
+  r.conditioning = conditioning(r.W, uses_all_rows(options.solver) ? Eigen::VectorXi() : r.rows, known);
+  r.timings.conditioning = ms_since(t0);
+  internal::report_progress(options.progress, "measures", 1.0);
+}
+
+}  // namespace
+
+EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
+                    const EncodeOptions& options) {
+  const auto start = Clock::now();
+  check_encode_inputs(sequence, C, CF, options);
+  const Index n = sequence.points();
+  EncodeResult r;
+  const Eigen::MatrixXd P_R = sequence.frame(options.reference_frame);
+  const double diag = bounding_box_diagonal(P_R);
+  // A component with no point inside leaves its vertices undetermined: say
+  // so here rather than as a rank-deficient selection.
+  require_components_enclose(C, CF, P_R, "encode: reference cage");
+
+  // 1. Coordinates.
+  auto t0 = Clock::now();
+  CoordinatesOptions coords = options.coordinates;
+  if (!coords.progress) coords.progress = options.progress;
+  r.W = fitting_matrix(P_R, C, CF, coords, options.weights);
+  r.reference_unknowns = cage_unknowns(coords.system, C, CF);
+  const Index m = r.W.cols();
+  if (n < m)
+    throw InvalidInputError("encode: " + std::to_string(n) + " points cannot determine " +
+                            std::to_string(m) + " cage unknowns");
+  r.reference_residual =
+      (r.W * r.reference_unknowns - P_R).rowwise().norm().maxCoeff() / (diag > 0 ? diag : 1.0);
+  r.timings.coordinates = ms_since(t0);
+
+  // 2. Selection.
+  t0 = Clock::now();
+  select_rows(r, options);
+  r.timings.selection = ms_since(t0);
+
+  // 3. Factorisation.
+  t0 = Clock::now();
+  factorise(r, sequence, C, CF, options);
   r.timings.factorisation = ms_since(t0);
 
   // 4. Inversion of every frame in one product.
   t0 = Clock::now();
-  if (all_rows) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
+  if (uses_all_rows(options.solver)) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
   else r.cages = apply_inverse(r.inverse, internal::gather_rows(sequence.X, r.rows), r.reference_unknowns);
   r.timings.inversion = ms_since(t0);
 
   // 5. Measures.
-  if (options.compute_measures) {
-    t0 = Clock::now();
-    internal::report_progress(options.progress, "measures", 0.0);
-    r.measures = measure_sequence(r.W, r.cages, sequence.X, C, CF, P_R);
-    r.enclosure = enclosure(C, CF, P_R);
-    if (coords.system == CoordinateSystem::green && m == C.rows() + CF.rows())
-      r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
-    r.timings.measures = ms_since(t0);
-    t0 = Clock::now();
-    r.validity = cage_validity(r.cages.topRows(C.rows()), CF, sequence.X);
-    r.timings.validity = ms_since(t0);
-    t0 = Clock::now();
-    // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
-    // computed B = W W_H^{-1}: conditioning() reuses both.
-    KnownSelection known;
-    if (options.solver == Solver::maxvol) {
-      known.sv_WH = r.inverse.singular_values;
-      known.B = std::move(r.selection.coefficients);
-    }
-    r.conditioning = conditioning(r.W, all_rows ? Eigen::VectorXi() : r.rows, known);
-    r.timings.conditioning = ms_since(t0);
-    internal::report_progress(options.progress, "measures", 1.0);
-  }
+  if (options.compute_measures) measure_encoding(r, sequence, C, CF, P_R, coords.system, options);
   r.timings.total = ms_since(start);
   return r;
 }
