@@ -74,8 +74,7 @@ CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
     a.cage.V = c.cage_vertices;
     a.cage.F = c.cage_faces;
     a.cages = c.cages;
-    a.coords.system = c.coordinates;
-    a.coords.harmonic.resolution = c.hc_resolution;
+    a.coords = c.coordinates;
     a.fps = c.fps;
     a.start_frame = c.start_frame;
   }
@@ -98,9 +97,7 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const std::string mesh_out = o.mesh_out.empty() ? "" : stage_obj_output(outputs, o.mesh_out, "--mesh-out");
   warn_unremovable(outputs, warnings);
   const CagerArchive a = read_cager_file(o.in);
-  CoordinatesOptions coords;
-  coords.system = a.coordinates;
-  coords.harmonic.resolution = a.hc_resolution;
+  CoordinatesOptions coords = a.coordinates;
   coords.progress = make_progress(global);
   // The coordinates once, then every frame in one product.
   const auto t_coords = std::chrono::steady_clock::now();
@@ -108,7 +105,7 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const double coords_ms = ms_since(t_coords);
   const auto t_decode = std::chrono::steady_clock::now();
   Sequence seq;
-  seq.X = decode_frames(decoder, frame_unknowns(a.coordinates, decoder.unknowns(), a.cage_vertices, a.cage_faces,
+  seq.X = decode_frames(decoder, frame_unknowns(a.coordinates.system, decoder.unknowns(), a.cage_vertices, a.cage_faces,
                                                 a.cages));
   seq.fps = a.fps;
   seq.start_frame = a.start_frame;

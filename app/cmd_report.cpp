@@ -119,10 +119,7 @@ ReportScene cager_file_scene(const ReportCommandOptions& o, nlohmann::json& timi
   }
   timings["read_ms"] = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  CoordinatesOptions coordinates;
-  coordinates.system = a.coordinates;
-  coordinates.harmonic.resolution = a.hc_resolution;
-  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coordinates);
+  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, a.coordinates);
   s.decoded = decode_frames(decoder, a.cages);
   timings["decode_ms"] = ms_since(t0);
   s.faces = a.reference_faces;
@@ -133,10 +130,10 @@ ReportScene cager_file_scene(const ReportCommandOptions& o, nlohmann::json& timi
   s.start_frame = a.start_frame;
   s.report = {{"points", a.reference_points.rows()}, {"frames", a.cages.cols() / 3},
               {"cage_vertices", a.cage_vertices.rows()}, {"cage_faces", a.cage_faces.rows()},
-              {"unknowns", a.cages.rows()}, {"coords", to_string(a.coordinates)},
-              {"hc_resolution", a.hc_resolution}, {"reference_frame", a.reference_frame},
+              {"unknowns", a.cages.rows()}, {"coords", to_string(a.coordinates.system)},
+              {"hc_resolution", a.coordinates.harmonic.resolution}, {"reference_frame", a.reference_frame},
               {"diagonal", s.diagonal}, {"file_bytes", fs::file_size(o.input)}};
-  s.title = fs::path(o.input).filename().string() + ", " + to_string(a.coordinates) + " coordinates";
+  s.title = fs::path(o.input).filename().string() + ", " + to_string(a.coordinates.system) + " coordinates";
   s.source = fs::absolute(o.input).string() + (o.frames.empty() ? "" : " (input frames " + o.frames + ")");
   return s;
 }

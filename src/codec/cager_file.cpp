@@ -100,7 +100,7 @@ void check_archive(const CagerArchive& a, const PackOptions& options) {
   check_faces(a.cage_faces, a.cage_vertices.rows(), "cage");
   const Index nv = a.cage_vertices.rows(), nt = a.cage_faces.rows();
   const Index m = frame_rows(a);
-  const bool green = a.coordinates == CoordinateSystem::green;
+  const bool green = a.coordinates.system == CoordinateSystem::green;
   if (!(m == nv || (green && m == nv + nt)))
     throw InvalidInputError("cages: " + std::to_string(m) + " rows, expected " + std::to_string(nv) +
                             (green ? " or " + std::to_string(nv + nt) : std::string()));
@@ -115,12 +115,12 @@ void check_archive(const CagerArchive& a, const PackOptions& options) {
                             std::to_string(T) + ")");
   if (!std::isfinite(a.fps) || a.fps <= 0) throw InvalidInputError("fps must be positive and finite");
   if (!std::isfinite(a.start_frame)) throw InvalidInputError("start frame must be finite");
-  if (a.hc_resolution < 1) throw InvalidInputError("hc_resolution must be >= 1");
-  if (a.coordinates == CoordinateSystem::harmonic) {
+  if (a.coordinates.harmonic.resolution < 1) throw InvalidInputError("hc_resolution must be >= 1");
+  if (a.coordinates.system == CoordinateSystem::harmonic) {
     Eigen::Vector3i grid;
-    const std::uint64_t nodes = harmonic_nodes(a.cage_vertices, a.hc_resolution, grid);
+    const std::uint64_t nodes = harmonic_nodes(a.cage_vertices, a.coordinates.harmonic.resolution, grid);
     if (nodes > UnpackOptions{}.max_hc_grid_nodes)
-      throw InvalidInputError("harmonic coordinates at resolution " + std::to_string(a.hc_resolution) +
+      throw InvalidInputError("harmonic coordinates at resolution " + std::to_string(a.coordinates.harmonic.resolution) +
                               " need a grid of " + std::to_string(nodes) + " nodes for this cage, more than a "
                               "decoder allows (" + std::to_string(UnpackOptions{}.max_hc_grid_nodes) + ")");
   }
@@ -236,15 +236,15 @@ std::uint32_t parse_meta(std::string_view section, const std::string& name, Cage
 void parse_coor(std::string_view section, const std::string& name, std::uint32_t frames, CagerArchive& a) {
   ByteReader coor(section, name, "section COOR");
   const std::uint32_t system = coor.u32();
-  a.hc_resolution = coor.i32();
+  a.coordinates.harmonic.resolution = coor.i32();
   const std::uint32_t reference = coor.u32();
   coor.expect_end();
   const std::optional<CoordinateSystem> known = system_of_code(system);
   if (!known) coor.fail("unknown coordinate system " + std::to_string(system));
-  a.coordinates = *known;
-  if (a.hc_resolution < 1) coor.fail("hc resolution must be >= 1");
-  if (a.coordinates == CoordinateSystem::harmonic && (a.hc_resolution < 4 || a.hc_resolution > 4096))
-    coor.fail("harmonic coordinates at resolution " + std::to_string(a.hc_resolution) + ", outside [4, 4096]");
+  a.coordinates.system = *known;
+  if (a.coordinates.harmonic.resolution < 1) coor.fail("hc resolution must be >= 1");
+  if (a.coordinates.system == CoordinateSystem::harmonic && (a.coordinates.harmonic.resolution < 4 || a.coordinates.harmonic.resolution > 4096))
+    coor.fail("harmonic coordinates at resolution " + std::to_string(a.coordinates.harmonic.resolution) + ", outside [4, 4096]");
   if (reference >= frames) coor.fail("reference frame " + std::to_string(reference) + " outside [0, " +
                                      std::to_string(frames) + ")");
   a.reference_frame = reference;
@@ -273,7 +273,7 @@ void parse_cage(std::string_view section, const std::string& name, DecodeBudget&
                                              budget);
   if (a.cage_vertices.rows() < 4 || a.cage_faces.rows() < 4)
     cage.fail("a cage needs at least 4 vertices and 4 faces");
-  if (a.coordinates != CoordinateSystem::harmonic) return;
+  if (a.coordinates.system != CoordinateSystem::harmonic) return;
   // The grid the decoder will solve, from the cage's box: bounded before
   // anything is computed on it.
   const Eigen::MatrixXd& C = a.cage_vertices;
@@ -282,11 +282,11 @@ void parse_cage(std::string_view section, const std::string& name, DecodeBudget&
 
 /// The harmonic grid of the file against the decoder's bound (reported as a COOR error).
 void check_harmonic_grid(const CagerArchive& a, const std::string& name, const UnpackOptions& options) {
-  if (a.coordinates != CoordinateSystem::harmonic) return;
+  if (a.coordinates.system != CoordinateSystem::harmonic) return;
   Eigen::Vector3i grid;
-  const std::uint64_t nodes = harmonic_nodes(a.cage_vertices, a.hc_resolution, grid);
+  const std::uint64_t nodes = harmonic_nodes(a.cage_vertices, a.coordinates.harmonic.resolution, grid);
   if (nodes > options.max_hc_grid_nodes)
-    throw FormatError(name, "section COOR: harmonic coordinates at resolution " + std::to_string(a.hc_resolution) +
+    throw FormatError(name, "section COOR: harmonic coordinates at resolution " + std::to_string(a.coordinates.harmonic.resolution) +
                                 " need a grid of " + std::to_string(grid(0)) + " x " + std::to_string(grid(1)) +
                                 " x " + std::to_string(grid(2)) + " = " + std::to_string(nodes) +
                                 " nodes for this cage, more than the decoder allows (" +
@@ -299,7 +299,7 @@ void check_harmonic_grid(const CagerArchive& a, const std::string& name, const U
 internal::DecodedFrames parse_frames(std::string_view fram, const std::string& name, std::uint32_t frames,
                                      DecodeBudget& budget, CagerArchive& a) {
   const Index nv = a.cage_vertices.rows();
-  const Index max_rows = a.coordinates == CoordinateSystem::green ? nv + a.cage_faces.rows() : nv;
+  const Index max_rows = a.coordinates.system == CoordinateSystem::green ? nv + a.cage_faces.rows() : nv;
   const std::uint64_t fram_rows = std::min<std::uint64_t>(ByteReader(fram, name, "section FRAM").u32(),
                                                           static_cast<std::uint64_t>(max_rows));
   const std::uint64_t n = a.reference_points.rows();
@@ -321,8 +321,8 @@ void describe(const CagerArchive& a, const internal::DecodedPoints& points,
   info.cage_faces = a.cage_faces.rows();
   info.unknowns = a.cages.rows();
   info.frames = a.cages.cols() / 3;
-  info.coordinates = a.coordinates;
-  info.hc_resolution = a.hc_resolution;
+  info.coordinates = a.coordinates.system;
+  info.hc_resolution = a.coordinates.harmonic.resolution;
   info.reference_frame = a.reference_frame;
   info.fps = a.fps;
   info.start_frame = a.start_frame;
@@ -368,8 +368,8 @@ std::string pack_cager(const CagerArchive& a, const PackOptions& options) {
   meta.f64(a.start_frame);
 
   ByteWriter coor;
-  coor.u32(system_code(a.coordinates));
-  coor.i32(a.hc_resolution);
+  coor.u32(system_code(a.coordinates.system));
+  coor.i32(a.coordinates.harmonic.resolution);
   coor.u32(static_cast<std::uint32_t>(a.reference_frame));
 
   ByteWriter cage;

@@ -23,8 +23,8 @@ CagerArchive make_archive(const EncodeResult& result, IndexMatrixCRef faces, con
   a.reference_faces = faces;
   a.cage_vertices = cage.V;
   a.cage_faces = cage.F;
-  a.coordinates = coordinates.system;
-  a.hc_resolution = coordinates.harmonic.resolution;
+  a.coordinates = coordinates;
+  a.coordinates.progress = {};  // the archive keeps what the file stores
   a.reference_frame = reference_frame;
   a.cages = result.cages;
   a.fps = frames.fps;
@@ -109,7 +109,7 @@ std::string archive_difference(const CagerArchive& back, const CagerArchive& a, 
   if (!bit_equal(back.reference_points, a.reference_points)) return "reference points differ";
   if (back.reference_faces != a.reference_faces) return "mesh triangles differ";
   if (!bit_equal(back.cage_vertices, a.cage_vertices) || back.cage_faces != a.cage_faces) return "cage differs";
-  if (back.coordinates != a.coordinates || back.hc_resolution != a.hc_resolution ||
+  if (back.coordinates.system != a.coordinates.system || back.coordinates.harmonic.resolution != a.coordinates.harmonic.resolution ||
       back.reference_frame != a.reference_frame || back.fps != a.fps || back.start_frame != a.start_frame)
     return "parameters differ";
   if (!bit_equal(back.cages, quantised_cages(a.cages, a.cage_vertices.rows(), options)))
@@ -177,11 +177,8 @@ PackVerification write_verified_pack(const std::string& path, const PackPlan& pl
   if (const std::string difference = archive_difference(back, a, plan.options); !difference.empty())
     reject(difference);
   t1 = Clock::now();
-  CoordinatesOptions coordinates;
-  coordinates.system = back.coordinates;
-  coordinates.harmonic.resolution = back.hc_resolution;
   const FrameDecoder decoder =
-      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, coordinates);
+      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, back.coordinates);
   v.decode_coordinates_ms = ms_since(t1);
   t1 = Clock::now();
   const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);

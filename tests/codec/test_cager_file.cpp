@@ -27,8 +27,8 @@ CagerArchive make_archive(Index frames = 12, CoordinateSystem system = Coordinat
   const Mesh cage = test::icosphere(1);
   a.cage_vertices = 1.3 * cage.V;
   a.cage_faces = cage.F;
-  a.coordinates = system;
-  a.hc_resolution = 48;
+  a.coordinates.system = system;
+  a.coordinates.harmonic.resolution = 48;
   a.reference_frame = frames / 2;
   a.cages = test::animate_cage(a.cage_vertices, frames, "twist");
   a.fps = 30.0;
@@ -46,8 +46,8 @@ void expect_same_mesh_and_metadata(const CagerArchive& a, const CagerArchive& b)
   EXPECT_EQ(a.reference_faces, b.reference_faces);
   EXPECT_TRUE(bit_equal(a.cage_vertices, b.cage_vertices));
   EXPECT_EQ(a.cage_faces, b.cage_faces);
-  EXPECT_EQ(a.coordinates, b.coordinates);
-  EXPECT_EQ(a.hc_resolution, b.hc_resolution);
+  EXPECT_EQ(a.coordinates.system, b.coordinates.system);
+  EXPECT_EQ(a.coordinates.harmonic.resolution, b.coordinates.harmonic.resolution);
   EXPECT_EQ(a.reference_frame, b.reference_frame);
   EXPECT_EQ(a.fps, b.fps);
   EXPECT_EQ(a.start_frame, b.start_frame);
@@ -616,7 +616,7 @@ TEST(CagerFile, AHarmonicGridTooLargeToSolveIsRejectedBeforeItIsBuilt) {
   EXPECT_EQ(rejection(bytes, {.max_hc_grid_nodes = std::uint64_t{1} << 24}), "");
   // and the writer refuses what a decoder would.
   CagerArchive a = make_archive(3, CoordinateSystem::harmonic);
-  a.hc_resolution = 1024;
+  a.coordinates.harmonic.resolution = 1024;
   EXPECT_THROW(pack_cager(a), InvalidInputError);
 }
 
@@ -695,7 +695,7 @@ TEST(CagerFile, PackRejectsInconsistentInput) {
   extra << good.cages, Eigen::MatrixXd::Zero(good.cage_faces.rows(), good.cages.cols());
   a.cages = extra;
   rejects(a);
-  a.coordinates = CoordinateSystem::green;
+  a.coordinates.system = CoordinateSystem::green;
   EXPECT_NO_THROW(pack_cager(a));
 }
 

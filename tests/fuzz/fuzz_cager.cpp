@@ -26,11 +26,11 @@ void check_consistent(const CagerArchive& a) {
           "cager cage indices in range");
   const Index nv = a.cage_vertices.rows();
   require(a.cages.rows() == nv ||
-              (a.coordinates == CoordinateSystem::green && a.cages.rows() == nv + a.cage_faces.rows()),
+              (a.coordinates.system == CoordinateSystem::green && a.cages.rows() == nv + a.cage_faces.rows()),
           "cager unknown count");
   require(a.cages.cols() > 0 && a.cages.cols() % 3 == 0, "cager frames shape");
   require(a.reference_frame >= 0 && a.reference_frame < a.cages.cols() / 3, "cager reference frame");
-  require(a.fps > 0 && a.hc_resolution >= 1, "cager parameters");
+  require(a.fps > 0 && a.coordinates.harmonic.resolution >= 1, "cager parameters");
 }
 
 }  // namespace

@@ -110,7 +110,7 @@ std::vector<Bytes> cager_seeds() {
   a.cage_faces << 0, 1, 2, 0, 3, 1, 0, 2, 3, 1, 3, 2;
   a.cages = values(4, 3, 7);
   const std::string mvc = pack_cager(a);
-  a.coordinates = CoordinateSystem::green;
+  a.coordinates.system = CoordinateSystem::green;
   a.reference_faces.resize(0, 3);
   a.cages = values(8, 2, 8);
   const std::string green = pack_cager(a, {.bits = 16});

@@ -43,10 +43,11 @@ struct CagerArchive {
   Eigen::MatrixXd cage_vertices;
   /// #T by 3 cage triangles; stored exactly.
   Eigen::MatrixXi cage_faces;
-  /// The coordinate system the decoder recomputes F with (against C_R, for P_R).
-  CoordinateSystem coordinates = CoordinateSystem::mvc;
-  /// Harmonic coordinates: grid resolution (see CoordinatesOptions).
-  int hc_resolution = 64;
+  /// The coordinates the decoder recomputes W with (against C_R, for P_R):
+  /// the file stores the system and, for harmonic coordinates, the grid
+  /// resolution; the other options (MVC's epsilon, block sizes, progress)
+  /// are the decoder's own.
+  CoordinatesOptions coordinates = {};
   /// Frame of the sequence the reference points were taken from.
   Index reference_frame = 0;
   /// m by 3T cage unknowns of every frame (frame t in columns [3t, 3t+3)).
