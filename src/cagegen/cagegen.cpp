@@ -465,61 +465,48 @@ CageGenResult build_cage_for_sequence(const Sequence& sequence, IndexMatrixCRef 
   return build(in, in.V, options);
 }
 
-CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
-  CageValidity r;
-  const auto fail = [&](const std::string& why) {
-    if (r.problem.empty()) r.problem = why;
-  };
-  // Sizes, finite vertices, indices in range, closed and consistently
-  // oriented: the cage check every cage passes. It counts no component
-  // when it stopped at the first three.
-  const CageCheckResult base = check_cage(C, CF);
-  if (base.components == 0) {
-    fail(base.problem);
-    return r;
-  }
-  const bool closed = base.closed, oriented = base.consistently_oriented;
-  r.closed = closed;
-  if (!closed) fail("the cage is not closed: some edge does not have exactly two faces");
-  if (closed && !oriented) fail("the cage faces are not consistently oriented");
+namespace {
 
-  // Manifold vertices: the faces around each vertex form a single fan.
+/// Manifold vertices: the faces around each vertex form a single fan. A
+/// vertex of no face is not manifold either; `unused` then names the first.
+bool vertex_fans_are_single(MatrixCRef C, IndexMatrixCRef CF, std::string& unused) {
   bool manifold_vertices = true;
-  {
-    std::vector<std::vector<std::pair<int, int>>> fan(static_cast<std::size_t>(C.rows()));
-    for (Index f = 0; f < CF.rows(); ++f)
-      for (int k = 0; k < 3; ++k)
-        fan[static_cast<std::size_t>(CF(f, k))].emplace_back(CF(f, (k + 1) % 3), CF(f, (k + 2) % 3));
-    for (Index v = 0; v < C.rows() && manifold_vertices; ++v) {
-      auto& wedges = fan[static_cast<std::size_t>(v)];
-      if (wedges.empty()) continue;  // unused vertex: reported below
-      std::map<int, int> next;
-      for (const auto& [a, b] : wedges) next[a] = b;
-      if (next.size() != wedges.size()) {
-        manifold_vertices = false;
-        break;
-      }
-      std::size_t steps = 0;
-      int x = wedges.front().first;
-      do {
-        const auto it = next.find(x);
-        if (it == next.end()) break;
-        x = it->second;
-        ++steps;
-      } while (x != wedges.front().first && steps <= wedges.size());
-      if (steps != wedges.size() || x != wedges.front().first) manifold_vertices = false;
+  std::vector<std::vector<std::pair<int, int>>> fan(static_cast<std::size_t>(C.rows()));
+  for (Index f = 0; f < CF.rows(); ++f)
+    for (int k = 0; k < 3; ++k)
+      fan[static_cast<std::size_t>(CF(f, k))].emplace_back(CF(f, (k + 1) % 3), CF(f, (k + 2) % 3));
+  for (Index v = 0; v < C.rows() && manifold_vertices; ++v) {
+    auto& wedges = fan[static_cast<std::size_t>(v)];
+    if (wedges.empty()) continue;  // unused vertex: reported below
+    std::map<int, int> next;
+    for (const auto& [a, b] : wedges) next[a] = b;
+    if (next.size() != wedges.size()) {
+      manifold_vertices = false;
+      break;
     }
-    for (Index v = 0; v < C.rows(); ++v)
-      if (fan[static_cast<std::size_t>(v)].empty()) {
-        manifold_vertices = false;
-        fail("cage vertex " + std::to_string(v) + " belongs to no face");
-        break;
-      }
+    std::size_t steps = 0;
+    int x = wedges.front().first;
+    do {
+      const auto it = next.find(x);
+      if (it == next.end()) break;
+      x = it->second;
+      ++steps;
+    } while (x != wedges.front().first && steps <= wedges.size());
+    if (steps != wedges.size() || x != wedges.front().first) manifold_vertices = false;
   }
-  r.manifold = closed && manifold_vertices;
-  if (closed && !manifold_vertices) fail("the cage has a non-manifold vertex");
+  for (Index v = 0; v < C.rows(); ++v)
+    if (fan[static_cast<std::size_t>(v)].empty()) {
+      manifold_vertices = false;
+      unused = "cage vertex " + std::to_string(v) + " belongs to no face";
+      break;
+    }
+  return manifold_vertices;
+}
 
-  // Shells, their genus (Euler characteristic) and orientation.
+/// Shells, their genus (Euler characteristic) and orientation: sets
+/// `components`, `component_genus` and `genus` of `r`; true when every
+/// shell encloses a positive volume (faces oriented outward).
+bool measure_shells(MatrixCRef C, IndexMatrixCRef CF, CageValidity& r) {
   Index count = 0;
   const std::vector<Index> part = vertex_parts(C.rows(), CF, count);
   std::vector<Index> fv(static_cast<std::size_t>(count), 0), ff(static_cast<std::size_t>(count), 0),
@@ -548,6 +535,36 @@ CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P
     r.genus += genus;
     if (!(vol[s] > 0)) outward = false;
   }
+  return outward;
+}
+
+}  // namespace
+
+CageValidity check_generated_cage(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) {
+  CageValidity r;
+  const auto fail = [&](const std::string& why) {
+    if (r.problem.empty()) r.problem = why;
+  };
+  // Sizes, finite vertices, indices in range, closed and consistently
+  // oriented: the cage check every cage passes. It counts no component
+  // when it stopped at the first three.
+  const CageCheckResult base = check_cage(C, CF);
+  if (base.components == 0) {
+    fail(base.problem);
+    return r;
+  }
+  const bool closed = base.closed, oriented = base.consistently_oriented;
+  r.closed = closed;
+  if (!closed) fail("the cage is not closed: some edge does not have exactly two faces");
+  if (closed && !oriented) fail("the cage faces are not consistently oriented");
+
+  std::string unused;
+  const bool manifold_vertices = vertex_fans_are_single(C, CF, unused);
+  if (!unused.empty()) fail(unused);
+  r.manifold = closed && manifold_vertices;
+  if (closed && !manifold_vertices) fail("the cage has a non-manifold vertex");
+
+  const bool outward = measure_shells(C, CF, r);
   r.oriented = closed && oriented && outward;
   if (closed && oriented && !outward) fail("a shell of the cage is oriented inward");
 
