@@ -75,6 +75,7 @@ endif()
 add_subdirectory(src)
 if(CAGER_BUILD_CLI)
   add_subdirectory(app)
+  add_subdirectory(blender)
 endif()
 
 if(CAGER_BUILD_TESTS)

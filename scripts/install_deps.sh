@@ -5,6 +5,8 @@
 # page at build time) and its browser test (puppeteer-core), into web/node_modules.
 #   --sanitizers  also clang with its sanitizer and libFuzzer runtimes and its
 #                 OpenMP, for scripts/sanitize.sh and tests/fuzz/run_fuzz.sh (CI)
+#   --blender     also Blender and NumPy for its Python, for the add-on in
+#                 blender/ and ctest -L blender (large; skipped without them)
 set -euo pipefail
 PKGS=(cmake ninja-build g++ pkg-config
       libeigen3-dev libcli11-dev nlohmann-json3-dev libfmt-dev
@@ -18,9 +20,13 @@ command -v node >/dev/null || PKGS+=(nodejs)
 command -v npm >/dev/null || PKGS+=(npm)
 PKGS+=(chromium)
 PKGS+=(jq)  # optional: scripts/quality_table.sh reads the encode reports
-if [ "${1:-}" = --sanitizers ]; then
-  PKGS+=(clang libclang-rt-14-dev libomp-14-dev)
-fi
+for flag in "$@"; do
+  case "$flag" in
+    --sanitizers) PKGS+=(clang libclang-rt-14-dev libomp-14-dev) ;;
+    --blender) PKGS+=(blender python3-numpy) ;;
+    *) echo "unknown option $flag" >&2; exit 2 ;;
+  esac
+done
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

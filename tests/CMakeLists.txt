@@ -136,6 +136,13 @@ if(CAGER_BUILD_CLI)
   add_test(NAME blender COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_blender_test.sh
     $<TARGET_FILE:cager_cli> ${CMAKE_CURRENT_BINARY_DIR}/blender_work)
   set_tests_properties(blender PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300)
+  # The add-on: installs from its zip, encodes, edits the cage, decodes.
+  add_test(NAME blender_addon_zip COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target cager_blender_addon)
+  set_tests_properties(blender_addon_zip PROPERTIES LABELS "blender" FIXTURES_SETUP blender_addon_zip)
+  add_test(NAME blender_addon COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/blender/run_addon_test.sh
+    $<TARGET_FILE:cager_cli> ${CAGER_ADDON_ZIP} ${CMAKE_CURRENT_BINARY_DIR}/blender_addon_work)
+  set_tests_properties(blender_addon PROPERTIES LABELS "blender" SKIP_RETURN_CODE 77 TIMEOUT 300
+    FIXTURES_REQUIRED blender_addon_zip)
 
   # `cager report`'s pages in headless Chromium (skipped without Chromium,
   # node or puppeteer-core; scripts/install_deps.sh installs them). Leaves the

@@ -1,0 +1,133 @@
+"""Checks the cager add-on inside headless Blender.
+
+Run by run_addon_test.sh as
+    blender --background --factory-startup --python-exit-code 1 \
+        --python check_addon.py -- ZIP CAGER WORK
+where WORK holds a `cager demo` output (WORK/demo) and the CLI's weights of
+the demo's points in its cage (WORK/W.npy, cager coords).
+
+1. The add-on installs from its zip and enables.
+2. An animated object (the demo's bar, animated by a Mesh Cache modifier: a
+   modifier animation, which Encode bakes) is encoded against the demo's cage.
+3. Decode without an edit gives the positions that `cager decode` gives from
+   the encode's own cages.pc2.
+4. One cage vertex j moved by d at one frame t: the decoded frame t moves by
+   W[:, j] d (the decode is linear, P_t = W C_t), to float32 rounding, and
+   every other frame stays as it was, bit for bit.
+5. Blender's own Mesh Deform modifier, bound to the reference cage and driven
+   by the cage animation, is measured against cager's decode (printed).
+"""
+import os
+import subprocess
+import sys
+
+import bpy
+import numpy as np
+
+
+def main():
+    zip_path, cager, work = sys.argv[sys.argv.index("--") + 1:][:3]
+    demo = os.path.join(work, "demo")
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+
+    # 1. Install and enable.
+    bpy.ops.preferences.addon_install(filepath=zip_path, overwrite=True)
+    bpy.ops.preferences.addon_enable(module="cager_addon")
+    import cager_addon
+    prefs = bpy.context.preferences.addons["cager_addon"].preferences
+    prefs.cager_path = cager
+    assert hasattr(bpy.ops.cager, "encode"), "the add-on's operators are not registered"
+    print("ok installed", zip_path)
+
+    # 2. An animated object: the demo's bar playing its point cache.
+    scene = bpy.context.scene
+    frames_in = cager_addon.read_pc2(os.path.join(demo, "input", "bar.pc2"))
+    scene.frame_start, scene.frame_end = 1, frames_in.shape[0]
+    bar = cager_addon.object_from_obj(bpy.context, os.path.join(demo, "input", "bar.obj"), "bar")
+    cager_addon.play_point_cache(bar, os.path.join(demo, "input", "bar.pc2"), "PC2", 1)
+    bpy.context.view_layer.objects.active = bar
+    bar["cager_dir"] = os.path.join(work, "addon")
+    os.makedirs(bar["cager_dir"], exist_ok=True)
+    result = bpy.ops.cager.encode(cage=os.path.join(demo, "input", "cage.obj"))
+    assert result == {"FINISHED"}, f"encode: {result}"
+    cage = bpy.data.objects[bar["cager_cage"]]
+    cages = cager_addon.cage_animation(cage)
+    assert cages.shape[0] == frames_in.shape[0], f"{cages.shape[0]} cages for {frames_in.shape[0]} frames"
+    # The baked frames are the input frames, and the cage at frame t evaluates to its shape key.
+    baked = cager_addon.read_pc2(os.path.join(bar["cager_dir"], "animation.pc2"))
+    assert np.array_equal(baked, frames_in), "the baked animation differs from the point cache it plays"
+    t_check = cages.shape[0] // 2
+    scene.frame_set(1 + t_check)
+    evaluated = cage.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    # Blender mixes basis + 1 x (key - basis): the key's positions up to float32 rounding.
+    shown_err = float(np.abs(cager_addon.mesh_coords(evaluated) - cages[t_check]).max())
+    assert shown_err <= 4 * np.finfo(np.float32).eps * float(np.abs(cages).max()), \
+        f"the cage object shows its frame's cage give or take {shown_err}"
+    print(f"ok encoded {cages.shape[0]} frames, {cages.shape[1]} cage vertices")
+
+    # 3. Decode equals the CLI's decode.
+    bpy.context.view_layer.objects.active = cage
+    assert bpy.ops.cager.decode() == {"FINISHED"}
+    decoded_obj = bpy.data.objects[cage["cager_decoded"]]
+    before = cager_addon.read_pc2(decoded_obj["cager_decoded"])
+    folder = bar["cager_dir"]
+    cli_out = os.path.join(work, "cli_decoded.pc2")
+    subprocess.run([cager, "decode", "--mesh", os.path.join(folder, "reference.obj"),
+                    "--cages", os.path.join(folder, "encoded", "cages.pc2"), "-o", cli_out, "--quiet"], check=True)
+    cli = cager_addon.read_pc2(cli_out)
+    assert np.array_equal(before, cli), f"the add-on's decode differs from the CLI's by {np.abs(before - cli).max()}"
+    scene.frame_set(1 + t_check)
+    shown = decoded_obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+    assert np.array_equal(cager_addon.mesh_coords(shown), before[t_check]), "the decoded object does not play its frames"
+    print(f"ok decode equals the CLI's ({before.shape[0]} frames, {before.shape[1]} points)")
+
+    # 4. Edit one cage vertex at one frame.
+    W = np.load(os.path.join(work, "W.npy"))
+    assert W.shape == (before.shape[1], cages.shape[1]), f"W is {W.shape}"
+    t, j = cages.shape[0] // 3, cages.shape[1] // 2
+    d = np.array([0.05, -0.03, 0.08], dtype=np.float32) * np.float32(np.ptp(cages[0], axis=0).max())
+    block = cage.data.shape_keys.key_blocks[f"{cager_addon.FRAME_KEY}{t}"]
+    block.data[j].co = tuple(np.array(block.data[j].co, dtype=np.float32) + d)
+    moved = cager_addon.cage_animation(cage)[t, j] - cages[t, j]
+    assert bpy.ops.cager.decode() == {"FINISHED"}
+    after = cager_addon.read_pc2(decoded_obj["cager_decoded"])
+    others = [s for s in range(after.shape[0]) if s != t]
+    assert np.array_equal(after[others], before[others]), "an edit at one frame changed other frames"
+    change = after[t].astype(np.float64) - before[t]
+    expected = W[:, j:j + 1] * moved.astype(np.float64)[None, :]
+    scale = float(np.abs(before[t]).max())
+    err = float(np.abs(change - expected).max())
+    # Both decodes round to float32 (positions of size `scale`): a few ulps.
+    tol = 4 * np.finfo(np.float32).eps * scale
+    assert err <= tol, f"the edit moved frame {t} by W[:, j] d give or take {err:.3e} (tolerance {tol:.3e})"
+    assert float(np.abs(change).max()) > 100 * tol, "the edit did not move the mesh"
+    print(f"ok edit of cage vertex {j} at frame {t} by {moved}: frame {t} moved by W[:, {j}] d "
+          f"(max deviation {err:.2e}, tolerance {tol:.2e}; largest move {np.abs(change).max():.3e}); "
+          f"{len(others)} other frames unchanged")
+
+    # 5. Blender's Mesh Deform modifier driven by the same cage animation (the unedited one).
+    block.data[j].co = tuple(cages[t, j])
+    target = cager_addon.object_from_obj(bpy.context, os.path.join(folder, "reference.obj"), "bar mesh deform")
+    scene.frame_set(scene.frame_start - 2)  # every frame key at 0: the cage is its basis, the reference cage
+    mod = target.modifiers.new("mesh deform", "MESH_DEFORM")
+    mod.object = cage
+    mod.precision = 6
+    with bpy.context.temp_override(object=target, active_object=target):
+        bpy.ops.object.meshdeform_bind(modifier=mod.name)
+    assert mod.is_bound, "Mesh Deform did not bind"
+    diag = float(np.linalg.norm(np.ptp(before[0], axis=0)))
+    errs = []
+    for s in range(before.shape[0]):
+        scene.frame_set(1 + s)
+        m = target.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+        errs.append(np.linalg.norm(cager_addon.mesh_coords(m) - before[s], axis=1) / diag)
+    errs = np.stack(errs)
+    print(f"mesh deform vs cager decode: mean {errs.mean():.3e}, max {errs.max():.3e} of the diagonal "
+          f"({errs.shape[0]} frames, precision {mod.precision})")
+
+
+try:
+    main()
+except AssertionError as e:
+    print(f"FAILED: {e}")
+    sys.exit(1)
