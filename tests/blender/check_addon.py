@@ -14,7 +14,8 @@ the demo's points in its cage (WORK/W.npy, cager coords).
 4. One cage vertex j moved by d at one frame t: the decoded frame t moves by
    W[:, j] d (the decode is linear, P_t = W C_t), to float32 rounding, and
    every other frame stays as it was, bit for bit.
-5. Blender's own Mesh Deform modifier, bound to the reference cage and driven
+5. PC2/MDD, glTF and .cager out and back in through the add-on's operators.
+6. Blender's own Mesh Deform modifier, bound to the reference cage and driven
    by the cage animation, is measured against cager's decode (printed).
 """
 import os
@@ -23,6 +24,48 @@ import sys
 
 import bpy
 import numpy as np
+
+
+def check_files(cager_addon, work, cage, decoded_obj, frames, diag):
+    scene = bpy.context.scene
+    # PC2 and MDD out: the decoded object baked over the scene range.
+    bpy.context.view_layer.objects.active = decoded_obj
+    for ext, read in (("pc2", cager_addon.read_pc2), ("mdd", cager_addon.read_mdd)):
+        path = os.path.join(work, f"exported.{ext}")
+        assert bpy.ops.cager.export_cache(filepath=path) == {"FINISHED"}, f"export {ext}"
+        assert np.array_equal(read(path), frames), f"the exported {ext} differs from the decoded frames"
+    # MDD in: a fresh mesh plays it.
+    fresh = cager_addon.object_from_obj(bpy.context, os.path.join(cage["cager_dir"], "reference.obj"), "mdd in")
+    bpy.context.view_layer.objects.active = fresh
+    assert bpy.ops.cager.import_cache(filepath=os.path.join(work, "exported.mdd")) == {"FINISHED"}
+    t = frames.shape[0] - 1
+    scene.frame_set(scene.frame_start + t)
+    shown = cager_addon.mesh_coords(fresh.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh())
+    assert np.array_equal(shown, frames[t]), "the imported MDD does not play its frames"
+    print("ok PC2 and MDD out, MDD in")
+    # glTF out (cager decode) and in (Blender's importer, numpy.bool restored).
+    bpy.context.view_layer.objects.active = cage
+    glb = os.path.join(work, "edited.glb")
+    assert bpy.ops.cager.export_gltf(filepath=glb) == {"FINISHED"}
+    known = set(bpy.data.objects)
+    assert bpy.ops.cager.import_gltf(filepath=glb) == {"FINISHED"}, "glTF import failed"
+    imported = [o for o in bpy.data.objects if o not in known and o.type == "MESH"]
+    assert imported and imported[0].data.shape_keys is not None, "the glTF has no morph targets in Blender"
+    targets = len(imported[0].data.shape_keys.key_blocks) - 1
+    assert targets in (frames.shape[0], frames.shape[0] - 1), f"{targets} morph targets"
+    print(f"ok glTF out and in ({targets} morph targets)")
+    # .cager out (the edited cages, packed) and in (unpacked into a mesh playing its frames).
+    bpy.context.view_layer.objects.active = cage
+    packed = os.path.join(work, "edited.cager")
+    assert bpy.ops.cager.export_cager(filepath=packed) == {"FINISHED"}
+    known = set(bpy.data.objects)
+    assert bpy.ops.cager.import_cager(filepath=packed) == {"FINISHED"}
+    unpacked = [o for o in bpy.data.objects if o not in known][0]
+    got = cager_addon.read_pc2(unpacked.modifiers["cager cache"].filepath)
+    assert got.shape == frames.shape, f"the .cager holds {got.shape}, expected {frames.shape}"
+    err = float(np.linalg.norm(got - frames, axis=2).max()) / diag
+    assert err < 0.01, f"the .cager round trip is off by {err:.3e} of the diagonal"
+    print(f"ok .cager out and in ({os.path.getsize(packed)} bytes, max error {err:.2e} of the diagonal)")
 
 
 def main():
@@ -105,7 +148,10 @@ def main():
           f"(max deviation {err:.2e}, tolerance {tol:.2e}; largest move {np.abs(change).max():.3e}); "
           f"{len(others)} other frames unchanged")
 
-    # 5. Blender's Mesh Deform modifier driven by the same cage animation (the unedited one).
+    # 5. The file operators, on the edited animation.
+    check_files(cager_addon, work, cage, decoded_obj, after, diag=float(np.linalg.norm(np.ptp(after[0], axis=0))))
+
+    # 6. Blender's Mesh Deform modifier driven by the same cage animation (the unedited one).
     block.data[j].co = tuple(cages[t, j])
     target = cager_addon.object_from_obj(bpy.context, os.path.join(folder, "reference.obj"), "bar mesh deform")
     scene.frame_set(scene.frame_start - 2)  # every frame key at 0: the cage is its basis, the reference cage
