@@ -493,6 +493,8 @@ CLASSES = (CagerPreferences, CAGER_OT_encode, CAGER_OT_decode, CAGER_OT_export_c
 
 
 def register():
+    # Also File > Import > glTF 2.0, which runs Blender's importer directly.
+    allow_numpy_bool()
     for cls in CLASSES:
         bpy.utils.register_class(cls)
 

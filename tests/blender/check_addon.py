@@ -47,13 +47,15 @@ def check_files(cager_addon, work, cage, decoded_obj, frames, diag):
     bpy.context.view_layer.objects.active = cage
     glb = os.path.join(work, "edited.glb")
     assert bpy.ops.cager.export_gltf(filepath=glb) == {"FINISHED"}
-    known = set(bpy.data.objects)
-    assert bpy.ops.cager.import_gltf(filepath=glb) == {"FINISHED"}, "glTF import failed"
-    imported = [o for o in bpy.data.objects if o not in known and o.type == "MESH"]
-    assert imported and imported[0].data.shape_keys is not None, "the glTF has no morph targets in Blender"
-    targets = len(imported[0].data.shape_keys.key_blocks) - 1
-    assert targets in (frames.shape[0], frames.shape[0] - 1), f"{targets} morph targets"
-    print(f"ok glTF out and in ({targets} morph targets)")
+    # Blender's own importer too (File > Import): enabling the add-on mended numpy.bool.
+    for importer in (bpy.ops.cager.import_gltf, bpy.ops.import_scene.gltf):
+        known = set(bpy.data.objects)
+        assert importer(filepath=glb) == {"FINISHED"}, f"glTF import failed ({importer.idname()})"
+        imported = [o for o in bpy.data.objects if o not in known and o.type == "MESH"]
+        assert imported and imported[0].data.shape_keys is not None, "the glTF has no morph targets in Blender"
+        targets = len(imported[0].data.shape_keys.key_blocks) - 1
+        assert targets in (frames.shape[0], frames.shape[0] - 1), f"{targets} morph targets"
+        print(f"ok glTF out and in by {importer.idname()} ({targets} morph targets)")
     # .cager out (the edited cages, packed) and in (unpacked into a mesh playing its frames).
     bpy.context.view_layer.objects.active = cage
     packed = os.path.join(work, "edited.cager")
