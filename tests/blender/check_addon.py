@@ -17,6 +17,8 @@ the demo's points in its cage (WORK/W.npy, cager coords).
 5. PC2/MDD, glTF and .cager out and back in through the add-on's operators.
 6. Blender's own Mesh Deform modifier, bound to the reference cage and driven
    by the cage animation, is measured against cager's decode (printed).
+7. A cylinder made here, animated by a keyed bend modifier and a keyed shape
+   key, encodes with an automatic cage and decodes close to its bake.
 """
 import os
 import subprocess
@@ -172,6 +174,45 @@ def main():
     errs = np.stack(errs)
     print(f"mesh deform vs cager decode: mean {errs.mean():.3e}, max {errs.max():.3e} of the diagonal "
           f"({errs.shape[0]} frames, precision {mod.precision})")
+    check_auto_cage(cager_addon, cager)
+
+
+def check_auto_cage(cager_addon, cager):
+    """A Blender-made object animated by a keyed modifier (a bend) and a keyed
+    shape key, encoded with a cage the tool builds (--cage auto)."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    bpy.ops.preferences.addon_enable(module="cager_addon")
+    bpy.context.preferences.addons["cager_addon"].preferences.cager_path = cager
+    scene = bpy.context.scene
+    scene.frame_start, scene.frame_end = 1, 24
+    bpy.ops.mesh.primitive_cylinder_add(vertices=24, depth=4, radius=0.5)
+    obj = bpy.context.active_object
+    obj.shape_key_add(name="Basis")
+    bulge = obj.shape_key_add(name="bulge")
+    for v in bulge.data:
+        v.co.x *= 1.3
+    for f, value in ((1, 0.0), (24, 1.0)):
+        bulge.value = value
+        bulge.keyframe_insert("value", frame=f)
+    obj.modifiers.new("subdivide", "SUBSURF").levels = 2
+    bend = obj.modifiers.new("bend", "SIMPLE_DEFORM")
+    bend.deform_method, bend.deform_axis = "BEND", "Z"
+    for f, angle in ((1, 0.0), (24, 1.2)):
+        bend.angle = angle
+        bend.keyframe_insert("angle", frame=f)
+    assert bpy.ops.cager.encode(cage="auto", cage_vertices=60) == {"FINISHED"}, "encode --cage auto"
+    cage = bpy.data.objects[obj["cager_cage"]]
+    bpy.context.view_layer.objects.active = cage
+    assert bpy.ops.cager.decode() == {"FINISHED"}
+    baked = cager_addon.read_pc2(os.path.join(obj["cager_dir"], "animation.pc2"))
+    assert not np.allclose(baked[0], baked[-1]), "the modifier and shape key did not animate the bake"
+    decoded = cager_addon.read_pc2(bpy.data.objects[cage["cager_decoded"]]["cager_decoded"])
+    diag = float(np.linalg.norm(np.ptp(baked[0], axis=0)))
+    err = np.linalg.norm(decoded - baked, axis=2) / diag
+    print(f"ok auto cage of {len(cage.data.vertices)} vertices for a bent, bulging cylinder "
+          f"({baked.shape[1]} points, {baked.shape[0]} frames): decode off the bake by mean {err.mean():.2e}, "
+          f"max {err.max():.2e} of the diagonal")
+    assert err.max() < 0.02, "the auto cage's decode is far from the animation"
 
 
 try:
