@@ -125,7 +125,8 @@ def main():
     assert np.array_equal(before, cli), f"the add-on's decode differs from the CLI's by {np.abs(before - cli).max()}"
     scene.frame_set(1 + t_check)
     shown = decoded_obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
-    assert np.array_equal(cager_addon.mesh_coords(shown), before[t_check]), "the decoded object does not play its frames"
+    assert np.array_equal(cager_addon.mesh_coords(shown), before[t_check]), \
+        "the decoded object does not play its frames"
     print(f"ok decode equals the CLI's ({before.shape[0]} frames, {before.shape[1]} points)")
 
     # 4. Edit one cage vertex at one frame.
