@@ -164,6 +164,8 @@ def set_cage_animation(obj, cages, frame_start):
 
 def cage_animation(obj):
     """The (T, N, 3) cage animation stored in obj's frame shape keys."""
+    if obj.mode == "EDIT":
+        obj.update_from_editmode()  # the edit mesh's moves into the shape keys
     key = obj.data.shape_keys
     if key is None:
         raise RuntimeError(f"{obj.name} has no cage animation (no shape keys)")

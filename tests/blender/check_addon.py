@@ -11,7 +11,8 @@ the demo's points in its cage (WORK/W.npy, cager coords).
    modifier animation, which Encode bakes) is encoded against the demo's cage.
 3. Decode without an edit gives the positions that `cager decode` gives from
    the encode's own cages.pc2.
-4. One cage vertex j moved by d at one frame t: the decoded frame t moves by
+4. One cage vertex j moved by d at one frame t (in edit mode, on that frame's
+   shape key, Decode run from edit mode): the decoded frame t moves by
    W[:, j] d (the decode is linear, P_t = W C_t), to float32 rounding, and
    every other frame stays as it was, bit for bit.
 5. PC2/MDD, glTF and .cager out and back in through the add-on's operators.
@@ -24,8 +25,10 @@ import os
 import subprocess
 import sys
 
+import bmesh
 import bpy
 import numpy as np
+from mathutils import Vector
 
 
 def check_files(cager_addon, work, cage, decoded_obj, frames, diag):
@@ -134,10 +137,22 @@ def main():
     assert W.shape == (before.shape[1], cages.shape[1]), f"W is {W.shape}"
     t, j = cages.shape[0] // 3, cages.shape[1] // 2
     d = np.array([0.05, -0.03, 0.08], dtype=np.float32) * np.float32(np.ptp(cages[0], axis=0).max())
-    block = cage.data.shape_keys.key_blocks[f"{cager_addon.FRAME_KEY}{t}"]
-    block.data[j].co = tuple(np.array(block.data[j].co, dtype=np.float32) + d)
-    moved = cager_addon.cage_animation(cage)[t, j] - cages[t, j]
+    # As an artist does: edit mode on the frame's shape key, move the vertex, Decode.
+    key_blocks = cage.data.shape_keys.key_blocks
+    block = key_blocks[f"{cager_addon.FRAME_KEY}{t}"]
+    cage.select_set(True)
+    cage.active_shape_key_index = key_blocks.find(block.name)
+    bpy.ops.object.mode_set(mode="EDIT")
+    edit = bmesh.from_edit_mesh(cage.data)
+    edit.verts.ensure_lookup_table()
+    edit.verts[j].co += Vector(d.tolist())
+    bmesh.update_edit_mesh(cage.data)
     assert bpy.ops.cager.decode() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    edited = cager_addon.cage_animation(cage)
+    changed = np.argwhere(edited != cages)
+    assert set(map(tuple, changed[:, :2])) == {(t, j)}, f"the edit changed cage entries {changed.tolist()}"
+    moved = edited[t, j] - cages[t, j]
     after = cager_addon.read_pc2(decoded_obj["cager_decoded"])
     others = [s for s in range(after.shape[0]) if s != t]
     assert np.array_equal(after[others], before[others]), "an edit at one frame changed other frames"
