@@ -334,6 +334,48 @@ class CAGER_OT_decode(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class CAGER_OT_mesh_deform(bpy.types.Operator):
+    """Drive the reference mesh by the cage animation with Blender's own Mesh Deform modifier
+(its own harmonic weights, an approximation of cager's decode)"""
+    bl_idname = "cager.mesh_deform"
+    bl_label = "Mesh Deform"
+    bl_options = {"REGISTER", "UNDO"}
+
+    precision: IntProperty(name="Precision", default=6, min=2, max=10,
+                           description="Mesh Deform's bind grid resolution (2^precision)")
+
+    @classmethod
+    def poll(cls, context):
+        return cage_of(context) is not None
+
+    def execute(self, context):
+        cage = cage_of(context)
+        scene = context.scene
+        keep = scene.frame_current
+        try:
+            folder = cage["cager_dir"]
+            obj = object_from_obj(context, os.path.join(folder, "reference.obj"),
+                                  f"{cage['cager_source']} mesh deform")
+            obj.matrix_world = cage.matrix_world
+            # Bound before the range, where every frame key is 0: the cage is its
+            # basis, the reference cage the mesh was encoded in.
+            scene.frame_set(scene.frame_start - 2)
+            mod = obj.modifiers.new("cager mesh deform", "MESH_DEFORM")
+            mod.object = cage
+            mod.precision = self.precision
+            with context.temp_override(object=obj, active_object=obj):
+                bpy.ops.object.meshdeform_bind(modifier=mod.name)
+            if not mod.is_bound:
+                raise RuntimeError("Mesh Deform did not bind")
+            cage["cager_mesh_deform"] = obj.name
+        except (RuntimeError, KeyError) as e:
+            self.report({"ERROR"}, str(e))
+            return {"CANCELLED"}
+        finally:
+            scene.frame_set(keep)
+        return {"FINISHED"}
+
+
 class CAGER_OT_export_cager(bpy.types.Operator, ExportHelper):
     """Write the active cage animation (edited or not) as a compressed .cager file"""
     bl_idname = "cager.export_cager"
@@ -471,6 +513,7 @@ class CAGER_PT_panel(bpy.types.Panel):
         col = self.layout.column(align=True)
         col.operator(CAGER_OT_encode.bl_idname)
         col.operator(CAGER_OT_decode.bl_idname)
+        col.operator(CAGER_OT_mesh_deform.bl_idname)
         col.separator()
         col.label(text="Files")
         col.operator(CAGER_OT_import_cager.bl_idname)
@@ -490,7 +533,8 @@ class CagerPreferences(bpy.types.AddonPreferences):
         self.layout.prop(self, "cager_path")
 
 
-CLASSES = (CagerPreferences, CAGER_OT_encode, CAGER_OT_decode, CAGER_OT_export_cager, CAGER_OT_import_cager,
+CLASSES = (CagerPreferences, CAGER_OT_encode, CAGER_OT_decode, CAGER_OT_mesh_deform,
+           CAGER_OT_export_cager, CAGER_OT_import_cager,
            CAGER_OT_import_cache, CAGER_OT_export_cache, CAGER_OT_export_gltf, CAGER_OT_import_gltf, CAGER_PT_panel)
 
 

@@ -173,13 +173,10 @@ def main():
 
     # 6. Blender's Mesh Deform modifier driven by the same cage animation (the unedited one).
     block.data[j].co = tuple(cages[t, j])
-    target = cager_addon.object_from_obj(bpy.context, os.path.join(folder, "reference.obj"), "bar mesh deform")
-    scene.frame_set(scene.frame_start - 2)  # every frame key at 0: the cage is its basis, the reference cage
-    mod = target.modifiers.new("mesh deform", "MESH_DEFORM")
-    mod.object = cage
-    mod.precision = 6
-    with bpy.context.temp_override(object=target, active_object=target):
-        bpy.ops.object.meshdeform_bind(modifier=mod.name)
+    bpy.context.view_layer.objects.active = cage
+    assert bpy.ops.cager.mesh_deform(precision=6) == {"FINISHED"}, "Mesh Deform"
+    target = bpy.data.objects[cage["cager_mesh_deform"]]
+    mod = target.modifiers["cager mesh deform"]
     assert mod.is_bound, "Mesh Deform did not bind"
     diag = float(np.linalg.norm(np.ptp(before[0], axis=0)))
     errs = []
