@@ -173,20 +173,22 @@ def main():
 
     # 6. Blender's Mesh Deform modifier driven by the same cage animation (the unedited one).
     block.data[j].co = tuple(cages[t, j])
-    bpy.context.view_layer.objects.active = cage
-    assert bpy.ops.cager.mesh_deform(precision=6) == {"FINISHED"}, "Mesh Deform"
-    target = bpy.data.objects[cage["cager_mesh_deform"]]
-    mod = target.modifiers["cager mesh deform"]
-    assert mod.is_bound, "Mesh Deform did not bind"
     diag = float(np.linalg.norm(np.ptp(before[0], axis=0)))
-    errs = []
-    for s in range(before.shape[0]):
-        scene.frame_set(1 + s)
-        m = target.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
-        errs.append(np.linalg.norm(cager_addon.mesh_coords(m) - before[s], axis=1) / diag)
-    errs = np.stack(errs)
-    print(f"mesh deform vs cager decode: mean {errs.mean():.3e}, max {errs.max():.3e} of the diagonal "
-          f"({errs.shape[0]} frames, precision {mod.precision})")
+    for precision in (5, 6):  # 5: Blender's default
+        bpy.context.view_layer.objects.active = cage
+        assert bpy.ops.cager.mesh_deform(precision=precision) == {"FINISHED"}, "Mesh Deform"
+        target = bpy.data.objects[cage["cager_mesh_deform"]]
+        mod = target.modifiers["cager mesh deform"]
+        assert mod.is_bound, "Mesh Deform did not bind"
+        errs = []
+        for s in range(before.shape[0]):
+            scene.frame_set(1 + s)
+            m = target.evaluated_get(bpy.context.evaluated_depsgraph_get()).to_mesh()
+            errs.append(np.linalg.norm(cager_addon.mesh_coords(m) - before[s], axis=1) / diag)
+        errs = np.stack(errs)
+        print(f"mesh deform vs cager decode: mean {errs.mean():.3e}, max {errs.max():.3e} of the diagonal "
+              f"({errs.shape[0]} frames, precision {mod.precision})")
+        target.hide_render = target.hide_viewport = True
     check_auto_cage(cager_addon, cager)
 
 
