@@ -102,8 +102,10 @@ struct EncodeInputs {
   nlohmann::json cage_size;  // the size search under --target-linf, --target-l2, --max-bytes
 };
 
-EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock, const GlobalOptions& global,
-                                Warnings& warnings) {
+// `global` and `warnings` serve the automatic cage only (CAGER_WITH_CAGEGEN).
+EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock,
+                                [[maybe_unused]] const GlobalOptions& global,
+                                [[maybe_unused]] Warnings& warnings) {
   if (!o.gltf.empty() && !is_gltf_path(o.gltf))
     throw InvalidInputError("--gltf " + o.gltf + ": the name must end in .gltf or .glb");
   // A glTF animation carries its triangles: --mesh may then be left out.
