@@ -18,6 +18,9 @@ option(CAGER_BUILD_BENCH "Build the Google Benchmark kernels" ${PROJECT_IS_TOP_L
 # The automatic cage builder and `cager cage` (GPL parts of CGAL); the core
 # library never depends on it.
 option(CAGER_BUILD_CAGEGEN "Build the automatic cage builder (uses GPL parts of CGAL)" ${PROJECT_IS_TOP_LEVEL})
+# The Python module `cager` (pybind11, python/); the module links the core
+# library only, so it stays under the library's licence.
+option(CAGER_BUILD_PYTHON "Build the Python module (needs python3-dev, pybind11, numpy)" ${PROJECT_IS_TOP_LEVEL})
 option(CAGER_INSTALL "Generate the install rules and the CMake package" ${PROJECT_IS_TOP_LEVEL})
 # The instruction set cager's own code is compiled for (-march=VALUE; empty:
 # the compiler's default). It never reaches a consumer's code: see
@@ -80,6 +83,9 @@ endif()
 if(CAGER_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(CAGER_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
 if(CAGER_BUILD_BENCH)
   add_subdirectory(bench)

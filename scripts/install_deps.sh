@@ -11,6 +11,8 @@ PKGS=(cmake ninja-build g++ pkg-config
       libgtest-dev libbenchmark-dev
       libtinyobjloader-dev libtinygltf-dev libmeshoptimizer-dev libzstd-dev
       libsuitesparse-dev libcgal-dev libgmp-dev libmpfr-dev libtbb-dev libopenvdb-dev)
+# The Python module (python/) and its tests, for the system python3.
+PKGS+=(python3-dev python3-pybind11 python3-numpy python3-pytest)
 PKGS+=(librsvg2-bin)  # optional: rsvg-convert turns cager compare's SVG plots into PNG
 # cager report: node and npm install three.js for the build; Chromium runs the
 # browser test (ctest -L browser). A node that came with its own npm is kept.

@@ -11,7 +11,8 @@ launcher=()
 command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 CXX=clang++ cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" "${launcher[@]}" \
-  -DCAGER_SANITIZE=ON -DCAGER_LIBFUZZER=ON -DCAGER_WERROR="${CAGER_WERROR:-OFF}" -DCAGER_BUILD_BENCH=OFF >/dev/null
+  -DCAGER_SANITIZE=ON -DCAGER_LIBFUZZER=ON -DCAGER_WERROR="${CAGER_WERROR:-OFF}" -DCAGER_BUILD_BENCH=OFF \
+  -DCAGER_BUILD_PYTHON=OFF >/dev/null
 cmake --build build-asan
 # Third-party code only: see tests/sanitizer/README.md for each suppression.
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:${ASAN_OPTIONS:-}"

@@ -38,7 +38,7 @@ if [[ -z "$from" ]]; then
   echo "== library-only build in $from"
   cmake -S . -B "$from" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" "${compiler[@]}" \
     -DCAGER_WERROR="${CAGER_WERROR:-OFF}" -DCAGER_BUILD_CLI=OFF -DCAGER_BUILD_TESTS=OFF \
-    -DCAGER_BUILD_BENCH=OFF -DCAGER_BUILD_CAGEGEN=OFF >/dev/null
+    -DCAGER_BUILD_BENCH=OFF -DCAGER_BUILD_CAGEGEN=OFF -DCAGER_BUILD_PYTHON=OFF >/dev/null
   # find_package leaves <Package>_DIR in the cache, found or not.
   for pkg in CLI11 fmt GTest benchmark CGAL; do
     if grep -q "^${pkg}_DIR:" "$from/CMakeCache.txt"; then

@@ -1,0 +1,414 @@
+// The Python module `cager`: the library's public API over numpy arrays.
+//
+// Matrices come in as Eigen::Ref views: a float64 Fortran-ordered (column-
+// major) array is used in place, anything else is converted once. Results
+// are moved into numpy arrays that own them (no copy). Long calls release
+// the GIL. The library's exceptions become the Python classes registered
+// below, with the same messages.
+
+#include <cager/codec/cager_file.hpp>
+#include <cager/codec/decoder.hpp>
+#include <cager/coordinates/coordinates.hpp>
+#include <cager/demo.hpp>
+#include <cager/errors.hpp>
+#include <cager/io/gltf.hpp>
+#include <cager/io/mdd.hpp>
+#include <cager/io/npy.hpp>
+#include <cager/io/obj.hpp>
+#include <cager/io/obj_sequence.hpp>
+#include <cager/io/pc2.hpp>
+#include <cager/io/sequence_io.hpp>
+#include <cager/measures/measures.hpp>
+#include <cager/mesh.hpp>
+#include <cager/pipeline.hpp>
+#include <cager/selection/maxvol.hpp>
+#include <cager/selection/rect_maxvol.hpp>
+
+#include <pybind11/eigen.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
+#include <utility>
+
+namespace py = pybind11;
+
+namespace {
+
+using namespace cager;
+using Release = py::call_guard<py::gil_scoped_release>;
+
+/// A Python exception class with two bases (cager.Error and a builtin).
+py::object new_exception(py::module_& m, const char* name, py::handle base, py::handle builtin,
+                         const char* doc) {
+  const std::string qualified = std::string("cager.") + name;
+  py::object bases = builtin ? py::object(py::make_tuple(base, builtin)) : py::reinterpret_borrow<py::object>(base);
+  PyObject* type = PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr);
+  if (!type) throw py::error_already_set();
+  py::object cls = py::reinterpret_steal<py::object>(type);
+  m.attr(name) = cls;
+  return cls;
+}
+
+void register_exceptions(py::module_& m) {
+  // Held for the life of the interpreter: the translator raises them.
+  static py::object error, invalid_input, io_error, format_error, solver_error, cancelled;
+  error = new_exception(m, "Error", PyExc_Exception, py::handle(),
+                        "Base class of every error the cager library raises (cager::Error).");
+  invalid_input = new_exception(m, "InvalidInputError", error, PyExc_ValueError,
+                                "Inputs that cannot be encoded: shapes, values, options (cager::InvalidInputError).");
+  io_error = new_exception(m, "IoError", error, PyExc_OSError,
+                           "A file that cannot be opened, read or written (cager::IoError).");
+  format_error = new_exception(m, "FormatError", error, PyExc_ValueError,
+                               "A malformed file; the message starts with file[:line] (cager::FormatError).");
+  solver_error = new_exception(m, "SolverError", error, PyExc_ArithmeticError,
+                               "A fit the numerics cannot make, e.g. rank-deficient (cager::SolverError).");
+  cancelled = new_exception(m, "Cancelled", error, py::handle(), "A progress callback stopped the work (cager::Cancelled).");
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const FormatError& e) {
+      PyErr_SetString(format_error.ptr(), e.what());
+    } catch (const InvalidInputError& e) {
+      PyErr_SetString(invalid_input.ptr(), e.what());
+    } catch (const IoError& e) {
+      PyErr_SetString(io_error.ptr(), e.what());
+    } catch (const SolverError& e) {
+      PyErr_SetString(solver_error.ptr(), e.what());
+    } catch (const Cancelled& e) {
+      PyErr_SetString(cancelled.ptr(), e.what());
+    } catch (const Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    }
+  });
+}
+
+/// A Sequence from a #P by 3T array (fps and start frame as given).
+Sequence as_sequence(MatrixCRef X, double fps, double start_frame) {
+  return Sequence{.X = X, .fps = fps, .start_frame = start_frame};
+}
+
+void bind_enums(py::module_& m) {
+  py::enum_<CoordinateSystem>(m, "CoordinateSystem", "Generalized barycentric coordinates of the cage.")
+      .value("mvc", CoordinateSystem::mvc, "mean value coordinates, m = #V")
+      .value("green", CoordinateSystem::green, "Green coordinates, m = #V + #T")
+      .value("harmonic", CoordinateSystem::harmonic, "harmonic coordinates on a grid, m = #V");
+  py::enum_<Solver>(m, "Solver", "How the cages are fitted.")
+      .value("maxvol", Solver::maxvol)
+      .value("rect_maxvol", Solver::rect_maxvol)
+      .value("lsq", Solver::lsq)
+      .value("lawson", Solver::lawson);
+  py::enum_<Regularization>(m, "Regularization", "Regularization of the inversion.")
+      .value("none", Regularization::none)
+      .value("spectral", Regularization::spectral)
+      .value("global_", Regularization::global);
+  py::enum_<TermKind>(m, "TermKind", "The regularization term D C = d.")
+      .value("laplacian", TermKind::laplacian)
+      .value("cotan", TermKind::cotan)
+      .value("differential", TermKind::differential)
+      .value("reference", TermKind::reference)
+      .value("previous", TermKind::previous);
+  py::enum_<FrameNorm>(m, "FrameNorm", "Lawson: which frame error the weights follow.")
+      .value("worst", FrameNorm::worst);
+  // The library's own name parsers, so that Python accepts the CLI's spellings.
+  m.def("parse_coordinate_system", [](const std::string& s) { return parse_coordinate_system(s); }, py::arg("name"));
+  m.def("parse_solver", [](const std::string& s) { return parse_solver(s); }, py::arg("name"));
+  m.def("parse_regularization", [](const std::string& s) { return parse_regularization(s); }, py::arg("name"));
+  m.def("parse_term_kind", [](const std::string& s) { return parse_term_kind(s); }, py::arg("name"));
+  m.def("parse_frame_norm", [](const std::string& s) { return parse_frame_norm(s); }, py::arg("name"));
+}
+
+void bind_options(py::module_& m) {
+  py::class_<MvcOptions>(m, "MvcOptions").def(py::init<>());
+  py::class_<GreenOptions>(m, "GreenOptions").def(py::init<>());
+  py::class_<HarmonicOptions>(m, "HarmonicOptions")
+      .def(py::init<>())
+      .def_readwrite("resolution", &HarmonicOptions::resolution, "grid cells along the longest side")
+      .def_readwrite("block_size", &HarmonicOptions::block_size);
+  py::class_<CoordinatesOptions>(m, "CoordinatesOptions", "Which coordinates, and their settings.")
+      .def(py::init<>())
+      .def(py::init([](CoordinateSystem system, int hc_resolution) {
+             CoordinatesOptions o;
+             o.system = system;
+             o.harmonic.resolution = hc_resolution;
+             return o;
+           }),
+           py::arg("system"), py::arg("hc_resolution") = HarmonicOptions{}.resolution)
+      .def_readwrite("system", &CoordinatesOptions::system)
+      .def_readwrite("mvc", &CoordinatesOptions::mvc)
+      .def_readwrite("green", &CoordinatesOptions::green)
+      .def_readwrite("harmonic", &CoordinatesOptions::harmonic);
+  py::class_<MaxVolOptions>(m, "MaxVolOptions")
+      .def(py::init<>())
+      .def_readwrite("delta", &MaxVolOptions::delta, "stop when every |B_ij| <= 1 + delta")
+      .def_readwrite("max_iterations", &MaxVolOptions::max_iterations, "0: the library's bound")
+      .def_readwrite("keep_coefficients", &MaxVolOptions::keep_coefficients);
+  py::class_<RectMaxVolOptions>(m, "RectMaxVolOptions")
+      .def(py::init<>())
+      .def_readwrite("rows", &RectMaxVolOptions::rows, "rows k > m (0: 2m)")
+      .def_readwrite("tolerance", &RectMaxVolOptions::tolerance)
+      .def_readwrite("maxvol", &RectMaxVolOptions::maxvol);
+  py::class_<InversionOptions>(m, "InversionOptions")
+      .def(py::init<>())
+      .def_readwrite("regularization", &InversionOptions::regularization)
+      .def_readwrite("spectrum", &InversionOptions::spectrum)
+      .def_readwrite("spectrum_tau", &InversionOptions::spectrum_tau)
+      .def_readwrite("lambda_", &InversionOptions::lambda)
+      .def_readwrite("mu", &InversionOptions::mu)
+      .def_readwrite("ridge", &InversionOptions::ridge);
+  py::class_<LawsonOptions>(m, "LawsonOptions")
+      .def(py::init<>())
+      .def_readwrite("inversion", &LawsonOptions::inversion)
+      .def_readwrite("iterations", &LawsonOptions::iterations)
+      .def_readwrite("exponent", &LawsonOptions::exponent)
+      .def_readwrite("frame_norm", &LawsonOptions::frame_norm)
+      .def_readwrite("rms_budget", &LawsonOptions::rms_budget);
+  py::class_<RegularizationTerm>(m, "RegularizationTerm", "A user term D C = d (D: sparse in C++, dense here).")
+      .def(py::init([](const Eigen::MatrixXd& D, const Eigen::MatrixXd& d, const std::string& name) {
+             RegularizationTerm t;
+             t.D = D.sparseView();
+             t.d = d;
+             t.name = name;
+             return t;
+           }),
+           py::arg("D"), py::arg("d") = Eigen::MatrixXd(), py::arg("name") = "user");
+  py::class_<EncodeOptions>(m, "EncodeOptions",
+                            "Every setting of encode; the defaults are those of `cager encode`.")
+      .def(py::init<>())
+      .def_readwrite("coordinates", &EncodeOptions::coordinates)
+      .def_readwrite("weights", &EncodeOptions::weights, "user weights W (#P by #V) instead of coordinates, or None")
+      .def_readwrite("solver", &EncodeOptions::solver)
+      .def_readwrite("reference_frame", &EncodeOptions::reference_frame)
+      .def_readwrite("maxvol", &EncodeOptions::maxvol)
+      .def_readwrite("rect_maxvol", &EncodeOptions::rect_maxvol)
+      .def_readwrite("inversion", &EncodeOptions::inversion)
+      .def_readwrite("term", &EncodeOptions::term)
+      .def_readwrite("lawson", &EncodeOptions::lawson)
+      .def_readwrite("user_term", &EncodeOptions::user_term)
+      .def_readwrite("compute_measures", &EncodeOptions::compute_measures);
+}
+
+void bind_results(py::module_& m) {
+  py::class_<MaxVolResult>(m, "MaxVolResult")
+      .def_readonly("rows", &MaxVolResult::rows)
+      .def_readonly("initial_rows", &MaxVolResult::initial_rows)
+      .def_readonly("iterations", &MaxVolResult::iterations)
+      .def_readonly("converged", &MaxVolResult::converged)
+      .def_readonly("max_abs_coefficient", &MaxVolResult::max_abs_coefficient)
+      .def_readonly("log_volume_initial", &MaxVolResult::log_volume_initial)
+      .def_readonly("log_volume_final", &MaxVolResult::log_volume_final)
+      .def_readonly("log_volume_history", &MaxVolResult::log_volume_history)
+      .def_readonly("coefficients", &MaxVolResult::coefficients);
+  py::class_<SequenceMeasures>(m, "SequenceMeasures", "Errors of the decoded frames, in units of the diagonal.")
+      .def_readonly("diagonal", &SequenceMeasures::diagonal)
+      .def_readonly("l2", &SequenceMeasures::l2)
+      .def_readonly("linf", &SequenceMeasures::linf)
+      .def_readonly("l2_mean", &SequenceMeasures::l2_mean)
+      .def_readonly("l2_max", &SequenceMeasures::l2_max)
+      .def_readonly("linf_mean", &SequenceMeasures::linf_mean)
+      .def_readonly("linf_max", &SequenceMeasures::linf_max)
+      .def_readonly("jitter", &SequenceMeasures::jitter)
+      .def_readonly("motion_jitter", &SequenceMeasures::motion_jitter)
+      .def_readonly("jitter_ratio", &SequenceMeasures::jitter_ratio)
+      .def_readonly("edge_stretch_max", &SequenceMeasures::edge_stretch_max)
+      .def_readonly("edge_stretch_p95", &SequenceMeasures::edge_stretch_p95)
+      .def_readonly("laplacian_ratio_max", &SequenceMeasures::laplacian_ratio_max);
+  py::class_<Conditioning>(m, "Conditioning")
+      .def_readonly("cond_W", &Conditioning::cond_W)
+      .def_readonly("cond_WtW", &Conditioning::cond_WtW)
+      .def_readonly("cond_WH", &Conditioning::cond_WH)
+      .def_readonly("sv_W", &Conditioning::sv_W)
+      .def_readonly("sv_WH", &Conditioning::sv_WH)
+      .def_readonly("cond_gain", &Conditioning::cond_gain);
+  py::class_<StageTimings>(m, "StageTimings", "Milliseconds per stage.")
+      .def_readonly("coordinates", &StageTimings::coordinates)
+      .def_readonly("selection", &StageTimings::selection)
+      .def_readonly("factorisation", &StageTimings::factorisation)
+      .def_readonly("inversion", &StageTimings::inversion)
+      .def_readonly("measures", &StageTimings::measures)
+      .def_readonly("total", &StageTimings::total);
+  py::class_<EncodeResult>(m, "EncodeResult")
+      .def_readonly("cages", &EncodeResult::cages, "m by 3T unknowns of every frame (cage vertices first)")
+      .def_readonly("reference_unknowns", &EncodeResult::reference_unknowns)
+      .def_readonly("W", &EncodeResult::W, "#P by m fitting matrix")
+      .def_readonly("rows", &EncodeResult::rows, "rows of W the solver used")
+      .def_readonly("selection", &EncodeResult::selection)
+      .def_readonly("conditioning", &EncodeResult::conditioning)
+      .def_readonly("measures", &EncodeResult::measures)
+      .def_readonly("timings", &EncodeResult::timings)
+      .def_readonly("reference_residual", &EncodeResult::reference_residual)
+      .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only);
+}
+
+void bind_mesh(py::module_& m) {
+  py::class_<Mesh>(m, "Mesh", "Positions V (#V by 3) and 0-based triangles F (#F by 3).")
+      .def(py::init<>())
+      .def(py::init([](Eigen::MatrixXd V, Eigen::MatrixXi F) { return Mesh{std::move(V), std::move(F)}; }),
+           py::arg("V"), py::arg("F"))
+      .def_readwrite("V", &Mesh::V)
+      .def_readwrite("F", &Mesh::F);
+  py::class_<Sequence>(m, "Sequence", "An animation: X is #P by 3T, frame t in columns 3t..3t+2.")
+      .def(py::init<>())
+      .def(py::init(&as_sequence), py::arg("X"), py::arg("fps") = 24.0, py::arg("start_frame") = 0.0)
+      .def_readwrite("X", &Sequence::X)
+      .def_readwrite("fps", &Sequence::fps)
+      .def_readwrite("start_frame", &Sequence::start_frame)
+      .def_property_readonly("points", &Sequence::points)
+      .def_property_readonly("frames", &Sequence::frames);
+  py::class_<DemoScene>(m, "DemoScene")
+      .def_readonly("shape", &DemoScene::shape)
+      .def_readonly("cage", &DemoScene::cage)
+      .def_readonly("sequence", &DemoScene::sequence);
+  m.def("make_demo_scene",
+        [](Index frames, Index resolution, Index cage_segments) {
+          return make_demo_scene({.frames = frames, .resolution = resolution, .cage_segments = cage_segments});
+        },
+        py::arg("frames") = DemoOptions{}.frames, py::arg("resolution") = DemoOptions{}.resolution,
+        py::arg("cage_segments") = DemoOptions{}.cage_segments, Release(),
+        "The demo scene of `cager demo`: a bending bar in a box cage.");
+  m.def("bounding_box_diagonal", &bounding_box_diagonal, py::arg("P"));
+  m.def("use_exact_reference", &use_exact_reference, py::arg("sequence"), py::arg("V"), py::arg("reference"),
+        "Replace the reference frame by the mesh's exact positions when the frame is their float32 "
+        "rounding (what `cager encode` does); returns whether it did.");
+}
+
+void bind_pipeline(py::module_& m) {
+  m.def("encode", py::overload_cast<const Sequence&, MatrixCRef, IndexMatrixCRef, const EncodeOptions&>(&encode),
+        py::arg("sequence"), py::arg("C"), py::arg("CF"), py::arg("options") = EncodeOptions{}, Release(),
+        "Fit a cage animation to `sequence` (a Sequence) in the reference cage (C, CF).");
+  m.def("encode",
+        [](MatrixCRef X, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options) {
+          // Sequence owns its X: one copy of the frames, as the library needs them.
+          return encode(Sequence{.X = X}, C, CF, options);
+        },
+        py::arg("X"), py::arg("C"), py::arg("CF"), py::arg("options") = EncodeOptions{}, Release(),
+        "Fit a cage animation to the frames X (#P by 3T) in the reference cage (C, CF).");
+  m.def("decode", &decode, py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("cages"),
+        py::arg("coordinates") = CoordinatesOptions{}, py::arg("weights") = std::nullopt, Release(),
+        "Rebuild every frame (#P by 3T) from the cages (m by 3T) and the reference points P_R.");
+  py::class_<FrameDecoder>(m, "FrameDecoder", "The float32 coordinates `cager decode` multiplies every cage by.")
+      .def_readonly("F", &FrameDecoder::F)
+      .def_readonly("F64", &FrameDecoder::F64)
+      .def_readonly("tolerance", &FrameDecoder::tolerance)
+      .def_readonly("cage_vertices", &FrameDecoder::cage_vertices)
+      .def_property_readonly("points", &FrameDecoder::points)
+      .def_property_readonly("unknowns", &FrameDecoder::unknowns);
+  m.def("make_frame_decoder",
+        py::overload_cast<MatrixCRef, MatrixCRef, IndexMatrixCRef, const CoordinatesOptions&>(&make_frame_decoder),
+        py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("coordinates") = CoordinatesOptions{}, Release(),
+        "The decoder of the points P_R in the cage (C, CF).");
+  m.def("make_frame_decoder_from_weights", py::overload_cast<MatrixCRef, MatrixCRef>(&make_frame_decoder),
+        py::arg("W"), py::arg("C"), Release(), "The decoder of user weights W (#P by #V) of the cage C.");
+  m.def("decode_frames", &decode_frames, py::arg("decoder"), py::arg("cages"), Release(),
+        "Every frame (#P by 3T) from the cages (m by 3T), as `cager decode` computes them.");
+  m.def("frame_unknowns", &frame_unknowns, py::arg("system"), py::arg("unknowns"), py::arg("C"), py::arg("CF"),
+        py::arg("cages"), Release(),
+        "The full unknowns of every frame; Green face vectors from the deformed cages when only vertices are given.");
+  m.def("compute_coordinates", &compute_coordinates, py::arg("C"), py::arg("CF"), py::arg("P"),
+        py::arg("options") = CoordinatesOptions{}, Release(),
+        "Coordinates of the points P in the cage (C, CF): #P by m.");
+  m.def("unknown_count", &unknown_count, py::arg("system"), py::arg("cage_vertices"), py::arg("cage_faces"));
+  m.def("cage_unknowns", &cage_unknowns, py::arg("system"), py::arg("C"), py::arg("CF"), Release());
+  m.def("maxvol", &maxvol, py::arg("W"), py::arg("options") = MaxVolOptions{}, Release(),
+        "The m rows of W (#P by m) of (locally) maximal volume.");
+  m.def("measure_sequence", &measure_sequence, py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("C_R"),
+        py::arg("CF"), py::arg("P_R"), Release(), "Errors of W * cages against the frames X.");
+  m.def("conditioning", py::overload_cast<MatrixCRef, IndexVectorCRef>(&conditioning), py::arg("W"),
+        py::arg("rows"), Release());
+}
+
+void bind_codec(py::module_& m) {
+  py::class_<CagerArchive>(m, "CagerArchive", "The content of a .cager file.")
+      .def(py::init<>())
+      .def_readwrite("reference_points", &CagerArchive::reference_points)
+      .def_readwrite("reference_faces", &CagerArchive::reference_faces)
+      .def_readwrite("cage_vertices", &CagerArchive::cage_vertices)
+      .def_readwrite("cage_faces", &CagerArchive::cage_faces)
+      .def_readwrite("coordinates", &CagerArchive::coordinates)
+      .def_readwrite("reference_frame", &CagerArchive::reference_frame)
+      .def_readwrite("cages", &CagerArchive::cages)
+      .def_readwrite("fps", &CagerArchive::fps)
+      .def_readwrite("start_frame", &CagerArchive::start_frame);
+  py::class_<PackOptions>(m, "PackOptions")
+      .def(py::init<>())
+      .def_readwrite("bits", &PackOptions::bits)
+      .def_readwrite("levels", &PackOptions::levels)
+      .def_readwrite("influence", &PackOptions::influence)
+      .def_readwrite("zstd_level", &PackOptions::zstd_level);
+  py::class_<UnpackOptions>(m, "UnpackOptions")
+      .def(py::init<>())
+      .def_readwrite("verify_checksums", &UnpackOptions::verify_checksums)
+      .def_readwrite("max_decoded_bytes", &UnpackOptions::max_decoded_bytes)
+      .def_readwrite("max_hc_grid_nodes", &UnpackOptions::max_hc_grid_nodes);
+  m.def(
+      "pack",
+      [](const CagerArchive& a, const PackOptions& o) {
+        std::string bytes;
+        {
+          py::gil_scoped_release release;
+          bytes = pack_cager(a, o);
+        }
+        return py::bytes(bytes);
+      },
+      py::arg("archive"), py::arg("options") = PackOptions{}, "The .cager file of `archive`, as bytes.");
+  m.def(
+      "unpack",
+      [](const py::bytes& data, const std::string& name, const UnpackOptions& o) {
+        const std::string_view view = data;  // the bytes object's own buffer
+        py::gil_scoped_release release;
+        return unpack_cager(view, name, o);
+      },
+      py::arg("data"), py::arg("name") = "<bytes>", py::arg("options") = UnpackOptions{},
+      "The archive in .cager bytes; `name` prefixes the error messages.");
+  m.def("write_cager_file", &write_cager_file, py::arg("path"), py::arg("archive"),
+        py::arg("options") = PackOptions{}, Release());
+  m.def("read_cager_file", &read_cager_file, py::arg("path"), py::arg("options") = UnpackOptions{}, Release());
+}
+
+void bind_io(py::module_& m) {
+  m.def("read_obj", &read_obj, py::arg("path"), Release());
+  m.def("write_obj", &write_obj, py::arg("path"), py::arg("V"), py::arg("F"), py::arg("comment") = "", Release());
+  m.def("read_pc2", &read_pc2, py::arg("path"), Release(), "A PC2 point cache (float32 on disk) as a Sequence.");
+  m.def("write_pc2", &write_pc2, py::arg("path"), py::arg("X"), py::arg("start_frame") = 0.0,
+        py::arg("sample_rate") = 1.0, Release());
+  m.def("read_mdd", &read_mdd, py::arg("path"), Release());
+  m.def("write_mdd", &write_mdd, py::arg("path"), py::arg("X"), py::arg("fps") = 24.0, py::arg("start_frame") = 0.0,
+        Release());
+  m.def("read_npy", &read_npy, py::arg("path"), Release());
+  m.def("write_npy", py::overload_cast<const std::string&, MatrixCRef>(&write_npy), py::arg("path"), py::arg("A"),
+        Release());
+  m.def("read_obj_sequence", &read_obj_sequence, py::arg("spec"), Release(),
+        "A folder (or glob) of OBJ frames as a Sequence.");
+  m.def("write_obj_sequence", &write_obj_sequence, py::arg("dir"), py::arg("X"), py::arg("F"),
+        py::arg("prefix") = "frame", Release());
+  m.def(
+      "read_gltf",
+      [](const std::string& path, double fps, Index frames, int animation) {
+        const GltfAnimation a = read_gltf(path, {.fps = fps, .frames = frames, .animation = animation});
+        return py::make_tuple(a.mesh, a.sequence);
+      },
+      py::arg("path"), py::arg("fps") = 24.0, py::arg("frames") = 0, py::arg("animation") = 0,
+      "The mesh and its animation baked at `fps`: (Mesh, Sequence).");
+  m.def(
+      "write_gltf", [](const std::string& path, const Sequence& s, IndexMatrixCRef F) { write_gltf(path, s, F); },
+      py::arg("path"), py::arg("sequence"), py::arg("F"), Release());
+  m.def(
+      "read_sequence", [](const std::string& path, double fps) { return read_sequence(path, {.gltf_fps = fps}); },
+      py::arg("path"), py::arg("gltf_fps") = 24.0, Release(),
+      "Any sequence format by its name: .pc2, .mdd, .gltf/.glb, a folder of OBJ frames.");
+  m.def("write_sequence", &write_sequence, py::arg("path"), py::arg("sequence"), py::arg("F"), Release());
+}
+
+}  // namespace
+
+PYBIND11_MODULE(cager, m) {
+  m.doc() = "CAGER: cage animations from animated meshes (the C++ library's Python binding).";
+  register_exceptions(m);
+  bind_enums(m);
+  bind_options(m);
+  bind_results(m);
+  bind_mesh(m);
+  bind_pipeline(m);
+  bind_codec(m);
+  bind_io(m);
+}

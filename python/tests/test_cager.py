@@ -1,0 +1,200 @@
+"""The Python module against the CLI on the demo sequence, and its errors."""
+import os
+import re
+import subprocess
+import threading
+
+import numpy as np
+import pytest
+
+import cager
+from conftest import cli, run_cli
+
+
+def read_inputs(demo_dir):
+    """What `cager encode` reads: the mesh, its frames (exact reference frame) and the cage."""
+    mesh = cager.read_obj(str(demo_dir / "input" / "bar.obj"))
+    seq = cager.read_pc2(str(demo_dir / "input" / "bar.pc2"))
+    cage = cager.read_obj(str(demo_dir / "input" / "cage.obj"))
+    cager.use_exact_reference(seq, mesh.V, 0)
+    return mesh, seq, cage
+
+
+def write_cages(path, result, cage, seq):
+    """cages.pc2 as `cager encode` writes it: the cage-vertex rows, the input's timing."""
+    nv = cage.V.shape[0]
+    cager.write_pc2(str(path), result.cages[:nv], seq.start_frame, 24.0 / seq.fps)
+
+
+def assert_same_file(a, b):
+    assert open(a, "rb").read() == open(b, "rb").read(), f"{a} and {b} differ"
+
+
+def test_encode_default_matches_cli_bit_for_bit(demo_dir, tmp_path):
+    mesh, seq, cage = read_inputs(demo_dir)
+    result = cager.encode(seq, cage.V, cage.F)
+    write_cages(tmp_path / "cages.pc2", result, cage, seq)
+    cli_cages = demo_dir / "encoded" / "cages.pc2"
+    assert_same_file(tmp_path / "cages.pc2", cli_cages)
+    np.testing.assert_array_equal(cager.read_pc2(str(cli_cages)).X,
+                                  result.cages[:cage.V.shape[0]].astype(np.float32).astype(np.float64))
+    assert result.measures.linf_max < 1e-2
+
+
+def test_encode_options_match_cli_bit_for_bit(demo_dir, tmp_path):
+    """Green coordinates, rectangular maxvol, global regularization with the cotan term."""
+    inp = demo_dir / "input"
+    out = tmp_path / "cli"
+    run_cli("encode", "--mesh", str(inp / "bar.obj"), "--frames", str(inp / "bar.pc2"),
+            "--cage", str(inp / "cage.obj"), "-o", str(out), "--coords", "green",
+            "--solver", "rect_maxvol", "--reg", "global", "--mu", "0.05", "--term", "cotan",
+            "--delta", "0.05")
+    mesh, seq, cage = read_inputs(demo_dir)
+    o = cager.EncodeOptions()
+    o.coordinates = cager.CoordinatesOptions(cager.CoordinateSystem.green)
+    o.solver = cager.parse_solver("rect_maxvol")
+    o.maxvol.delta = 0.05
+    o.rect_maxvol.maxvol.delta = 0.05
+    o.inversion.regularization = cager.Regularization.global_
+    o.inversion.mu = 0.05
+    o.term = cager.TermKind.cotan
+    result = cager.encode(seq, cage.V, cage.F, o)
+    write_cages(tmp_path / "cages.pc2", result, cage, seq)
+    assert_same_file(tmp_path / "cages.pc2", out / "cages.pc2")
+    # Green's face vectors: unknowns.npy holds every row in float64.
+    np.testing.assert_array_equal(cager.read_npy(str(out / "unknowns.npy")), result.cages)
+    assert result.cages.shape == (cage.V.shape[0] + cage.F.shape[0], 3 * seq.frames)
+
+
+def test_decode_matches_cli_bit_for_bit(demo_dir, tmp_path):
+    inp = demo_dir / "input"
+    run_cli("decode", "--mesh", str(inp / "bar.obj"), "--cages", str(demo_dir / "encoded" / "cages.pc2"),
+            "-o", str(tmp_path / "cli.pc2"))
+    mesh = cager.read_obj(str(inp / "bar.obj"))
+    cage = cager.read_obj(str(demo_dir / "encoded" / "cage.obj"))
+    cages = cager.read_pc2(str(demo_dir / "encoded" / "cages.pc2"))
+    decoder = cager.make_frame_decoder(mesh.V, cage.V, cage.F)
+    frames = cager.Sequence(cager.decode_frames(decoder, cages.X), cages.fps, cages.start_frame)
+    cager.write_sequence(str(tmp_path / "py.pc2"), frames, mesh.F)
+    assert_same_file(tmp_path / "py.pc2", tmp_path / "cli.pc2")
+    # The float64 decode agrees with it to float32 round-off.
+    exact = cager.decode(mesh.V, cage.V, cage.F, cages.X)
+    np.testing.assert_allclose(exact, frames.X, atol=1e-5 * cager.bounding_box_diagonal(mesh.V))
+
+
+def test_coordinates_maxvol_measures(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    W = cager.compute_coordinates(cage.V, cage.F, mesh.V)
+    assert W.shape == (mesh.V.shape[0], cage.V.shape[0])
+    np.testing.assert_allclose(W.sum(axis=1), 1.0, atol=1e-9)  # partition of unity
+    np.testing.assert_allclose(W @ cage.V, mesh.V, atol=1e-9)   # linear precision
+    sel = cager.maxvol(W)
+    assert sel.converged and sorted(set(sel.rows)) == sorted(sel.rows)
+    assert len(sel.rows) == cage.V.shape[0] and sel.max_abs_coefficient <= 1 + 1e-2 + 1e-12
+    result = cager.encode(seq, cage.V, cage.F)
+    np.testing.assert_array_equal(result.selection.rows, sel.rows)
+    m = cager.measure_sequence(result.W, result.cages, seq.X, cage.V, cage.F, mesh.V)
+    assert m.linf_max == result.measures.linf_max and m.l2.shape == (seq.frames,)
+
+
+def test_pack_unpack_round_trip(demo_dir, tmp_path):
+    mesh, seq, cage = read_inputs(demo_dir)
+    result = cager.encode(seq, cage.V, cage.F)
+    a = cager.CagerArchive()
+    a.reference_points, a.reference_faces = mesh.V, mesh.F
+    a.cage_vertices, a.cage_faces = cage.V, cage.F
+    a.cages, a.fps = result.cages, seq.fps
+    data = cager.pack(a)
+    assert isinstance(data, bytes) and data[:4] != b"\0\0\0\0"
+    b = cager.unpack(data, "demo.cager")
+    np.testing.assert_array_equal(b.reference_faces, mesh.F)
+    np.testing.assert_array_equal(b.cage_faces, cage.F)
+    assert b.cages.shape == result.cages.shape and b.fps == seq.fps
+    # 12-bit quantisation of the cages: within a step of the fit.
+    span = np.ptp(result.cages)
+    assert np.abs(b.cages - result.cages).max() <= span / 2**11
+    cager.write_cager_file(str(tmp_path / "d.cager"), a)
+    np.testing.assert_array_equal(cager.read_cager_file(str(tmp_path / "d.cager")).cages, b.cages)
+    with pytest.raises(cager.FormatError, match="^demo.cager"):
+        cager.unpack(data[: len(data) // 2], "demo.cager")
+
+
+@pytest.mark.parametrize("name", ["s.pc2", "s.mdd", "s.glb", "frames/"])
+def test_sequence_formats_round_trip(demo_dir, tmp_path, name):
+    mesh, seq, cage = read_inputs(demo_dir)
+    path = str(tmp_path / name)
+    cager.write_sequence(path, seq, mesh.F)
+    back = cager.read_sequence(path)
+    assert back.X.shape == seq.X.shape
+    np.testing.assert_allclose(back.X, seq.X, atol=1e-5)
+
+
+def test_obj_npy_round_trip(tmp_path):
+    scene = cager.make_demo_scene(frames=3, resolution=6)
+    cager.write_obj(str(tmp_path / "c.obj"), scene.cage.V, scene.cage.F)
+    back = cager.read_obj(str(tmp_path / "c.obj"))
+    np.testing.assert_array_equal(back.F, scene.cage.F)
+    np.testing.assert_allclose(back.V, scene.cage.V, rtol=1e-6)
+    A = np.arange(12.0).reshape(3, 4)
+    cager.write_npy(str(tmp_path / "a.npy"), A)
+    np.testing.assert_array_equal(cager.read_npy(str(tmp_path / "a.npy")), A)
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), A)
+
+
+def test_errors_are_python_exceptions_with_the_library_messages(demo_dir, tmp_path):
+    missing = str(tmp_path / "missing.obj")
+    with pytest.raises(cager.IoError) as e:
+        cager.read_obj(missing)
+    assert isinstance(e.value, OSError) and isinstance(e.value, cager.Error)
+    # The same message the CLI prints.
+    r = subprocess.run([cli(), "encode", "--mesh", missing, "--frames", str(demo_dir / "input" / "bar.pc2"),
+                        "--cage", str(demo_dir / "input" / "cage.obj"), "-o", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and f"cager: error: {e.value}" in r.stderr
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nf 1 2 x\n")
+    with pytest.raises(cager.FormatError, match=re.escape(str(bad)) + ":2: "):
+        cager.read_obj(str(bad))
+    mesh, seq, cage = read_inputs(demo_dir)
+    with pytest.raises(cager.InvalidInputError) as e:
+        cager.encode(seq, cage.V, cage.F[:-1])  # an open cage
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(cager.InvalidInputError):
+        cager.parse_solver("nope")
+    nan = seq.X.copy()
+    nan[0, 0] = np.nan
+    with pytest.raises(cager.InvalidInputError):
+        cager.encode(nan, cage.V, cage.F)
+
+
+def test_encode_releases_the_gil(demo_dir):
+    """Two encodes in two threads give the same cages as one alone."""
+    mesh, seq, cage = read_inputs(demo_dir)
+    alone = cager.encode(seq, cage.V, cage.F).cages
+    out = [None, None]
+
+    def run(i):
+        out[i] = cager.encode(seq, cage.V, cage.F).cages
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for c in out:
+        np.testing.assert_array_equal(c, alone)
+
+
+def test_readme_example_runs(tmp_path):
+    """The README's Python example, as it is there."""
+    readme = open(os.environ.get("CAGER_README", os.path.join(os.path.dirname(__file__), "..", "..",
+                                                             "README.md"))).read()
+    blocks = re.findall(r"<!-- python-example -->\n```python\n(.*?)```", readme, re.S)
+    assert len(blocks) == 1, "README.md has one ```python block after <!-- python-example -->"
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        exec(compile(blocks[0], "README.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
+    assert (tmp_path / "cages.pc2").exists()
