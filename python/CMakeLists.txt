@@ -17,6 +17,16 @@ set_target_properties(cager_python PROPERTIES OUTPUT_NAME cager
 target_link_libraries(cager_python PRIVATE cager::cager
   $<BUILD_INTERFACE:cager_warnings> $<BUILD_INTERFACE:cager_arch>)
 
+# The cage builder's binding, a module of its own: it links the GPL target
+# cager::cagegen, so it is GPL-3.0-or-later (python/LICENSE.md); `cager` is not.
+if(CAGER_BUILD_CAGEGEN)
+  pybind11_add_module(cager_cagegen_python MODULE cagegen_py.cpp)
+  set_target_properties(cager_cagegen_python PROPERTIES OUTPUT_NAME cager_cagegen
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  target_link_libraries(cager_cagegen_python PRIVATE cager::cagegen
+    $<BUILD_INTERFACE:cager_warnings> $<BUILD_INTERFACE:cager_arch>)
+endif()
+
 # Where `cmake --install` puts the module, relative to the prefix: the
 # interpreter's own site folder name (Debian: dist-packages), under
 # lib/pythonX.Y, which Debian's python3 searches for /usr/local. Also
@@ -27,6 +37,9 @@ set(CAGER_PYTHON_INSTALL_DIR
   CACHE STRING "Folder (relative to the prefix, or absolute) the Python module is installed into")
 if(CAGER_INSTALL)
   install(TARGETS cager_python LIBRARY DESTINATION ${CAGER_PYTHON_INSTALL_DIR} COMPONENT python)
+  if(CAGER_BUILD_CAGEGEN)
+    install(TARGETS cager_cagegen_python LIBRARY DESTINATION ${CAGER_PYTHON_INSTALL_DIR} COMPONENT python_cagegen)
+  endif()
 endif()
 
 if(CAGER_BUILD_TESTS AND CAGER_BUILD_CLI)

@@ -39,20 +39,21 @@ using namespace cager;
 using Release = py::call_guard<py::gil_scoped_release>;
 
 /// A Python exception class with two bases (cager.Error and a builtin).
-py::object new_exception(py::module_& m, const char* name, py::handle base, py::handle builtin,
+/// The class is also held by a reference that is never given back, so that
+/// the translator can raise it until the process ends (a static py::object
+/// would be released after the interpreter is gone).
+py::handle new_exception(py::module_& m, const char* name, py::handle base, py::handle builtin,
                          const char* doc) {
   const std::string qualified = std::string("cager.") + name;
   py::object bases = builtin ? py::object(py::make_tuple(base, builtin)) : py::reinterpret_borrow<py::object>(base);
   PyObject* type = PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr);
   if (!type) throw py::error_already_set();
-  py::object cls = py::reinterpret_steal<py::object>(type);
-  m.attr(name) = cls;
-  return cls;
+  m.attr(name) = py::handle(type);
+  return type;
 }
 
 void register_exceptions(py::module_& m) {
-  // Held for the life of the interpreter: the translator raises them.
-  static py::object error, invalid_input, io_error, format_error, solver_error, cancelled;
+  static py::handle error, invalid_input, io_error, format_error, solver_error, cancelled;
   error = new_exception(m, "Error", PyExc_Exception, py::handle(),
                         "Base class of every error the cager library raises (cager::Error).");
   invalid_input = new_exception(m, "InvalidInputError", error, PyExc_ValueError,

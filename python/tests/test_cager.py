@@ -198,3 +198,17 @@ def test_readme_example_runs(tmp_path):
     finally:
         os.chdir(cwd)
     assert (tmp_path / "cages.pc2").exists()
+
+
+def test_cage_builder_module(demo_dir):
+    cagegen = pytest.importorskip("cager_cagegen", reason="built with CAGER_BUILD_CAGEGEN only")
+    mesh, seq, cage = read_inputs(demo_dir)
+    o = cagegen.CageGenOptions()
+    o.target_vertices = 60
+    r = cagegen.build_cage_for_sequence(seq.X, mesh.F, 0, o)
+    assert cagegen.check_generated_cage(r.C, r.CF, mesh.V).ok()
+    assert r.measures.points_outside == 0 and r.C.shape[1] == 3 and r.CF.shape[1] == 3
+    # The built cage encodes the sequence.
+    assert cager.encode(seq, r.C, r.CF).measures.linf_max < 0.05
+    with pytest.raises(cager.InvalidInputError):
+        cagegen.build_cage(mesh.V, mesh.F[:, :2])
