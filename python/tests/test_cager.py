@@ -2,6 +2,7 @@
 import os
 import re
 import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -212,3 +213,30 @@ def test_cage_builder_module(demo_dir):
     assert cager.encode(seq, r.C, r.CF).measures.linf_max < 0.05
     with pytest.raises(cager.InvalidInputError):
         cagegen.build_cage(mesh.V, mesh.F[:, :2])
+
+
+def test_results_are_views_not_copies(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    r = cager.encode(seq, cage.V, cage.F)
+    # A field read twice is the same memory, the result's own matrix.
+    assert np.shares_memory(r.cages, r.cages) and not r.cages.flags.owndata
+    assert not r.cages.flags.writeable  # the result is read-only
+    assert np.shares_memory(seq.X, seq.X)
+    # A float64 Fortran-ordered input and a C-ordered copy give the same fit.
+    X = np.asfortranarray(seq.X)
+    np.testing.assert_array_equal(cager.encode(X, cage.V, cage.F).cages, r.cages)
+    np.testing.assert_array_equal(cager.encode(np.ascontiguousarray(seq.X), cage.V, cage.F).cages, r.cages)
+
+
+def test_cmake_install_puts_an_importable_module(tmp_path):
+    build = os.environ.get("CAGER_BUILD_DIR")
+    if not build:
+        pytest.skip("CAGER_BUILD_DIR (the build folder) is not set")
+    subprocess.run(["cmake", "--install", build, "--component", "python", "--prefix", str(tmp_path)],
+                   check=True, capture_output=True)
+    found = list(tmp_path.glob("lib*/python3.*/*-packages/cager*.so"))
+    assert len(found) == 1, found
+    env = dict(os.environ, PYTHONPATH=str(found[0].parent))
+    r = subprocess.run([sys.executable, "-c", "import cager; print(cager.__file__)"],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout.strip() == str(found[0]), r.stderr
