@@ -110,13 +110,19 @@ void bind_enums(py::module_& m) {
       .value("reference", TermKind::reference)
       .value("previous", TermKind::previous);
   py::enum_<FrameNorm>(m, "FrameNorm", "Lawson: which frame error the weights follow.")
-      .value("worst", FrameNorm::worst);
+      .value("worst", FrameNorm::worst)
+      .value("rms", FrameNorm::rms);
   // The library's own name parsers, so that Python accepts the CLI's spellings.
-  m.def("parse_coordinate_system", [](const std::string& s) { return parse_coordinate_system(s); }, py::arg("name"));
-  m.def("parse_solver", [](const std::string& s) { return parse_solver(s); }, py::arg("name"));
-  m.def("parse_regularization", [](const std::string& s) { return parse_regularization(s); }, py::arg("name"));
-  m.def("parse_term_kind", [](const std::string& s) { return parse_term_kind(s); }, py::arg("name"));
-  m.def("parse_frame_norm", [](const std::string& s) { return parse_frame_norm(s); }, py::arg("name"));
+  m.def("parse_coordinate_system", [](const std::string& s) { return parse_coordinate_system(s); }, py::arg("name"),
+        "The value of a `cager encode` option spelling; InvalidInputError when unknown.");
+  m.def("parse_solver", [](const std::string& s) { return parse_solver(s); }, py::arg("name"),
+        "The value of a `cager encode` option spelling; InvalidInputError when unknown.");
+  m.def("parse_regularization", [](const std::string& s) { return parse_regularization(s); }, py::arg("name"),
+        "The value of a `cager encode` option spelling; InvalidInputError when unknown.");
+  m.def("parse_term_kind", [](const std::string& s) { return parse_term_kind(s); }, py::arg("name"),
+        "The value of a `cager encode` option spelling; InvalidInputError when unknown.");
+  m.def("parse_frame_norm", [](const std::string& s) { return parse_frame_norm(s); }, py::arg("name"),
+        "The value of a `cager encode` option spelling; InvalidInputError when unknown.");
 }
 
 void bind_options(py::module_& m) {
@@ -267,7 +273,7 @@ void bind_mesh(py::module_& m) {
         py::arg("frames") = DemoOptions{}.frames, py::arg("resolution") = DemoOptions{}.resolution,
         py::arg("cage_segments") = DemoOptions{}.cage_segments, Release(),
         "The demo scene of `cager demo`: a bending bar in a box cage.");
-  m.def("bounding_box_diagonal", &bounding_box_diagonal, py::arg("P"));
+  m.def("bounding_box_diagonal", &bounding_box_diagonal, py::arg("P"), "Length of the diagonal of the box of P.");
   m.def("use_exact_reference", &use_exact_reference, py::arg("sequence"), py::arg("V"), py::arg("reference"),
         "Replace the reference frame by the mesh's exact positions when the frame is their float32 "
         "rounding (what `cager encode` does); returns whether it did.");
@@ -308,14 +314,16 @@ void bind_pipeline(py::module_& m) {
   m.def("compute_coordinates", &compute_coordinates, py::arg("C"), py::arg("CF"), py::arg("P"),
         py::arg("options") = CoordinatesOptions{}, Release(),
         "Coordinates of the points P in the cage (C, CF): #P by m.");
-  m.def("unknown_count", &unknown_count, py::arg("system"), py::arg("cage_vertices"), py::arg("cage_faces"));
-  m.def("cage_unknowns", &cage_unknowns, py::arg("system"), py::arg("C"), py::arg("CF"), Release());
+  m.def("unknown_count", &unknown_count, py::arg("system"), py::arg("cage_vertices"), py::arg("cage_faces"),
+        "m, the rows of a cage's unknowns (#V, or #V + #T for Green).");
+  m.def("cage_unknowns", &cage_unknowns, py::arg("system"), py::arg("C"), py::arg("CF"), Release(),
+        "The unknowns (m by 3) of the cage (C, CF) itself.");
   m.def("maxvol", &maxvol, py::arg("W"), py::arg("options") = MaxVolOptions{}, Release(),
         "The m rows of W (#P by m) of (locally) maximal volume.");
   m.def("measure_sequence", &measure_sequence, py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("C_R"),
         py::arg("CF"), py::arg("P_R"), Release(), "Errors of W * cages against the frames X.");
   m.def("conditioning", py::overload_cast<MatrixCRef, IndexVectorCRef>(&conditioning), py::arg("W"),
-        py::arg("rows"), Release());
+        py::arg("rows"), Release(), "Singular values and condition numbers of W and of W[rows, :].");
 }
 
 void bind_codec(py::module_& m) {
@@ -362,26 +370,31 @@ void bind_codec(py::module_& m) {
       py::arg("data"), py::arg("name") = "<bytes>", py::arg("options") = UnpackOptions{},
       "The archive in .cager bytes; `name` prefixes the error messages.");
   m.def("write_cager_file", &write_cager_file, py::arg("path"), py::arg("archive"),
-        py::arg("options") = PackOptions{}, Release());
-  m.def("read_cager_file", &read_cager_file, py::arg("path"), py::arg("options") = UnpackOptions{}, Release());
+        py::arg("options") = PackOptions{}, Release(),
+        "Pack `archive` into a .cager file.");
+  m.def("read_cager_file", &read_cager_file, py::arg("path"), py::arg("options") = UnpackOptions{}, Release(),
+        "The archive in a .cager file.");
 }
 
 void bind_io(py::module_& m) {
-  m.def("read_obj", &read_obj, py::arg("path"), Release());
-  m.def("write_obj", &write_obj, py::arg("path"), py::arg("V"), py::arg("F"), py::arg("comment") = "", Release());
+  m.def("read_obj", &read_obj, py::arg("path"), Release(), "An OBJ mesh (triangulated) as a Mesh.");
+  m.def("write_obj", &write_obj, py::arg("path"), py::arg("V"), py::arg("F"), py::arg("comment") = "", Release(),
+        "Write V (#V by 3) and F (#F by 3, 0-based) as OBJ.");
   m.def("read_pc2", &read_pc2, py::arg("path"), Release(), "A PC2 point cache (float32 on disk) as a Sequence.");
   m.def("write_pc2", &write_pc2, py::arg("path"), py::arg("X"), py::arg("start_frame") = 0.0,
-        py::arg("sample_rate") = 1.0, Release());
-  m.def("read_mdd", &read_mdd, py::arg("path"), Release());
+        py::arg("sample_rate") = 1.0, Release(),
+        "Write X (#P by 3T) as a PC2 point cache (float32); sample_rate: scene frames per sample.");
+  m.def("read_mdd", &read_mdd, py::arg("path"), Release(), "An MDD point cache as a Sequence.");
   m.def("write_mdd", &write_mdd, py::arg("path"), py::arg("X"), py::arg("fps") = 24.0, py::arg("start_frame") = 0.0,
-        Release());
-  m.def("read_npy", &read_npy, py::arg("path"), Release());
+        Release(), "Write X (#P by 3T) as an MDD point cache at `fps`.");
+  m.def("read_npy", &read_npy, py::arg("path"), Release(), "A 2-D float .npy file as a float64 array.");
   m.def("write_npy", py::overload_cast<const std::string&, MatrixCRef>(&write_npy), py::arg("path"), py::arg("A"),
-        Release());
+        Release(), "Write a 2-D float64 array as .npy.");
   m.def("read_obj_sequence", &read_obj_sequence, py::arg("spec"), Release(),
         "A folder (or glob) of OBJ frames as a Sequence.");
   m.def("write_obj_sequence", &write_obj_sequence, py::arg("dir"), py::arg("X"), py::arg("F"),
-        py::arg("prefix") = "frame", Release());
+        py::arg("prefix") = "frame", Release(),
+        "Write every frame of X as an OBJ of the faces F into the folder `dir`.");
   m.def(
       "read_gltf",
       [](const std::string& path, double fps, Index frames, int animation) {
@@ -392,12 +405,14 @@ void bind_io(py::module_& m) {
       "The mesh and its animation baked at `fps`: (Mesh, Sequence).");
   m.def(
       "write_gltf", [](const std::string& path, const Sequence& s, IndexMatrixCRef F) { write_gltf(path, s, F); },
-      py::arg("path"), py::arg("sequence"), py::arg("F"), Release());
+      py::arg("path"), py::arg("sequence"), py::arg("F"), Release(),
+      "Write a Sequence as a glTF (.gltf or .glb) morph-target animation of the faces F.");
   m.def(
       "read_sequence", [](const std::string& path, double fps) { return read_sequence(path, {.gltf_fps = fps}); },
       py::arg("path"), py::arg("gltf_fps") = 24.0, Release(),
       "Any sequence format by its name: .pc2, .mdd, .gltf/.glb, a folder of OBJ frames.");
-  m.def("write_sequence", &write_sequence, py::arg("path"), py::arg("sequence"), py::arg("F"), Release());
+  m.def("write_sequence", &write_sequence, py::arg("path"), py::arg("sequence"), py::arg("F"), Release(),
+        "Write a Sequence in the format its name says (as read_sequence reads them).");
 }
 
 }  // namespace
