@@ -4,6 +4,7 @@ import re
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -169,19 +170,28 @@ def test_errors_are_python_exceptions_with_the_library_messages(demo_dir, tmp_pa
 
 
 def test_encode_releases_the_gil(demo_dir):
-    """Two encodes in two threads give the same cages as one alone."""
-    mesh, seq, cage = read_inputs(demo_dir)
+    """Python runs on while encode works in another thread, and threads give the same cages."""
+    scene = cager.make_demo_scene(frames=60, resolution=80)
+    seq, cage = scene.sequence, scene.cage
+    t = time.perf_counter()
     alone = cager.encode(seq, cage.V, cage.F).cages
+    alone_s = time.perf_counter() - t
     out = [None, None]
 
     def run(i):
         out[i] = cager.encode(seq, cage.V, cage.F).cages
 
     threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    for th in threads:
+        th.start()
+    # Holding the GIL, encode would stop this loop for its whole run.
+    longest, last = 0.0, time.perf_counter()
+    while any(th.is_alive() for th in threads):
+        now = time.perf_counter()
+        longest, last = max(longest, now - last), now
+    for th in threads:
+        th.join()
+    assert longest < 0.5 * alone_s, f"the main thread stalled {longest:.3f} s of a {alone_s:.3f} s encode"
     for c in out:
         np.testing.assert_array_equal(c, alone)
 
