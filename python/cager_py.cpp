@@ -11,6 +11,7 @@
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/demo.hpp>
 #include <cager/errors.hpp>
+#include <cager/io/encode_folder.hpp>
 #include <cager/io/gltf.hpp>
 #include <cager/io/mdd.hpp>
 #include <cager/io/npy.hpp>
@@ -273,6 +274,18 @@ void bind_mesh(py::module_& m) {
         py::arg("frames") = DemoOptions{}.frames, py::arg("resolution") = DemoOptions{}.resolution,
         py::arg("cage_segments") = DemoOptions{}.cage_segments, Release(),
         "The demo scene of `cager demo`: a bending bar in a box cage.");
+  py::class_<CageCheckResult>(m, "CageCheckResult")
+      .def_readonly("closed", &CageCheckResult::closed)
+      .def_readonly("consistently_oriented", &CageCheckResult::consistently_oriented)
+      .def_readonly("outward", &CageCheckResult::outward)
+      .def_readonly("flat", &CageCheckResult::flat)
+      .def_readonly("degenerate_faces", &CageCheckResult::degenerate_faces)
+      .def_readonly("boundary_edges", &CageCheckResult::boundary_edges)
+      .def_readonly("components", &CageCheckResult::components)
+      .def_readonly("volume", &CageCheckResult::volume)
+      .def_readonly("problem", &CageCheckResult::problem)
+      .def("ok", &CageCheckResult::ok);
+  m.def("check_cage", &check_cage, py::arg("C"), py::arg("CF"), "Is (C, CF) a closed, outward cage?");
   m.def("bounding_box_diagonal", &bounding_box_diagonal, py::arg("P"), "Length of the diagonal of the box of P.");
   m.def("use_exact_reference", &use_exact_reference, py::arg("sequence"), py::arg("V"), py::arg("reference"),
         "Replace the reference frame by the mesh's exact positions when the frame is their float32 "
@@ -384,6 +397,33 @@ void bind_io(py::module_& m) {
   m.def("write_pc2", &write_pc2, py::arg("path"), py::arg("X"), py::arg("start_frame") = 0.0,
         py::arg("sample_rate") = 1.0, Release(),
         "Write X (#P by 3T) as a PC2 point cache (float32); sample_rate: scene frames per sample.");
+  py::class_<Pc2Header>(m, "Pc2Header")
+      .def_readonly("points", &Pc2Header::points)
+      .def_readonly("start_frame", &Pc2Header::start_frame)
+      .def_readonly("sample_rate", &Pc2Header::sample_rate)
+      .def_readonly("samples", &Pc2Header::samples);
+  m.def("read_pc2_header", &read_pc2_header, py::arg("path"), Release(), "A PC2 file's header alone.");
+  m.def("read_pc2_frames", &read_pc2_frames, py::arg("path"), py::arg("first"), py::arg("count"), Release(),
+        "Frames [first, first + count) of a PC2 file (#P by 3 count).");
+  py::class_<EncodeFolder>(m, "EncodeFolder", "A `cager encode` output folder, checked against its manifest.")
+      .def_readonly("dir", &EncodeFolder::dir)
+      .def_readonly("cage", &EncodeFolder::cage)
+      .def_readonly("coords", &EncodeFolder::coords)
+      .def_readonly("coordinates", &EncodeFolder::coordinates)
+      .def_readonly("user_weights", &EncodeFolder::user_weights)
+      .def_readonly("vertices", &EncodeFolder::vertices, "cages.pc2")
+      .def_readonly("unknowns", &EncodeFolder::unknowns, "unknowns.npy (Green), or None")
+      .def_readonly("frame_times", &EncodeFolder::frame_times)
+      .def_property_readonly("cages", &EncodeFolder::cages, py::return_value_policy::reference_internal,
+                             "the unknowns of every frame: unknowns.npy when there is one, else cages.pc2");
+  m.def("is_encode_folder", &is_encode_folder, py::arg("dir"));
+  m.def(
+      "read_encode_folder",
+      [](const std::string& dir) {
+        py::gil_scoped_release release;
+        return read_encode_folder(dir);
+      },
+      py::arg("dir"), "Read a `cager encode` output folder (its warnings are dropped).");
   m.def("read_mdd", &read_mdd, py::arg("path"), Release(), "An MDD point cache as a Sequence.");
   m.def("write_mdd", &write_mdd, py::arg("path"), py::arg("X"), py::arg("fps") = 24.0, py::arg("start_frame") = 0.0,
         Release(), "Write X (#P by 3T) as an MDD point cache at `fps`.");

@@ -250,3 +250,17 @@ def test_cmake_install_puts_an_importable_module(tmp_path):
     r = subprocess.run([sys.executable, "-c", "import cager; print(cager.__file__)"],
                        capture_output=True, text=True, env=env, cwd=tmp_path)
     assert r.returncode == 0 and r.stdout.strip() == str(found[0]), r.stderr
+
+
+def test_encode_folder_and_pc2_header(demo_dir):
+    enc = str(demo_dir / "encoded")
+    assert cager.is_encode_folder(enc)
+    f = cager.read_encode_folder(enc)
+    mesh, seq, cage = read_inputs(demo_dir)
+    assert f.coords == "mvc" and f.unknowns is None and not f.user_weights
+    np.testing.assert_array_equal(f.cages, cager.read_pc2(enc + "/cages.pc2").X)
+    h = cager.read_pc2_header(enc + "/cages.pc2")
+    assert (h.points, h.samples) == (cage.V.shape[0], seq.frames)
+    np.testing.assert_array_equal(cager.read_pc2_frames(enc + "/cages.pc2", 2, 3), f.cages[:, 6:15])
+    assert cager.check_cage(f.cage.V, f.cage.F).ok()
+    assert not cager.check_cage(cage.V, cage.F[:-1]).ok()
