@@ -29,7 +29,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <memory>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace py = pybind11;
@@ -83,6 +85,31 @@ void register_exceptions(py::module_& m) {
       PyErr_SetString(error.ptr(), e.what());
     }
   });
+}
+
+/// A Python callable as a ProgressCallback: callable(stage: str, fraction:
+/// float) -> bool (False, or an exception, cancels: the library raises
+/// Cancelled; the exception is reported as unraisable). The library may copy,
+/// call and drop the callback in any thread while the GIL is released, so the
+/// callable is held through a pointer whose deleter takes the GIL.
+ProgressCallback python_progress(py::object callable) {
+  if (callable.is_none()) return {};
+  std::shared_ptr<py::object> f(new py::object(std::move(callable)), [](py::object* o) {
+    py::gil_scoped_acquire gil;
+    delete o;
+  });
+  return [f](std::string_view stage, double fraction) {
+    py::gil_scoped_acquire gil;
+    try {
+      const py::object r = (*f)(std::string(stage), fraction);
+      return r.is_none() || r.cast<bool>();
+    } catch (py::error_already_set& e) {
+      e.discard_as_unraisable("cager progress callback");
+      return false;
+    } catch (const py::cast_error&) {
+      return false;
+    }
+  };
 }
 
 /// A Sequence from a #P by 3T array (fps and start frame as given).
@@ -193,7 +220,12 @@ void bind_options(py::module_& m) {
       .def_readwrite("term", &EncodeOptions::term)
       .def_readwrite("lawson", &EncodeOptions::lawson)
       .def_readwrite("user_term", &EncodeOptions::user_term)
-      .def_readwrite("compute_measures", &EncodeOptions::compute_measures);
+      .def_readwrite("compute_measures", &EncodeOptions::compute_measures)
+      .def_property(
+          "progress", [](const EncodeOptions& o) { return static_cast<bool>(o.progress); },
+          [](EncodeOptions& o, py::object f) { o.progress = python_progress(std::move(f)); },
+          "callable(stage, fraction) -> bool, called as encode goes (any thread); False cancels "
+          "(cager.Cancelled). Reads back whether one is set.");
 }
 
 void bind_results(py::module_& m) {

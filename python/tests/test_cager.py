@@ -264,3 +264,19 @@ def test_encode_folder_and_pc2_header(demo_dir):
     np.testing.assert_array_equal(cager.read_pc2_frames(enc + "/cages.pc2", 2, 3), f.cages[:, 6:15])
     assert cager.check_cage(f.cage.V, f.cage.F).ok()
     assert not cager.check_cage(cage.V, cage.F[:-1]).ok()
+
+
+def test_progress_callback_and_cancel(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    seen = []
+    o = cager.EncodeOptions()
+    o.progress = lambda stage, fraction: seen.append((stage, fraction)) is None
+    assert o.progress
+    np.testing.assert_array_equal(cager.encode(seq, cage.V, cage.F, o).cages,
+                                  cager.encode(seq, cage.V, cage.F).cages)
+    assert seen and all(0.0 <= f <= 1.0 for _, f in seen)
+    o.progress = lambda stage, fraction: False
+    with pytest.raises(cager.Cancelled):
+        cager.encode(seq, cage.V, cage.F, o)
+    o.progress = None
+    assert not o.progress
