@@ -1,0 +1,282 @@
+"""The Python module against the CLI on the demo sequence, and its errors."""
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import cager
+from conftest import cli, run_cli
+
+
+def read_inputs(demo_dir):
+    """What `cager encode` reads: the mesh, its frames (exact reference frame) and the cage."""
+    mesh = cager.read_obj(str(demo_dir / "input" / "bar.obj"))
+    seq = cager.read_pc2(str(demo_dir / "input" / "bar.pc2"))
+    cage = cager.read_obj(str(demo_dir / "input" / "cage.obj"))
+    cager.use_exact_reference(seq, mesh.V, 0)
+    return mesh, seq, cage
+
+
+def write_cages(path, result, cage, seq):
+    """cages.pc2 as `cager encode` writes it: the cage-vertex rows, the input's timing."""
+    nv = cage.V.shape[0]
+    cager.write_pc2(str(path), result.cages[:nv], seq.start_frame, 24.0 / seq.fps)
+
+
+def assert_same_file(a, b):
+    assert open(a, "rb").read() == open(b, "rb").read(), f"{a} and {b} differ"
+
+
+def test_encode_default_matches_cli_bit_for_bit(demo_dir, tmp_path):
+    mesh, seq, cage = read_inputs(demo_dir)
+    result = cager.encode(seq, cage.V, cage.F)
+    write_cages(tmp_path / "cages.pc2", result, cage, seq)
+    cli_cages = demo_dir / "encoded" / "cages.pc2"
+    assert_same_file(tmp_path / "cages.pc2", cli_cages)
+    np.testing.assert_array_equal(cager.read_pc2(str(cli_cages)).X,
+                                  result.cages[:cage.V.shape[0]].astype(np.float32).astype(np.float64))
+    assert result.measures.linf_max < 1e-2
+
+
+def test_encode_options_match_cli_bit_for_bit(demo_dir, tmp_path):
+    """Green coordinates, rectangular maxvol, global regularization with the cotan term."""
+    inp = demo_dir / "input"
+    out = tmp_path / "cli"
+    run_cli("encode", "--mesh", str(inp / "bar.obj"), "--frames", str(inp / "bar.pc2"),
+            "--cage", str(inp / "cage.obj"), "-o", str(out), "--coords", "green",
+            "--solver", "rect_maxvol", "--reg", "global", "--mu", "0.05", "--term", "cotan",
+            "--delta", "0.05")
+    mesh, seq, cage = read_inputs(demo_dir)
+    o = cager.EncodeOptions()
+    o.coordinates = cager.CoordinatesOptions(cager.CoordinateSystem.green)
+    o.solver = cager.parse_solver("rect_maxvol")
+    o.maxvol.delta = 0.05
+    o.rect_maxvol.maxvol.delta = 0.05
+    o.inversion.regularization = cager.Regularization.global_
+    o.inversion.mu = 0.05
+    o.term = cager.TermKind.cotan
+    result = cager.encode(seq, cage.V, cage.F, o)
+    write_cages(tmp_path / "cages.pc2", result, cage, seq)
+    assert_same_file(tmp_path / "cages.pc2", out / "cages.pc2")
+    # Green's face vectors: unknowns.npy holds every row in float64.
+    np.testing.assert_array_equal(cager.read_npy(str(out / "unknowns.npy")), result.cages)
+    assert result.cages.shape == (cage.V.shape[0] + cage.F.shape[0], 3 * seq.frames)
+
+
+def test_decode_matches_cli_bit_for_bit(demo_dir, tmp_path):
+    inp = demo_dir / "input"
+    run_cli("decode", "--mesh", str(inp / "bar.obj"), "--cages", str(demo_dir / "encoded" / "cages.pc2"),
+            "-o", str(tmp_path / "cli.pc2"))
+    mesh = cager.read_obj(str(inp / "bar.obj"))
+    cage = cager.read_obj(str(demo_dir / "encoded" / "cage.obj"))
+    cages = cager.read_pc2(str(demo_dir / "encoded" / "cages.pc2"))
+    decoder = cager.make_frame_decoder(mesh.V, cage.V, cage.F)
+    frames = cager.Sequence(cager.decode_frames(decoder, cages.X), cages.fps, cages.start_frame)
+    cager.write_sequence(str(tmp_path / "py.pc2"), frames, mesh.F)
+    assert_same_file(tmp_path / "py.pc2", tmp_path / "cli.pc2")
+    # The float64 decode agrees with it to float32 round-off.
+    exact = cager.decode(mesh.V, cage.V, cage.F, cages.X)
+    np.testing.assert_allclose(exact, frames.X, atol=1e-5 * cager.bounding_box_diagonal(mesh.V))
+
+
+def test_coordinates_maxvol_measures(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    W = cager.compute_coordinates(cage.V, cage.F, mesh.V)
+    assert W.shape == (mesh.V.shape[0], cage.V.shape[0])
+    np.testing.assert_allclose(W.sum(axis=1), 1.0, atol=1e-9)  # partition of unity
+    np.testing.assert_allclose(W @ cage.V, mesh.V, atol=1e-9)   # linear precision
+    sel = cager.maxvol(W)
+    assert sel.converged and sorted(set(sel.rows)) == sorted(sel.rows)
+    assert len(sel.rows) == cage.V.shape[0] and sel.max_abs_coefficient <= 1 + 1e-2 + 1e-12
+    result = cager.encode(seq, cage.V, cage.F)
+    np.testing.assert_array_equal(result.selection.rows, sel.rows)
+    m = cager.measure_sequence(result.W, result.cages, seq.X, cage.V, cage.F, mesh.V)
+    assert m.linf_max == result.measures.linf_max and m.l2.shape == (seq.frames,)
+
+
+def test_pack_unpack_round_trip(demo_dir, tmp_path):
+    mesh, seq, cage = read_inputs(demo_dir)
+    result = cager.encode(seq, cage.V, cage.F)
+    a = cager.CagerArchive()
+    a.reference_points, a.reference_faces = mesh.V, mesh.F
+    a.cage_vertices, a.cage_faces = cage.V, cage.F
+    a.cages, a.fps = result.cages, seq.fps
+    data = cager.pack(a)
+    assert isinstance(data, bytes) and data[:4] != b"\0\0\0\0"
+    b = cager.unpack(data, "demo.cager")
+    np.testing.assert_array_equal(b.reference_faces, mesh.F)
+    np.testing.assert_array_equal(b.cage_faces, cage.F)
+    assert b.cages.shape == result.cages.shape and b.fps == seq.fps
+    # 12-bit quantisation of the cages: within a step of the fit.
+    span = np.ptp(result.cages)
+    assert np.abs(b.cages - result.cages).max() <= span / 2**11
+    cager.write_cager_file(str(tmp_path / "d.cager"), a)
+    np.testing.assert_array_equal(cager.read_cager_file(str(tmp_path / "d.cager")).cages, b.cages)
+    with pytest.raises(cager.FormatError, match="^demo.cager"):
+        cager.unpack(data[: len(data) // 2], "demo.cager")
+
+
+@pytest.mark.parametrize("name", ["s.pc2", "s.mdd", "s.glb", "frames/"])
+def test_sequence_formats_round_trip(demo_dir, tmp_path, name):
+    mesh, seq, cage = read_inputs(demo_dir)
+    path = str(tmp_path / name)
+    cager.write_sequence(path, seq, mesh.F)
+    back = cager.read_sequence(path)
+    assert back.X.shape == seq.X.shape
+    np.testing.assert_allclose(back.X, seq.X, atol=1e-5)
+
+
+def test_obj_npy_round_trip(tmp_path):
+    scene = cager.make_demo_scene(frames=3, resolution=6)
+    cager.write_obj(str(tmp_path / "c.obj"), scene.cage.V, scene.cage.F)
+    back = cager.read_obj(str(tmp_path / "c.obj"))
+    np.testing.assert_array_equal(back.F, scene.cage.F)
+    np.testing.assert_allclose(back.V, scene.cage.V, rtol=1e-6)
+    A = np.arange(12.0).reshape(3, 4)
+    cager.write_npy(str(tmp_path / "a.npy"), A)
+    np.testing.assert_array_equal(cager.read_npy(str(tmp_path / "a.npy")), A)
+    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), A)
+
+
+def test_errors_are_python_exceptions_with_the_library_messages(demo_dir, tmp_path):
+    missing = str(tmp_path / "missing.obj")
+    with pytest.raises(cager.IoError) as e:
+        cager.read_obj(missing)
+    assert isinstance(e.value, OSError) and isinstance(e.value, cager.Error)
+    # The same message the CLI prints.
+    r = subprocess.run([cli(), "encode", "--mesh", missing, "--frames", str(demo_dir / "input" / "bar.pc2"),
+                        "--cage", str(demo_dir / "input" / "cage.obj"), "-o", str(tmp_path / "o")],
+                       capture_output=True, text=True)
+    assert r.returncode != 0 and f"cager: error: {e.value}" in r.stderr
+    bad = tmp_path / "bad.obj"
+    bad.write_text("v 0 0 0\nf 1 2 x\n")
+    with pytest.raises(cager.FormatError, match=re.escape(str(bad)) + ":2: "):
+        cager.read_obj(str(bad))
+    mesh, seq, cage = read_inputs(demo_dir)
+    with pytest.raises(cager.InvalidInputError) as e:
+        cager.encode(seq, cage.V, cage.F[:-1])  # an open cage
+    assert isinstance(e.value, ValueError)
+    with pytest.raises(cager.InvalidInputError):
+        cager.parse_solver("nope")
+    nan = seq.X.copy()
+    nan[0, 0] = np.nan
+    with pytest.raises(cager.InvalidInputError):
+        cager.encode(nan, cage.V, cage.F)
+
+
+def test_encode_releases_the_gil(demo_dir):
+    """Python runs on while encode works in another thread, and threads give the same cages."""
+    scene = cager.make_demo_scene(frames=60, resolution=80)
+    seq, cage = scene.sequence, scene.cage
+    t = time.perf_counter()
+    alone = cager.encode(seq, cage.V, cage.F).cages
+    alone_s = time.perf_counter() - t
+    out = [None, None]
+
+    def run(i):
+        out[i] = cager.encode(seq, cage.V, cage.F).cages
+
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for th in threads:
+        th.start()
+    # Holding the GIL, encode would stop this loop for its whole run.
+    longest, last = 0.0, time.perf_counter()
+    while any(th.is_alive() for th in threads):
+        now = time.perf_counter()
+        longest, last = max(longest, now - last), now
+    for th in threads:
+        th.join()
+    assert longest < 0.5 * alone_s, f"the main thread stalled {longest:.3f} s of a {alone_s:.3f} s encode"
+    for c in out:
+        np.testing.assert_array_equal(c, alone)
+
+
+def test_readme_example_runs(tmp_path):
+    """The README's Python example, as it is there."""
+    readme = open(os.environ.get("CAGER_README", os.path.join(os.path.dirname(__file__), "..", "..",
+                                                             "README.md"))).read()
+    blocks = re.findall(r"<!-- python-example -->\n```python\n(.*?)```", readme, re.S)
+    assert len(blocks) == 1, "README.md has one ```python block after <!-- python-example -->"
+    cwd = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        exec(compile(blocks[0], "README.md", "exec"), {})
+    finally:
+        os.chdir(cwd)
+    assert (tmp_path / "cages.pc2").exists()
+
+
+def test_cage_builder_module(demo_dir):
+    cagegen = pytest.importorskip("cager_cagegen", reason="built with CAGER_BUILD_CAGEGEN only")
+    mesh, seq, cage = read_inputs(demo_dir)
+    o = cagegen.CageGenOptions()
+    o.target_vertices = 60
+    r = cagegen.build_cage_for_sequence(seq.X, mesh.F, 0, o)
+    assert cagegen.check_generated_cage(r.C, r.CF, mesh.V).ok()
+    assert r.measures.points_outside == 0 and r.C.shape[1] == 3 and r.CF.shape[1] == 3
+    # The built cage encodes the sequence.
+    assert cager.encode(seq, r.C, r.CF).measures.linf_max < 0.05
+    with pytest.raises(cager.InvalidInputError):
+        cagegen.build_cage(mesh.V, mesh.F[:, :2])
+
+
+def test_results_are_views_not_copies(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    r = cager.encode(seq, cage.V, cage.F)
+    # A field read twice is the same memory, the result's own matrix.
+    assert np.shares_memory(r.cages, r.cages) and not r.cages.flags.owndata
+    assert not r.cages.flags.writeable  # the result is read-only
+    assert np.shares_memory(seq.X, seq.X)
+    # A float64 Fortran-ordered input and a C-ordered copy give the same fit.
+    X = np.asfortranarray(seq.X)
+    np.testing.assert_array_equal(cager.encode(X, cage.V, cage.F).cages, r.cages)
+    np.testing.assert_array_equal(cager.encode(np.ascontiguousarray(seq.X), cage.V, cage.F).cages, r.cages)
+
+
+def test_cmake_install_puts_an_importable_module(tmp_path):
+    build = os.environ.get("CAGER_BUILD_DIR")
+    if not build:
+        pytest.skip("CAGER_BUILD_DIR (the build folder) is not set")
+    subprocess.run(["cmake", "--install", build, "--component", "python", "--prefix", str(tmp_path)],
+                   check=True, capture_output=True)
+    found = list(tmp_path.glob("lib*/python3.*/*-packages/cager*.so"))
+    assert len(found) == 1, found
+    env = dict(os.environ, PYTHONPATH=str(found[0].parent))
+    r = subprocess.run([sys.executable, "-c", "import cager; print(cager.__file__)"],
+                       capture_output=True, text=True, env=env, cwd=tmp_path)
+    assert r.returncode == 0 and r.stdout.strip() == str(found[0]), r.stderr
+
+
+def test_encode_folder_and_pc2_header(demo_dir):
+    enc = str(demo_dir / "encoded")
+    assert cager.is_encode_folder(enc)
+    f = cager.read_encode_folder(enc)
+    mesh, seq, cage = read_inputs(demo_dir)
+    assert f.coords == "mvc" and f.unknowns is None and not f.user_weights
+    np.testing.assert_array_equal(f.cages, cager.read_pc2(enc + "/cages.pc2").X)
+    h = cager.read_pc2_header(enc + "/cages.pc2")
+    assert (h.points, h.samples) == (cage.V.shape[0], seq.frames)
+    np.testing.assert_array_equal(cager.read_pc2_frames(enc + "/cages.pc2", 2, 3), f.cages[:, 6:15])
+    assert cager.check_cage(f.cage.V, f.cage.F).ok()
+    assert not cager.check_cage(cage.V, cage.F[:-1]).ok()
+
+
+def test_progress_callback_and_cancel(demo_dir):
+    mesh, seq, cage = read_inputs(demo_dir)
+    seen = []
+    o = cager.EncodeOptions()
+    o.progress = lambda stage, fraction: seen.append((stage, fraction)) is None
+    assert o.progress
+    np.testing.assert_array_equal(cager.encode(seq, cage.V, cage.F, o).cages,
+                                  cager.encode(seq, cage.V, cage.F).cages)
+    assert seen and all(0.0 <= f <= 1.0 for _, f in seen)
+    o.progress = lambda stage, fraction: False
+    with pytest.raises(cager.Cancelled):
+        cager.encode(seq, cage.V, cage.F, o)
+    o.progress = None
+    assert not o.progress
