@@ -8,9 +8,11 @@ namespace cager::internal {
 
 /// Calls body(i) for i in [0, n), in parallel with static scheduling so that
 /// each i is computed exactly as in a serial loop (deterministic output).
+/// With `parallel` false the loop runs on the calling thread (for work too
+/// small to pay for waking the threads; the result is the same).
 template <typename Body>
-void parallel_for(std::ptrdiff_t n, Body&& body) {
-#pragma omp parallel for schedule(static)
+void parallel_for(std::ptrdiff_t n, Body&& body, bool parallel = true) {
+#pragma omp parallel for schedule(static) if (parallel)
   for (std::ptrdiff_t i = 0; i < n; ++i) body(i);
 }
 

@@ -18,6 +18,7 @@
 
 #include "internal/blocked_lu.hpp"
 #include "internal/panel_product.hpp"
+#include "internal/parallel.hpp"
 #include "internal/progress.hpp"
 #include "internal/rows.hpp"
 
@@ -178,21 +179,14 @@ namespace {
 
 /// The start: the pivots of a row-pivoted LU of the candidate rows, which also
 /// gives their B for free: with P W_c = L U and W_H = L_1 U, B_c = L L_1^{-1},
-/// computed in place of the factors. The candidates are put in pivot order
-/// (all rows when they do not span W's columns), so that the first m are
-/// the selection; returns the log volume of that selection.
-double start_coefficients(MatrixCRef W, std::vector<int>& candidates, std::vector<char>& in_set,
-                          Eigen::MatrixXd& B) {
-  const Index n = W.rows(), m = W.cols();
+/// computed in place of the factors. The candidates are put in pivot order,
+/// so that the first m are the selection; returns the log volume of that
+/// selection. Throws SolverError when the candidates (all of W's rows, for
+/// the start over all rows) do not span W's columns.
+double start_coefficients(MatrixCRef W, std::vector<int>& candidates, Eigen::MatrixXd& B) {
+  const Index m = W.cols();
   internal::PivotedLU lu = internal::pivoted_lu(internal::gather_rows(W, candidates));
-  if (!full_rank(lu) && static_cast<Index>(candidates.size()) < n) {
-    // The candidates do not span W's columns: start from all rows instead.
-    candidates.resize(static_cast<std::size_t>(n));
-    std::iota(candidates.begin(), candidates.end(), 0);
-    std::fill(in_set.begin(), in_set.end(), 1);
-    lu = internal::pivoted_lu(W);
-  }
-  require_full_rank(lu);  // of W itself by now
+  require_full_rank(lu);
   const Index nc = lu.LU.rows();
   std::vector<int> in_pivot_order(candidates.size());
   for (Index r = 0; r < nc; ++r) in_pivot_order[static_cast<std::size_t>(r)] = candidates[static_cast<std::size_t>(lu.perm(r))];
@@ -202,6 +196,22 @@ double start_coefficients(MatrixCRef W, std::vector<int>& candidates, std::vecto
   L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(B.bottomRows(nc - m));
   B.topRows(m).setIdentity();
   return lu.log_abs_det;
+}
+
+/// The start over all rows of a tall W: the pivots of the row-pivoted LU of W,
+/// and B = W W_H^{-1} over every row (rows in W's order), from the same LU.
+double start_over_all_rows(MatrixCRef W, std::vector<int>& selection, Eigen::MatrixXd& B_all) {
+  const Index n = W.rows(), m = W.cols();
+  std::vector<int> order(static_cast<std::size_t>(n));
+  std::iota(order.begin(), order.end(), 0);
+  const double log_volume = start_coefficients(W, order, B_all);
+  selection.assign(order.begin(), order.begin() + m);
+  // Rows from pivot order back to W's order, in place, one column at a time.
+  internal::parallel_for(m, [&](std::ptrdiff_t c) {
+    const Eigen::VectorXd column = B_all.col(c);
+    for (Index r = 0; r < n; ++r) B_all(order[static_cast<std::size_t>(r)], c) = column(r);
+  });
+  return log_volume;
 }
 
 }  // namespace
@@ -214,59 +224,62 @@ MaxVolResult maxvol(MatrixCRef W, const MaxVolOptions& options) {
   // keeps delta = 0 from swapping a selected row with itself forever.
   const double delta = std::max(options.delta, 1e-12);
 
-  // Candidates: every row of a small W; otherwise the rows holding the largest
-  // |W_ij| of each column (for cage coordinates, the points nearest each
-  // handle), extended below by certification until the rule holds on all rows.
+  // A small W: the swaps run on every row. A tall one: the start is the LU
+  // over all rows, whose factors give B over all rows too (certified for the
+  // start); the swaps run on the rows that violate the rule (a few per
+  // column, accumulated over the rounds) and the selected ones.
+  const bool all_rows = n <= 8 * m;
+  const Index per_column = 8;
   std::vector<char> in_set(static_cast<std::size_t>(n), 0);
   std::vector<int> candidates;
-  const Index per_column = 8;
-  if (n <= 8 * m) {
+  std::vector<int> selected(static_cast<std::size_t>(m));  // positions into `candidates`
+  std::vector<int> selection(static_cast<std::size_t>(m));  // rows of W
+  std::vector<int> certified;  // the selection that B_all belongs to (empty: none)
+  Eigen::MatrixXd B, B_all;    // B over the candidates; W W_H^{-1} over every row
+  double log_volume_initial = 0.0;
+  if (all_rows) {
     candidates.resize(static_cast<std::size_t>(n));
     std::iota(candidates.begin(), candidates.end(), 0);
-    std::fill(in_set.begin(), in_set.end(), 1);
+    log_volume_initial = start_coefficients(W, candidates, B);
+    std::iota(selected.begin(), selected.end(), 0);
+    selection.assign(candidates.begin(), candidates.begin() + m);
   } else {
-    // Columns can share their strongest rows: widen until there are at least
-    // 2 m candidates, so that the candidate LU is tall.
-    for (Index k = per_column; static_cast<Index>(candidates.size()) < 2 * m; k *= 2)
-      add_candidates(W, k, -1.0, in_set, candidates);
+    log_volume_initial = start_over_all_rows(W, selection, B_all);
+    certified = selection;
   }
 
-  Eigen::MatrixXd B;
-  const double log_volume_initial = start_coefficients(W, candidates, in_set, B);
-  std::vector<int> selected(static_cast<std::size_t>(m));  // positions into `candidates`
-  std::iota(selected.begin(), selected.end(), 0);
-
   MaxVolResult result;
-  result.initial_rows.resize(m);
-  for (Index j = 0; j < m; ++j) result.initial_rows(j) = candidates[static_cast<std::size_t>(j)];
+  result.initial_rows = Eigen::Map<const Eigen::VectorXi>(selection.data(), m);
   result.log_volume_initial = log_volume_initial;
   result.log_volume_history.push_back(log_volume_initial);
   SwapState state{.iterations = 0, .log_volume = log_volume_initial, .history = &result.log_volume_history};
   const Index max_iterations = options.max_iterations > 0 ? options.max_iterations : 100 * m;
 
-  std::vector<int> selection(static_cast<std::size_t>(m));
-  std::vector<int> certified;      // the selection that B_all belongs to (empty: none yet)
-  Eigen::MatrixXd B_all;           // W W_H^{-1} over every row, once certified
   double best = 0.0;
   while (true) {
+    if (!all_rows) {
+      best = B_all.cwiseAbs().maxCoeff();  // B_all is certified for `selection` here
+      if (best <= 1.0 + delta || state.iterations >= max_iterations) break;
+      // The selected rows and the violating ones join the candidates; the
+      // swaps resume on the certified B.
+      for (int r : selection)
+        if (!in_set[static_cast<std::size_t>(r)]) {
+          in_set[static_cast<std::size_t>(r)] = 1;
+          candidates.push_back(r);
+        }
+      add_candidates(B_all, per_column, 1.0 + delta, in_set, candidates);
+      std::vector<int> position(static_cast<std::size_t>(n), -1);
+      for (std::size_t k = 0; k < candidates.size(); ++k) position[static_cast<std::size_t>(candidates[k])] = static_cast<int>(k);
+      for (Index j = 0; j < m; ++j)
+        selected[static_cast<std::size_t>(j)] = position[static_cast<std::size_t>(selection[static_cast<std::size_t>(j)])];
+      B = internal::gather_rows(B_all, candidates);
+    }
     best = swap_until_dominant(B, selected, delta, max_iterations, state, options.progress);
     for (Index j = 0; j < m; ++j)
       selection[static_cast<std::size_t>(j)] = candidates[static_cast<std::size_t>(selected[static_cast<std::size_t>(j)])];
-    if (state.iterations >= max_iterations && best > 1.0 + delta) break;
-    if (static_cast<Index>(candidates.size()) == n) break;  // B was already over every row
-    if (certified.empty()) B_all = coefficients_over_all_rows(W, selection);
-    else update_for_new_handles(B_all, certified, selection);
+    if (all_rows || (state.iterations >= max_iterations && best > 1.0 + delta)) break;
+    update_for_new_handles(B_all, certified, selection);
     certified = selection;
-    best = B_all.cwiseAbs().maxCoeff();
-    if (best <= 1.0 + delta) break;
-    // Violating rows join the candidates; swaps resume on the certified B.
-    add_candidates(B_all, per_column, 1.0 + delta, in_set, candidates);
-    std::vector<int> position(static_cast<std::size_t>(n), -1);
-    for (std::size_t k = 0; k < candidates.size(); ++k) position[static_cast<std::size_t>(candidates[k])] = static_cast<int>(k);
-    for (Index j = 0; j < m; ++j)
-      selected[static_cast<std::size_t>(j)] = position[static_cast<std::size_t>(selection[static_cast<std::size_t>(j)])];
-    B.resize(static_cast<Index>(candidates.size()), m);
-    for (std::size_t k = 0; k < candidates.size(); ++k) B.row(static_cast<Index>(k)) = B_all.row(candidates[k]);
   }
 
   result.iterations = state.iterations;
@@ -277,7 +290,7 @@ MaxVolResult maxvol(MatrixCRef W, const MaxVolOptions& options) {
   if (options.keep_coefficients) {
     if (!certified.empty() && certified == selection) {
       result.coefficients = std::move(B_all);
-    } else if (static_cast<Index>(candidates.size()) == n) {
+    } else if (all_rows) {
       result.coefficients.resize(n, m);
       for (std::size_t k = 0; k < candidates.size(); ++k)
         result.coefficients.row(candidates[k]) = B.row(static_cast<Index>(k));

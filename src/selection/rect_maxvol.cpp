@@ -19,9 +19,6 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/progress.hpp"
-#include "internal/rows.hpp"
-
-#include <Eigen/LU>
 
 #include <algorithm>
 #include <cmath>
@@ -61,6 +58,7 @@ RectMaxVolResult rect_maxvol(MatrixCRef W, const RectMaxVolOptions& options) {
   RectMaxVolResult result;
   MaxVolOptions mo = options.maxvol;
   if (!mo.progress) mo.progress = options.progress;
+  mo.keep_coefficients = true;  // the b_j below: MaxVol has computed them anyway
   result.square = maxvol(W, mo);
   const Eigen::VectorXi& square = result.square.rows;
   result.log_det_initial = 2.0 * result.square.log_volume_final;
@@ -70,9 +68,9 @@ RectMaxVolResult rect_maxvol(MatrixCRef W, const RectMaxVolOptions& options) {
   selected.reserve(static_cast<std::size_t>(k));
   result.log_det_final = result.log_det_initial;
   if (n > m) {
-    // b_j = F_j W_H^{-1}: one LU of W_H and one level-3 solve over every row.
-    const Eigen::MatrixXd WH = internal::gather_rows(W, square);
-    const Eigen::MatrixXd B = WH.transpose().partialPivLu().solve(W.transpose());  // m by n, column j = b_j^T
+    // b_j = F_j W_H^{-1}, MaxVol's coefficients (stored by columns).
+    const Eigen::MatrixXd B = result.square.coefficients.transpose();  // m by n, column j = b_j^T
+    if (!options.maxvol.keep_coefficients) result.square.coefficients.resize(0, 0);
     if (!B.allFinite()) throw SolverError("rect_maxvol: the square MaxVol submatrix is singular");
 
     std::vector<char> chosen(static_cast<std::size_t>(n), 0);
@@ -131,6 +129,7 @@ RectMaxVolResult rect_maxvol(MatrixCRef W, const RectMaxVolOptions& options) {
     result.added = added;
     result.log_det_final = log_det;
   }
+  if (!options.maxvol.keep_coefficients) result.square.coefficients.resize(0, 0);
   result.rows = Eigen::Map<const Eigen::VectorXi>(selected.data(), static_cast<Index>(selected.size()));
   internal::report_progress(options.progress, "rect_maxvol", 1.0);
   return result;

@@ -141,3 +141,61 @@ TEST(MaxVol, ColumnsSharingTheirStrongestRowsStillGetATallStart) {
 }
 
 }  // namespace
+
+#include <cager/coordinates/mvc.hpp>
+
+#include <omp.h>
+
+#include <cstring>
+
+namespace {
+
+// A tall W (more than 8 rows per column) from cage coordinates: the start is
+// the pivoted LU over every row, the swaps run on candidate rows, and the
+// rule must still hold on every row of W.
+TEST(MaxVol, TallCageCoordinatesObeyTheRuleOnEveryRow) {
+  const cager::Mesh cage = cager::test::icosphere(1);  // 42 vertices
+  const Eigen::MatrixXd P = cager::test::random_points_in_ball(6000, 0.9, 7);
+  const Eigen::MatrixXd W = cager::mean_value_coordinates(cage.V, cage.F, P);
+  ASSERT_GT(W.rows(), 8 * W.cols());
+  const double delta = 1e-3;
+  const cager::MaxVolResult r = cager::maxvol(W, {.delta = delta, .keep_coefficients = true});
+  ASSERT_TRUE(r.converged);
+  const Eigen::MatrixXd B = rows_of(W, r.rows).transpose().partialPivLu().solve(W.transpose()).transpose();
+  EXPECT_LE(B.cwiseAbs().maxCoeff(), 1.0 + delta + 1e-9);
+  EXPECT_NEAR(B.cwiseAbs().maxCoeff(), r.max_abs_coefficient, 1e-9);
+  EXPECT_LT((r.coefficients - B).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_EQ(r.initial_rows, cager::lu_pivot_rows(W));  // the start: pivots over all rows
+  for (std::size_t k = 1; k < r.log_volume_history.size(); ++k)
+    EXPECT_GT(r.log_volume_history[k], r.log_volume_history[k - 1]);
+  EXPECT_NEAR(r.log_volume_final, log_abs_det(rows_of(W, r.rows)), 1e-8);
+}
+
+TEST(MaxVol, TallSelectionDoesNotDependOnTheThreadCount) {
+  const Eigen::MatrixXd W = random_matrix(5000, 40, 41);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const cager::MaxVolResult one = cager::maxvol(W, {.keep_coefficients = true});
+  omp_set_num_threads(3);
+  const cager::MaxVolResult three = cager::maxvol(W, {.keep_coefficients = true});
+  omp_set_num_threads(threads);
+  EXPECT_GT(one.iterations, 0);
+  EXPECT_EQ(one.rows, three.rows);
+  EXPECT_EQ(one.iterations, three.iterations);
+  ASSERT_EQ(one.coefficients.size(), three.coefficients.size());
+  EXPECT_EQ(std::memcmp(one.coefficients.data(), three.coefficients.data(),
+                        sizeof(double) * static_cast<std::size_t>(one.coefficients.size())),
+            0);
+}
+
+// The blocked (recursive) LU picks the pivots of plain partial pivoting:
+// on a square matrix, those of Eigen's PartialPivLU.
+TEST(MaxVol, LuPivotsAreThoseOfPartialPivoting) {
+  const Eigen::MatrixXd A = random_matrix(150, 150, 43);
+  const Eigen::PartialPivLU<Eigen::MatrixXd> lu(A);
+  const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_original = lu.permutationP().transpose();
+  const Eigen::VectorXi expected = to_original.indices();
+  EXPECT_EQ(cager::lu_pivot_rows(A), expected);
+}
+
+}  // namespace
