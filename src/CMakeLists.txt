@@ -19,6 +19,8 @@ add_library(cager
   io/output_set.cpp
   io/gltf.cpp
   io/gltf_write.cpp
+  io/frame_source.cpp
+  io/frame_sink.cpp
   # codec
   codec/bytes.cpp
   codec/cager_file.cpp
@@ -40,10 +42,12 @@ add_library(cager
   inversion/inversion.cpp
   inversion/lawson.cpp
   inversion/terms.cpp
+  inversion/local_rigid.cpp
   # measures
   measures/enclosure.cpp
   measures/fast_winding.cpp
   measures/measures.cpp
+  measures/sequence_measures.cpp
   measures/self_intersection.cpp
   measures/validity.cpp
 )

@@ -12,12 +12,24 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cstdint>
 #include <cstring>
 #include <string>
 
 namespace cager::internal {
+
+/// The extension of the last path component, lower case ("" when none): how
+/// read_sequence, the frame sources and the frame sinks choose a container.
+inline std::string extension_of(const std::string& path) {
+  const std::size_t dot = path.find_last_of('.');
+  const std::size_t slash = path.find_last_of('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return {};
+  std::string ext = path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
 
 /// A regular file opened for reading; closes on destruction. Every failure is
 /// an IoError naming the file. Only regular files: the size a reader checks

@@ -4,6 +4,7 @@
 
 #include "internal/atomic_file.hpp"
 #include "io/file_util.hpp"
+#include "io/stream_internal.hpp"
 
 // tinygltf is a shared library on Debian: its implementation is not compiled here.
 #include <tiny_gltf.h>
@@ -18,6 +19,7 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <type_traits>
 
@@ -48,6 +50,12 @@ class GltfBaker {
   GltfBaker(const tinygltf::Model& model, const std::string& name) : model_(model), name_(name) {}
 
   GltfAnimation bake(const GltfBakeOptions& options);
+
+  struct Prepared;
+  /// Everything but the frames: the checks, the mesh, the tracks, the time grid.
+  std::unique_ptr<Prepared> prepare(const GltfBakeOptions& options, GltfAnimation& out);
+  /// Frames [first, first + count) of the grid into X (n by 3 count).
+  void bake_range(const Prepared& in, Index first, Index count, Eigen::Ref<Eigen::MatrixXd> X) const;
 
  private:
   [[noreturn]] void fail(const std::string& what) const { throw FormatError(name_, what); }
@@ -560,7 +568,14 @@ void GltfBaker::bake_frame(double t, const Frame& in, std::vector<Matrix4>& loca
   }
 }
 
-GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
+struct GltfBaker::Prepared {
+  Frame in;
+  Index frames = 0;
+  double first = 0;  // time of frame 0
+  double fps = 24;
+};
+
+std::unique_ptr<GltfBaker::Prepared> GltfBaker::prepare(const GltfBakeOptions& options, GltfAnimation& out) {
   if (!(options.fps > 0) || !std::isfinite(options.fps)) throw InvalidInputError("glTF bake: fps must be positive");
   if (options.frames < 0) throw InvalidInputError("glTF bake: frames must be >= 0");
   compute_parents();
@@ -572,7 +587,6 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
   in.base = accessor(prim.attributes.at("POSITION"), "POSITION");
   if (in.base.cols() != 3) fail("POSITION must be VEC3");
   const Index n = in.base.rows();
-  GltfAnimation out;
   out.mesh.F = faces(prim, n);
   in.morphs = morphs(mesh, prim, n);
   const auto target_count = static_cast<Index>(in.morphs.targets.size());
@@ -599,13 +613,28 @@ GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
   for (const Track& tr : in.tracks)
     if (tr.path != "weights") in.animated[static_cast<std::size_t>(tr.node)] = 1;
 
-  out.sequence.X.resize(n, 3 * frames);
   out.sequence.fps = options.fps;
   out.sequence.start_frame = first * options.fps;
+  auto prepared = std::make_unique<Prepared>();
+  prepared->in = std::move(in);
+  prepared->frames = frames;
+  prepared->first = first;
+  prepared->fps = options.fps;
+  return prepared;
+}
+
+void GltfBaker::bake_range(const Prepared& in, Index first, Index count, Eigen::Ref<Eigen::MatrixXd> X) const {
   std::vector<Matrix4> local(model_.nodes.size());
-  for (Index f = 0; f < frames; ++f)
-    bake_frame(first + static_cast<double>(f) / options.fps, in, local, out.sequence.frame(f));
-  if (!out.sequence.X.allFinite()) fail("baked positions are not finite");
+  for (Index f = 0; f < count; ++f)
+    bake_frame(in.first + static_cast<double>(first + f) / in.fps, in.in, local, X.middleCols(3 * f, 3));
+  if (!X.allFinite()) fail("baked positions are not finite");
+}
+
+GltfAnimation GltfBaker::bake(const GltfBakeOptions& options) {
+  GltfAnimation out;
+  const std::unique_ptr<Prepared> in = prepare(options, out);
+  out.sequence.X.resize(in->in.base.rows(), 3 * in->frames);
+  bake_range(*in, 0, in->frames, out.sequence.X);
   out.mesh.V = out.sequence.frame(0);
   return out;
 }
@@ -634,34 +663,75 @@ bool file_exists(const std::string& path, void*) {
 }
 std::string keep_path(const std::string& path, void*) { return path; }
 
-GltfAnimation load(const std::string& name, const GltfBakeOptions& options, bool external_files,
-                   const std::function<bool(tinygltf::TinyGLTF&, tinygltf::Model&, std::string&, std::string&)>& parse) {
+using ParseFn = std::function<bool(tinygltf::TinyGLTF&, tinygltf::Model&, std::string&, std::string&)>;
+
+void parse_model(const std::string& name, bool external_files, const ParseFn& parse, tinygltf::Model& model) {
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(skip_image, nullptr);
   loader.SetFsCallbacks({&file_exists, &keep_path,
                          external_files ? &read_external_file : &refuse_external_file, &tinygltf::WriteWholeFile,
                          nullptr});
-  tinygltf::Model model;
   std::string err, warn;
   if (!parse(loader, model, err, warn)) throw FormatError(name, "glTF: " + (err.empty() ? warn : err));
+}
+
+GltfAnimation load(const std::string& name, const GltfBakeOptions& options, bool external_files, const ParseFn& parse) {
+  tinygltf::Model model;
+  parse_model(name, external_files, parse, model);
   return GltfBaker(model, name).bake(options);
 }
 
 bool is_glb(std::string_view bytes) { return bytes.size() >= 4 && bytes.substr(0, 4) == "glTF"; }
 
-}  // namespace
-
-GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options) {
+/// Parses the file at `path` (external buffers resolved next to it).
+void parse_file(const std::string& path, tinygltf::Model& model) {
   const std::string bytes = internal::read_whole_file(path);
   if (bytes.size() > std::numeric_limits<unsigned int>::max()) throw FormatError(path, "file too large");
   const std::string base_dir = std::filesystem::path(path).parent_path().string();
-  return load(path, options, true, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& model, std::string& err, std::string& warn) {
+  parse_model(path, true, [&](tinygltf::TinyGLTF& loader, tinygltf::Model& m, std::string& err, std::string& warn) {
     if (is_glb(bytes))
-      return loader.LoadBinaryFromMemory(&model, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
+      return loader.LoadBinaryFromMemory(&m, &err, &warn, reinterpret_cast<const unsigned char*>(bytes.data()),
                                          static_cast<unsigned int>(bytes.size()), base_dir);
-    return loader.LoadASCIIFromString(&model, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
+    return loader.LoadASCIIFromString(&m, &err, &warn, bytes.data(), static_cast<unsigned int>(bytes.size()),
                                       base_dir);
-  });
+  }, model);
+}
+
+/// The parsed model and the baker's preparation, kept for the frames asked later.
+class StreamBaker final : public internal::GltfFrameBaker {
+ public:
+  StreamBaker(const std::string& path, const GltfBakeOptions& options) : name_(path) {
+    parse_file(path, model_);
+    prepared_ = baker_.prepare(options, animation_);
+  }
+  Index points() const override { return prepared_->in.base.rows(); }
+  Index frames() const override { return prepared_->frames; }
+  double fps() const override { return animation_.sequence.fps; }
+  double start_frame() const override { return animation_.sequence.start_frame; }
+  void bake(Index first, Index count, Eigen::MatrixXd& out) const override {
+    out.resize(points(), 3 * count);
+    baker_.bake_range(*prepared_, first, count, out);
+  }
+
+ private:
+  std::string name_;
+  tinygltf::Model model_;
+  GltfBaker baker_{model_, name_};
+  GltfAnimation animation_;  // timing and faces only: no frame
+  std::unique_ptr<GltfBaker::Prepared> prepared_;
+};
+
+}  // namespace
+
+GltfAnimation read_gltf(const std::string& path, const GltfBakeOptions& options) {
+  tinygltf::Model model;
+  parse_file(path, model);
+  return GltfBaker(model, path).bake(options);
+}
+
+std::unique_ptr<internal::GltfFrameBaker> internal::open_gltf_baker(const std::string& path, double fps,
+                                                                    int animation) {
+  return std::make_unique<StreamBaker>(path, GltfBakeOptions{.fps = fps, .animation = animation});
 }
 
 GltfAnimation parse_gltf(std::string_view bytes, const std::string& name, const GltfBakeOptions& options) {

@@ -8,6 +8,7 @@
 #include "internal/atomic_file.hpp"
 #include "io/file_util.hpp"
 #include "io/point_cache.hpp"
+#include "io/stream_internal.hpp"
 
 #include <algorithm>
 #include <cfloat>
@@ -54,8 +55,8 @@ void derive_timing(const std::vector<double>& times, Sequence& seq) {
 
 }  // namespace
 
-MddContent read_mdd_with_times(const std::string& path) {
-  const internal::InputFile file(path);
+internal::MddHeader internal::parse_mdd_header(const internal::InputFile& file) {
+  const std::string& path = file.path();
   if (file.size() < 8)
     throw FormatError(path, "truncated MDD header: the file has " + std::to_string(file.size()) +
                                 " bytes, the header needs 8");
@@ -80,16 +81,30 @@ MddContent read_mdd_with_times(const std::string& path) {
 
   std::vector<unsigned char> time_bytes(4 * static_cast<std::size_t>(frames));
   if (!time_bytes.empty()) file.read_at(8, time_bytes.data(), time_bytes.size());
-  MddContent content;
-  content.times.resize(static_cast<std::size_t>(frames));
-  for (std::size_t t = 0; t < content.times.size(); ++t) {
+  MddHeader header;
+  header.frames = frames;
+  header.points = points;
+  header.times.resize(static_cast<std::size_t>(frames));
+  for (std::size_t t = 0; t < header.times.size(); ++t) {
     const float time = internal::load<float>(time_bytes.data() + 4 * t, kBig);
     if (!std::isfinite(time))
       throw FormatError(path, "non-finite time of frame " + std::to_string(t));
-    content.times[t] = time;
+    header.times[t] = time;
   }
-  content.sequence.X =
-      internal::read_xyz_frames(file, 8 + time_bytes.size(), points, frames, kBig, 0);
+  return header;
+}
+
+void internal::derive_mdd_timing(const std::vector<double>& times, Sequence& seq) {
+  derive_timing(times, seq);
+}
+
+MddContent read_mdd_with_times(const std::string& path) {
+  const internal::InputFile file(path);
+  internal::MddHeader header = internal::parse_mdd_header(file);
+  MddContent content;
+  content.times = std::move(header.times);
+  content.sequence.X = internal::read_xyz_frames(file, 8 + 4 * static_cast<std::uint64_t>(header.frames),
+                                                 header.points, header.frames, kBig, 0);
   derive_timing(content.times, content.sequence);
   return content;
 }

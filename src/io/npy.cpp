@@ -14,6 +14,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <fstream>
+#include <memory>
 #include <limits>
 #include <optional>
 #include <string>
@@ -339,6 +341,50 @@ void write_npy(const std::string& path, MatrixCRef A) {
 
 void write_npy(const std::string& path, IndexMatrixCRef A) {
   write_c_order<std::int32_t>(path, "<i4", A);
+}
+
+struct NpyColumnWriter::State {
+  internal::AtomicOutputFile file;
+  Index rows, cols, written = 0;
+  std::streamoff data = 0;
+  State(const std::string& path, Index r, Index c) : file(path), rows(r), cols(c) {}
+};
+
+NpyColumnWriter::NpyColumnWriter(const std::string& path, Index rows, Index cols)
+    : state_(std::make_unique<State>(path, rows, cols)) {
+  if (rows < 0 || cols < 0) throw InvalidInputError(path + ": a negative NPY shape");
+  const std::string header = header_text("<f8", rows, cols);
+  std::ofstream& out = state_->file.stream();
+  out.write(header.data(), static_cast<std::streamsize>(header.size()));
+  state_->data = static_cast<std::streamoff>(header.size());
+}
+
+NpyColumnWriter::~NpyColumnWriter() = default;
+
+void NpyColumnWriter::write(MatrixCRef columns) {
+  State& s = *state_;
+  if (columns.rows() != s.rows || s.written + columns.cols() > s.cols)
+    throw InvalidInputError("NPY columns: " + std::to_string(columns.rows()) + " by " +
+                            std::to_string(columns.cols()) + " after " + std::to_string(s.written) +
+                            " of the " + std::to_string(s.rows) + " by " + std::to_string(s.cols) + " announced");
+  std::string bytes(static_cast<std::size_t>(columns.cols()) * sizeof(double), '\0');
+  std::ofstream& out = s.file.stream();
+  for (Index i = 0; i < s.rows; ++i) {
+    char* dst = bytes.data();
+    for (Index j = 0; j < columns.cols(); ++j, dst += sizeof(double))
+      internal::store<double>(dst, columns(i, j), false);
+    out.seekp(s.data + static_cast<std::streamoff>((i * s.cols + s.written) * 8));
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  }
+  s.written += columns.cols();
+}
+
+void NpyColumnWriter::commit() {
+  State& s = *state_;
+  if (s.written != s.cols)
+    throw InvalidInputError("NPY columns: " + std::to_string(s.written) + " of the " + std::to_string(s.cols) +
+                            " announced were written");
+  s.file.commit();
 }
 
 }  // namespace cager

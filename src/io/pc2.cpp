@@ -9,6 +9,7 @@
 #include "internal/atomic_file.hpp"
 #include "io/file_util.hpp"
 #include "io/point_cache.hpp"
+#include "io/stream_internal.hpp"
 
 #include <cmath>
 #include <cstdint>
@@ -72,6 +73,8 @@ Eigen::MatrixXd read_frames(const internal::InputFile& file, const Pc2Header& he
 }
 
 }  // namespace
+
+Pc2Header internal::parse_pc2_header(const internal::InputFile& file) { return parse_header(file); }
 
 Pc2Header read_pc2_header(const std::string& path) {
   const internal::InputFile file(path);

@@ -26,12 +26,16 @@ namespace cager::internal {
 /// chunk are decoded in parallel. A non-finite value is a FormatError naming
 /// the file, the frame (numbered from `first_frame`) and the point; the first
 /// one in file order is reported whatever the thread count.
-inline Eigen::MatrixXd read_xyz_frames(const InputFile& file, std::uint64_t offset, Index n,
-                                       Index count, bool big, Index first_frame) {
-  Eigen::MatrixXd X(n, 3 * count);
+/// Into X, resized only when its shape differs: a stream reading chunk after
+/// chunk into the same matrix then maps fresh pages once, not per chunk (a
+/// chunk of 64 frames of 100k points, 150 MB, read into a new matrix each
+/// time runs at a tenth of the speed).
+inline void read_xyz_frames(const InputFile& file, std::uint64_t offset, Index n, Index count, bool big,
+                            Index first_frame, Eigen::MatrixXd& X) {
+  if (X.rows() != n || X.cols() != 3 * count) X.resize(n, 3 * count);
   // A valid file may announce 2^31 frames of no point (or the converse):
   // nothing to read, and nothing may be allocated per frame.
-  if (X.size() == 0) return X;
+  if (X.size() == 0) return;
   const std::size_t frame_bytes = static_cast<std::size_t>(n) * 12;
   constexpr std::size_t kChunkBytes = std::size_t{4} << 20;
   const Index chunk = std::max<Index>(1, static_cast<Index>(kChunkBytes / frame_bytes));
@@ -74,6 +78,12 @@ inline Eigen::MatrixXd read_xyz_frames(const InputFile& file, std::uint64_t offs
                                            std::to_string(first_frame + begin + k) + ", point " +
                                            std::to_string(j));
   }
+}
+
+inline Eigen::MatrixXd read_xyz_frames(const InputFile& file, std::uint64_t offset, Index n,
+                                       Index count, bool big, Index first_frame) {
+  Eigen::MatrixXd X;
+  read_xyz_frames(file, offset, n, count, big, first_frame, X);
   return X;
 }
 

@@ -9,6 +9,8 @@
 #include <cager/io/pc2.hpp>
 #include <cager/io/sequence_io.hpp>
 
+#include "io/file_util.hpp"
+
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -19,20 +21,10 @@ namespace {
 
 enum class Container { kPc2, kMdd, kGltf, kObjFrames, kUnknown };
 
-/// The extension of the last path component, lower case ("" when none).
-std::string extension_of(const std::string& path) {
-  const std::size_t dot = path.find_last_of('.');
-  const std::size_t slash = path.find_last_of('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return {};
-  std::string ext = path.substr(dot + 1);
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext;
-}
-
 /// kUnknown: an extension no format has (reading treats it as a glob of OBJ
 /// frames, writing refuses it).
 Container container_of(const std::string& path) {
-  const std::string ext = extension_of(path);
+  const std::string ext = internal::extension_of(path);
   if (ext.empty()) return Container::kObjFrames;
   if (ext == "pc2") return Container::kPc2;
   if (ext == "mdd") return Container::kMdd;
@@ -49,7 +41,7 @@ bool check_sequence_output_path(const std::string& path) {
   if (path.back() == '/' || std::filesystem::is_directory(path)) return true;
   const Container c = container_of(path);
   if (c == Container::kUnknown)
-    throw InvalidInputError(path + ": unknown output format ." + extension_of(path) + "; supported: " +
+    throw InvalidInputError(path + ": unknown output format ." + internal::extension_of(path) + "; supported: " +
                             kSequenceOutputFormats);
   return c == Container::kObjFrames;
 }

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <string>
 
 namespace cager {
@@ -25,6 +26,27 @@ Eigen::MatrixXi read_npy_int(const std::string& path);
 
 /// Writes a float64 C-order 2-D array (temporary file, then rename).
 void write_npy(const std::string& path, MatrixCRef A);
+
+/// A float64 C-order rows by cols array written a block of columns at a
+/// time, in order (the columns of frames as an encode streams them): the
+/// bytes write_npy writes for the whole array, put in place by commit() (a
+/// temporary file until then, removed by a writer destroyed uncommitted).
+class NpyColumnWriter {
+ public:
+  NpyColumnWriter(const std::string& path, Index rows, Index cols);
+  ~NpyColumnWriter();
+  NpyColumnWriter(const NpyColumnWriter&) = delete;
+  NpyColumnWriter& operator=(const NpyColumnWriter&) = delete;
+  /// The next columns (rows by k). InvalidInputError for a wrong row count
+  /// or more columns than announced.
+  void write(MatrixCRef columns);
+  /// InvalidInputError when fewer columns than announced were written.
+  void commit();
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 /// Writes an int32 C-order 2-D array (a column vector stays 2-D: n by 1).
 void write_npy(const std::string& path, IndexMatrixCRef A);
