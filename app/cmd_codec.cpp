@@ -3,9 +3,11 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "quality.hpp"
+#include "stream_decode.hpp"
 
 #include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
@@ -85,6 +87,7 @@ namespace {
 
 struct UnpackCommandOptions {
   std::string in, out, mesh_out;
+  Index chunk_frames = kDefaultChunkFrames;
 };
 
 void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
@@ -99,24 +102,20 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   const CagerArchive a = read_cager_file(o.in);
   CoordinatesOptions coords = a.coordinates;
   coords.progress = make_progress(global);
-  // The coordinates once, then every frame in one product.
+  // The coordinates once, then the frames a chunk at a time, each chunk written as it is decoded.
   const auto t_coords = std::chrono::steady_clock::now();
   const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coords);
   const double coords_ms = ms_since(t_coords);
-  const auto t_decode = std::chrono::steady_clock::now();
-  Sequence seq;
-  seq.X = decode_frames(decoder, frame_unknowns(a.coordinates.system, decoder.unknowns(), a.cage_vertices, a.cage_faces,
-                                                a.cages));
-  seq.fps = a.fps;
-  seq.start_frame = a.start_frame;
-  const double decode_ms = ms_since(t_decode);
-  write_sequence(out_path, seq, a.reference_faces);
+  const StreamDecodeResult seq = decode_to_file(
+      out_path, decoder, frame_unknowns(a.coordinates.system, decoder.unknowns(), a.cage_vertices, a.cage_faces, a.cages),
+      a.fps, a.start_frame, a.reference_faces, {}, o.chunk_frames);
+  const double decode_ms = seq.decode_ms;
   if (!mesh_out.empty()) write_obj(mesh_out, a.reference_points, a.reference_faces, "cager unpack: reference mesh");
   outputs.commit();
   say(global, fmt::format("cager unpack\n  {} frames of {} points from {} ({} bytes); coordinates {:.0f} ms, "
                           "decode {:.1f} ms ({:.3f} ms a frame), total {:.0f} ms\n  wrote {}\n",
-                          seq.frames(), seq.points(), o.in, fs::file_size(o.in), coords_ms, decode_ms,
-                          decode_ms / static_cast<double>(seq.frames()), ms_since(start), o.out));
+                          seq.frames, seq.points, o.in, fs::file_size(o.in), coords_ms, decode_ms,
+                          decode_ms / static_cast<double>(seq.frames), ms_since(start), o.out));
 }
 
 struct InfoCommandOptions {
@@ -167,6 +166,7 @@ void run_info(const InfoCommandOptions& o, const GlobalOptions&) {
 
 struct TransferCommandOptions {
   std::string anim, mesh, out;
+  Index chunk_frames = kDefaultChunkFrames;
 };
 
 void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) {
@@ -184,15 +184,13 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
   check_enclosure(warnings, enclosed, "the reference cage of " + o.anim, o.mesh);
   // The other model, placed inside the reference cage, is encoded against it
   // (its own coordinates) and driven by the cage sequence.
-  Sequence out;
   const FrameDecoder decoder = make_frame_decoder(other.V, a.cage.V, a.cage.F, a.coords);
-  out.X = decode_frames(decoder, frame_unknowns(a.coords.system, decoder.unknowns(), a.cage.V, a.cage.F, a.cages));
-  out.fps = a.fps;
-  out.start_frame = a.start_frame;
-  write_sequence_timed(out_path, out, other.F, a.frame_times);
+  const StreamDecodeResult out =
+      decode_to_file(out_path, decoder, frame_unknowns(a.coords.system, decoder.unknowns(), a.cage.V, a.cage.F, a.cages),
+                     a.fps, a.start_frame, other.F, a.frame_times, o.chunk_frames);
   outputs.commit();
   say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n{}  wrote {}\n",
-                          out.frames(), out.points(), o.mesh, a.cage.V.rows(), to_string(a.coords.system),
+                          out.frames, out.points, o.mesh, a.cage.V.rows(), to_string(a.coords.system),
                           ms_since(start), enclosure_summary(enclosed), o.out));
 }
 
@@ -205,6 +203,7 @@ void add_codec_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("in", o->in, "The .cager file")->required();
     cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, .gltf/.glb (morph targets), or a directory of OBJ frames")->required();
     cmd->add_option("--mesh-out", o->mesh_out, "Also write the reference mesh (OBJ)");
+    add_chunk_frames_option(*cmd, o->chunk_frames);
     add_global_flags(*cmd, global);
     cmd->callback([o, &global] { run_unpack(*o, global); });
   }
@@ -222,6 +221,7 @@ void add_codec_commands(CLI::App& app, GlobalOptions& global) {
     cmd->add_option("--anim", o->anim, "A `cager encode` output folder or a .cager file")->required();
     cmd->add_option("--mesh", o->mesh, "The other model (OBJ or glTF), inside the reference cage")->required();
     cmd->add_option("-o,--out", o->out, "Output: .pc2, .mdd, .gltf/.glb (morph targets), or a directory of OBJ frames")->required();
+    add_chunk_frames_option(*cmd, o->chunk_frames);
     add_global_flags(*cmd, global);
     cmd->callback([o, &global] { run_transfer(*o, global); });
   }

@@ -1,9 +1,11 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "quality.hpp"
+#include "stream_decode.hpp"
 
 #include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
@@ -24,6 +26,7 @@ struct DecodeCommandOptions {
   std::string coords = "mvc";
   int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   bool coords_given = false, hc_resolution_given = false;  ///< set on the command line
+  Index chunk_frames = kDefaultChunkFrames;
 };
 
 /// The cage, its frames and the coordinates to decode them with: from the
@@ -134,7 +137,6 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                   "(face vectors from each deformed cage), not the face vectors encode fitted, so the result "
                   "is not what encode reconstructed (its report's green_vertex_only); decode the encode "
                   "folder's unknowns.npy for that");
-  Sequence out;
   const FrameDecoder decoder = coords.weights
                                    ? make_frame_decoder(*coords.weights, cage.V)
                                    : make_frame_decoder(mesh.V, cage.V, cage.F, coords.options);
@@ -142,13 +144,13 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
     throw InvalidInputError(coords_spec + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
   // Green from the vertices alone: the face vectors of every frame from its deformed cage.
-  out.X = decode_frames(decoder, frame_unknowns(coords.options.system, m, cage.V, cage.F, cages.X));
-  out.fps = cages.fps;
-  out.start_frame = cages.start_frame;
-  write_sequence_timed(out_path, out, mesh.F, folder ? folder->frame_times : std::vector<double>{});
+  // Decoded and written a chunk of frames at a time.
+  const StreamDecodeResult out =
+      decode_to_file(out_path, decoder, frame_unknowns(coords.options.system, m, cage.V, cage.F, cages.X), cages.fps,
+                     cages.start_frame, mesh.F, folder ? folder->frame_times : std::vector<double>{}, o.chunk_frames);
   outputs.commit();
   say(global, fmt::format("cager decode\n  {} frames of {} points rebuilt from a {}-vertex cage in {:.0f} ms{}{}\n{}  wrote {}\n",
-                          out.frames(), out.points(), cage.V.rows(), ms_since(start),
+                          out.frames, out.points, cage.V.rows(), ms_since(start),
                           green_vertices ? " (Green deformation: face vectors from the deformed cages)" : "",
                           note, enclosure_summary(enclosed), o.out));
 }
@@ -173,6 +175,7 @@ void add_decode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   CLI::Option* hc = cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
       ->capture_default_str();
+  add_chunk_frames_option(*cmd, o->chunk_frames);
   add_global_flags(*cmd, global);
   cmd->callback([o, coords, hc, &global] {
     o->coords_given = coords->count() > 0;

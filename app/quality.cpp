@@ -24,6 +24,7 @@ nlohmann::json enclosure_json(const EnclosureResult& e) {
 }
 
 std::string enclosure_summary(const EnclosureResult& e) {
+  if (e.winding.size() == 0) return "";  // not measured
   if (e.outside == 0)
     return fmt::format("  enclosure: all {} points inside the cage\n", e.winding.size());
   return fmt::format("  enclosure: {} of {} points OUTSIDE the cage, the farthest {:.3g}% of the diagonal away (point {})\n",

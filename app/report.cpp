@@ -92,6 +92,8 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
       {"mu", o.inversion.mu},
       {"regularized_directions", r.inverse.regularized_directions},
       {"ridge_added", r.inverse.ridge_added}};
+  if (!o.user_term && needs_sequence(o.term))
+    j["regularization"]["term_neighbours"] = o.local_rigid.neighbours;  // rotated, rigid
   if (o.solver == Solver::lawson) j["lawson"] = lawson_json(r.lawson, o.lawson, m.diagonal);
   j["diagonal"] = m.diagonal;
   j["l2_mean"] = m.l2_mean;
@@ -104,12 +106,17 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["edge_stretch_max"] = finite(m.edge_stretch_max);
   j["edge_stretch_p95"] = finite(m.edge_stretch_p95);
   j["laplacian_ratio_max"] = m.laplacian_ratio_max;
+  if (m.l2.size() == 0)  // not measured (--measures none): no number that reads as an error of 0
+    for (const char* key : {"diagonal", "l2_mean", "l2_max", "linf_mean", "linf_max", "jitter", "motion_jitter",
+                            "jitter_ratio", "edge_stretch_max", "edge_stretch_p95", "laplacian_ratio_max"})
+      j[key] = nullptr;
   j["reference_residual"] = r.reference_residual;
-  j["cond_F"] = finite(r.conditioning.cond_W);
-  j["cond_FtF"] = finite(r.conditioning.cond_WtW);
-  j["cond_FH"] = finite(r.conditioning.cond_WH);
-  j["cond_gain"] = finite(r.conditioning.cond_gain);
-  j["cond_gain_normal"] = finite(r.conditioning.cond_gain_normal);
+  const bool conditioned = r.conditioning.sv_W.size() > 0;
+  j["cond_F"] = conditioned ? finite(r.conditioning.cond_W) : nlohmann::json();
+  j["cond_FtF"] = conditioned ? finite(r.conditioning.cond_WtW) : nlohmann::json();
+  j["cond_FH"] = conditioned ? finite(r.conditioning.cond_WH) : nlohmann::json();
+  j["cond_gain"] = conditioned ? finite(r.conditioning.cond_gain) : nlohmann::json();
+  j["cond_gain_normal"] = conditioned ? finite(r.conditioning.cond_gain_normal) : nlohmann::json();
   j["maxvol_iterations"] = r.selection.iterations;
   j["maxvol"] = {{"iterations", r.selection.iterations},
                  {"converged", r.selection.converged},
@@ -194,16 +201,22 @@ std::string encode_summary(const nlohmann::json& j) {
                      l["stalled"].get<bool>() ? ", stopped on stall"
                      : l["over_budget"].get<bool>() ? ", stopped at the rms budget" : "");
   }
-  s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
-                   num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));
-  s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
-                   num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
-                   num(j["laplacian_ratio_max"]));
-  s += fmt::format("  cond(F) {:.3g}, cond(F_H) {:.3g}", num(j["cond_F"]), num(j["cond_FH"]));
-  if (num(j["cond_gain"]) > 0)
-    s += fmt::format(": selection gain {:.3g} against F, {:.3g} against F^T F", num(j["cond_gain"]),
-                     num(j["cond_gain_normal"]));
-  s += "\n";
+  if (j["l2_mean"].is_null()) {
+    s += "  error and cage measures: not measured (--measures none)\n";
+  } else {
+    s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
+                     num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));
+    s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
+                     num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
+                     num(j["laplacian_ratio_max"]));
+  }
+  if (!j["l2_mean"].is_null()) {  // measured
+    s += fmt::format("  cond(F) {:.3g}, cond(F_H) {:.3g}", num(j["cond_F"]), num(j["cond_FH"]));
+    if (num(j["cond_gain"]) > 0)
+      s += fmt::format(": selection gain {:.3g} against F, {:.3g} against F^T F", num(j["cond_gain"]),
+                       num(j["cond_gain_normal"]));
+    s += "\n";
+  }
   if (j.contains("validity")) {
     const auto& v = j["validity"];
     s += fmt::format("  validity (input frames): {} of {} frames invalid; points outside max {} (mean {:.1f}), "

@@ -5,6 +5,7 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/enum_names.hpp"
+#include "internal/matrix_source.hpp"
 #include "internal/panel_product.hpp"
 #include "internal/progress.hpp"
 #include "internal/rows.hpp"
@@ -46,25 +47,6 @@ Eigen::MatrixXd fitting_matrix(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
                             " (cage unknowns)");
   require_finite(*weights, "user weights");
   return *weights;
-}
-
-// The cage vertices of every frame decoded alone, by the standard Green
-// deformation. A fitted frame whose cage has a face of zero area has no Green
-// deformation: its error is reported as infinite rather than thrown, since the
-// encode itself is fine.
-SequenceMeasures green_vertex_only_measures(const EncodeResult& r, MatrixCRef X, MatrixCRef C,
-                                            IndexMatrixCRef CF, MatrixCRef P_R) {
-  const Eigen::MatrixXd vertices = r.cages.topRows(C.rows());
-  try {
-    return measure_sequence(r.W, green_unknowns(C, CF, vertices), X, C, CF, P_R);
-  } catch (const InvalidInputError&) {
-    SequenceMeasures m = measure_sequence(r.W, r.cages, X, C, CF, P_R);
-    const double inf = std::numeric_limits<double>::infinity();
-    m.l2.setConstant(inf);
-    m.linf.setConstant(inf);
-    m.l2_mean = m.l2_max = m.linf_mean = m.linf_max = inf;
-    return m;
-  }
 }
 
 std::string percent(double fraction) { return fmt_g(100.0 * fraction) + "%"; }
@@ -145,17 +127,19 @@ void select_rows(EncodeResult& r, const EncodeOptions& options) {
 bool uses_all_rows(Solver solver) { return solver == Solver::lsq || solver == Solver::lawson; }
 
 /// Stage 3, the whole map b_t -> C_t, once (Lawson's reweighted solves too).
-void factorise(EncodeResult& r, const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
+void factorise(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
                const EncodeOptions& options) {
   internal::report_progress(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
-      options.user_term ? *options.user_term : make_term(options.term, C, CF, r.W.cols());
+      options.user_term ? *options.user_term
+                        : make_sequence_term(options.term, C, CF, r.W.cols(), P_R, frames,
+                                             options.chunk_frames, options.local_rigid);
   const Eigen::MatrixXd A = uses_all_rows(options.solver) ? r.W : internal::gather_rows(r.W, r.rows);
   if (options.solver == Solver::lawson) {
     LawsonOptions lo = options.lawson;
     lo.inversion = options.inversion;
     if (!lo.progress) lo.progress = options.progress;
-    LawsonResult lawson = lawson_inverse(A, sequence.X, term, r.reference_unknowns, lo);
+    LawsonResult lawson = lawson_inverse(A, frames, options.chunk_frames, term, r.reference_unknowns, lo);
     r.inverse = std::move(lawson.inverse);
     r.lawson = std::move(lawson.trace);
   } else {
@@ -164,20 +148,64 @@ void factorise(EncodeResult& r, const Sequence& sequence, MatrixCRef C, IndexMat
   internal::report_progress(options.progress, "factorisation", 1.0);
 }
 
-/// Stage 5, the measures: errors, enclosure, the Green vertex-only decode,
-/// per-frame validity and conditioning.
-void measure_encoding(EncodeResult& r, const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                      CoordinateSystem system, const EncodeOptions& options) {
+/// The measures of the mapping pass, accumulated chunk by chunk: errors,
+/// the Green vertex-only decode and the per-frame validity.
+struct StreamMeasures {
+  StreamMeasures(MatrixCRef W, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R, Index T)
+      : measures(W, C, CF, P_R, T) {}
+  SequenceMeasuresAccumulator measures;
+  std::optional<SequenceMeasuresAccumulator> green;  // Green coordinates: the vertices decoded alone
+  bool green_undefined = false;  // a fitted cage had a face of zero area
+  ValidityResult validity;
+  bool validity_started = false;
+  double measures_ms = 0, validity_ms = 0;
+};
+
+void add_chunk_measures(StreamMeasures& s, MatrixCRef U, MatrixCRef X, MatrixCRef C, IndexMatrixCRef CF,
+                        bool validity) {
   auto t0 = Clock::now();
-  internal::report_progress(options.progress, "measures", 0.0);
-  r.measures = measure_sequence(r.W, r.cages, sequence.X, C, CF, P_R);
-  r.enclosure = enclosure(C, CF, P_R);
-  if (system == CoordinateSystem::green && r.W.cols() == C.rows() + CF.rows())
-    r.green_vertex_only = green_vertex_only_measures(r, sequence.X, C, CF, P_R);
-  r.timings.measures = ms_since(t0);
+  s.measures.add(U, X);
+  // A fitted frame whose cage has a face of zero area has no Green
+  // deformation: its error is reported as infinite rather than thrown, since
+  // the encode itself is fine.
+  if (s.green && !s.green_undefined) {
+    try {
+      s.green->add(green_unknowns(C, CF, U.topRows(C.rows())), X);
+    } catch (const InvalidInputError&) {
+      s.green_undefined = true;
+    }
+  }
+  s.measures_ms += ms_since(t0);
+  if (!validity) return;
   t0 = Clock::now();
-  r.validity = cage_validity(r.cages.topRows(C.rows()), CF, sequence.X);
-  r.timings.validity = ms_since(t0);
+  ValidityResult v = cage_validity(U.topRows(C.rows()), CF, X);
+  if (s.validity_started) {
+    append_validity(s.validity, v);
+  } else {
+    s.validity = std::move(v);
+    s.validity_started = true;
+  }
+  s.validity_ms += ms_since(t0);
+}
+
+/// Stage 5's end: the accumulated measures, the enclosure and the conditioning.
+void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                     const EncodeOptions& options) {
+  auto t0 = Clock::now();
+  r.measures = s.measures.result();
+  r.enclosure = enclosure(C, CF, P_R);
+  if (s.green && !s.green_undefined) r.green_vertex_only = s.green->result();
+  if (s.green && s.green_undefined) {
+    SequenceMeasures m = r.measures;
+    const double inf = std::numeric_limits<double>::infinity();
+    m.l2.setConstant(inf);
+    m.linf.setConstant(inf);
+    m.l2_mean = m.l2_max = m.linf_mean = m.linf_max = inf;
+    r.green_vertex_only = std::move(m);
+  }
+  r.timings.measures = s.measures_ms + ms_since(t0);
+  r.timings.validity = s.validity_ms;
+  r.validity = std::move(s.validity);
   t0 = Clock::now();
   // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
   // computed B = W W_H^{-1}: conditioning() reuses both.
@@ -191,15 +219,61 @@ void measure_encoding(EncodeResult& r, const Sequence& sequence, MatrixCRef C, I
   internal::report_progress(options.progress, "measures", 1.0);
 }
 
+/// Stages 4 and 5 in one pass over the frames: each chunk is mapped (a
+/// temporal map chains from the previous chunk's last frame), measured and
+/// handed to the sink (or kept in r.cages).
+void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                CoordinateSystem system, const EncodeOptions& options, const EncodeSink& sink) {
+  const Index T = frames.frames(), m = r.W.cols();
+  const Index chunk = options.chunk_frames > 0 ? std::min(options.chunk_frames, T) : T;
+  std::optional<StreamMeasures> acc;
+  if (options.compute_measures) {
+    internal::report_progress(options.progress, "measures", 0.0);
+    acc.emplace(r.W, C, CF, P_R, T);
+    if (system == CoordinateSystem::green && m == C.rows() + CF.rows())
+      acc->green.emplace(r.W, C, CF, P_R, T);
+  }
+  if (!sink) r.cages.resize(m, 3 * T);
+  const bool all_rows = uses_all_rows(options.solver);
+  Eigen::MatrixXd X, previous = r.reference_unknowns;
+  for (Index t0 = 0; t0 < T; t0 += chunk) {
+    const Index c = std::min(chunk, T - t0);
+    frames.read(t0, c, X);
+    require_finite(X, "encode: sequence");
+    const auto t1 = Clock::now();
+    Eigen::MatrixXd U = all_rows ? apply_inverse(r.inverse, X, previous, t0)
+                                 : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
+    previous = U.rightCols(3);
+    r.timings.inversion += ms_since(t1);
+    if (acc) add_chunk_measures(*acc, U, X, C, CF, options.compute_validity);
+    if (sink) sink(t0, U);
+    else r.cages.middleCols(3 * t0, 3 * c) = U;
+  }
+  if (acc) finish_measures(r, *acc, C, CF, P_R, options);
+}
+
+void check_stream_inputs(Index n, Index T, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options) {
+  if (T == 0 || n == 0) throw InvalidInputError("encode: the sequence has no frames or no points");
+  if (options.reference_frame < 0 || options.reference_frame >= T)
+    throw InvalidInputError("encode: reference frame " + std::to_string(options.reference_frame) +
+                            " out of range [0, " + std::to_string(T) + ")");
+  if (options.chunk_frames < 0)
+    throw InvalidInputError("encode: chunk frames must be >= 0 (0: all at once), got " +
+                            std::to_string(options.chunk_frames));
+  require_valid_cage(C, CF, "encode: reference cage");
+}
+
 }  // namespace
 
-EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
-                    const EncodeOptions& options) {
+EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options,
+                    const EncodeSink& sink) {
   const auto start = Clock::now();
-  check_encode_inputs(sequence, C, CF, options);
-  const Index n = sequence.points();
+  const Index n = frames.points();
+  check_stream_inputs(n, frames.frames(), C, CF, options);
   EncodeResult r;
-  const Eigen::MatrixXd P_R = sequence.frame(options.reference_frame);
+  Eigen::MatrixXd P_R;
+  frames.read(options.reference_frame, 1, P_R);
+  require_finite(P_R, "encode: sequence");
   const double diag = bounding_box_diagonal(P_R);
   // A component with no point inside leaves its vertices undetermined: say
   // so here rather than as a rank-deficient selection.
@@ -224,21 +298,22 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
   select_rows(r, options);
   r.timings.selection = ms_since(t0);
 
-  // 3. Factorisation.
+  // 3. Factorisation (Lawson's passes over the frames included).
   t0 = Clock::now();
-  factorise(r, sequence, C, CF, options);
+  factorise(r, frames, C, CF, P_R, options);
   r.timings.factorisation = ms_since(t0);
 
-  // 4. Inversion of every frame in one product.
-  t0 = Clock::now();
-  if (uses_all_rows(options.solver)) r.cages = apply_inverse(r.inverse, sequence.X, r.reference_unknowns);
-  else r.cages = apply_inverse(r.inverse, internal::gather_rows(sequence.X, r.rows), r.reference_unknowns);
-  r.timings.inversion = ms_since(t0);
-
-  // 5. Measures.
-  if (options.compute_measures) measure_encoding(r, sequence, C, CF, P_R, coords.system, options);
+  // 4 and 5. Inversion and measures, chunk by chunk.
+  map_frames(r, frames, C, CF, P_R, coords.system, options, sink);
   r.timings.total = ms_since(start);
   return r;
+}
+
+EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
+                    const EncodeOptions& options) {
+  check_encode_inputs(sequence, C, CF, options);
+  internal::MatrixFrameSource source(sequence.X, sequence.fps, sequence.start_frame);
+  return encode(source, C, CF, options, EncodeSink());
 }
 
 Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef cages,

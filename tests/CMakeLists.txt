@@ -21,6 +21,7 @@ add_executable(cager_tests
   io/test_encode_folder.cpp
   io/test_output_set.cpp
   io/test_sequence_io.cpp
+  io/test_frame_stream.cpp
   codec/test_cager_file.cpp
   codec/test_decoder.cpp
   codec/test_pack.cpp
@@ -34,12 +35,14 @@ add_executable(cager_tests
   selection/test_rect_maxvol.cpp
   inversion/test_inversion.cpp
   inversion/test_lawson.cpp
+  inversion/test_local_rigid.cpp
   measures/test_enclosure.cpp
   measures/test_fast_winding.cpp
   measures/test_measures.cpp
   measures/test_self_intersection.cpp
   measures/test_validity.cpp
   test_pipeline.cpp
+  test_stream_encode.cpp
   test_noise.cpp
 )
 target_link_libraries(cager_tests PRIVATE cager_test_support GTest::gtest_main cager_warnings)
@@ -78,6 +81,9 @@ if(CAGER_BUILD_CLI)
   cager_cli_test(cli_outputs run_cli_outputs_tests.cmake)
   cager_cli_test(cli_numerics run_cli_numerics_tests.cmake)
   cager_cli_test(cli_inputs run_cli_inputs_tests.cmake)
+  cager_cli_test(cli_batch run_cli_batch_tests.cmake)
+  cager_cli_test(cli_stream run_cli_stream_tests.cmake)
+  cager_cli_test(cli_stream_encode run_cli_stream_encode_tests.cmake)
   add_test(NAME cli_report COMMAND ${CMAKE_COMMAND}
     -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_report_work -DVIEWER=${CAGER_REPORT_VIEWER}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_cli_report_tests.cmake)
@@ -87,6 +93,7 @@ endif()
 # The automatic cage builder (its own target: GPL parts of CGAL).
 if(CAGER_BUILD_CAGEGEN)
   add_executable(cager_cagegen_tests
+    cagegen/test_cage_by_example.cpp
     cagegen/test_cage_size.cpp
     cagegen/test_cagegen.cpp
   )

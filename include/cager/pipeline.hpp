@@ -7,6 +7,7 @@
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/lawson.hpp>
 #include <cager/inversion/terms.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/measures/validity.hpp>
@@ -17,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -50,13 +52,26 @@ struct EncodeOptions {
   /// The paper's default: sub-spectral, s = 20, lambda = 1 (with `term` = laplacian).
   InversionOptions inversion = {.regularization = Regularization::spectral};
   TermKind term = TermKind::laplacian;
+  /// The rotated and rigid terms: the neighbourhoods of their local rigid motions.
+  LocalRigidOptions local_rigid = {};
   /// Solver::lawson: its iterations (`lawson.inversion` is replaced by `inversion`).
   LawsonOptions lawson = {};
   /// A user term replacing `term` when set (D r by m, d r by 3 or empty).
   std::optional<RegularizationTerm> user_term = std::nullopt;
   bool compute_measures = true;
+  /// With compute_measures: also the per-frame validity of the cage animation
+  /// (winding numbers of every point against every deformed cage,
+  /// self-intersections), the costliest measure on dense captures.
+  bool compute_validity = true;
+  /// Frames read, mapped and measured at a time (0: all at once). The
+  /// outputs are the same bits whatever the chunk; memory is O(#P m + #P chunk).
+  Index chunk_frames = kDefaultChunkFrames;
   ProgressCallback progress = {};
 };
+
+/// Takes the unknowns of frames [first, first + unknowns.cols() / 3) (m by
+/// 3c), called in frame order once per chunk.
+using EncodeSink = std::function<void(Index first, MatrixCRef unknowns)>;
 
 /// Wall-clock time per stage, milliseconds.
 struct StageTimings {
@@ -65,7 +80,9 @@ struct StageTimings {
 };
 
 struct EncodeResult {
-  Eigen::MatrixXd cages;               ///< m by 3T unknowns of every frame (vertices first)
+  /// m by 3T unknowns of every frame (vertices first); empty when an
+  /// EncodeSink took them.
+  Eigen::MatrixXd cages;
   Eigen::MatrixXd reference_unknowns;  ///< m by 3
   Eigen::MatrixXd W;                   ///< #P by m fitting matrix
   Eigen::VectorXi rows;                ///< rows of W used by the solver (all for lsq)
@@ -94,8 +111,20 @@ struct EncodeResult {
 
 /// Encodes a sequence (X: #P by 3T) against the reference cage (C #V by 3, CF).
 /// The reference points are frame `reference_frame` of the sequence.
+/// Runs the streaming encode below, keeping every frame's unknowns in `cages`.
 EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options = {});
+
+/// Encodes the frames of `frames`, read `options.chunk_frames` at a time:
+/// the reference frame first (coordinates, selection, factorisation need
+/// only it), then one pass per Lawson solve (Solver::lawson), then one pass
+/// that maps every chunk (a temporal term chains across chunks), hands its
+/// unknowns to `sink` and accumulates the measures. With a sink, `cages` is
+/// left empty; without one (an empty function) it holds every frame. Every
+/// output is the same bits whatever the chunk size. Throws as the overload
+/// above; a NaN or infinite frame is found when its chunk is read.
+EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options,
+                    const EncodeSink& sink);
 
 /// Where an encode is usable but suspect. The defaults come from the provided
 /// datasets (docs/benchmarks.md): their cages give cond(W) from 287 to 1.9e3

@@ -4,7 +4,6 @@
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
 
-#include "internal/panel_product.hpp"
 #include "internal/parallel.hpp"
 
 #include <algorithm>
@@ -41,6 +40,48 @@ Eigen::MatrixXf centred(const FrameDecoder& d, MatrixCRef cages) {
   return Cf;
 }
 
+/// Rows [r0, r0 + rows) of F times the frame (x, y, z: columns of m
+/// unknowns) into Pb (rows by 3). Each entry is its sum over the unknowns in
+/// order, so a frame's bytes depend on nothing but that frame: not on the
+/// frames decoded with it (a GEMM over several frames rounds a column
+/// differently with the columns beside it). Strips of rows keep the sums in
+/// registers; the block of F stays in cache over the frames.
+void frame_product(const Eigen::MatrixXf& F, Index r0, Index rows, const float* x, const float* y, const float* z,
+                   Eigen::MatrixXf& Pb) {
+  constexpr Index kStrip = 32;
+  const Index m = F.cols();
+  Index i0 = 0;
+  for (; i0 + kStrip <= rows; i0 += kStrip) {
+    float ax[kStrip] = {}, ay[kStrip] = {}, az[kStrip] = {};
+    for (Index j = 0; j < m; ++j) {
+      const float* p = F.col(j).data() + r0 + i0;
+      const float cx = x[j], cy = y[j], cz = z[j];
+      for (Index i = 0; i < kStrip; ++i) {
+        ax[i] += p[i] * cx;
+        ay[i] += p[i] * cy;
+        az[i] += p[i] * cz;
+      }
+    }
+    for (Index i = 0; i < kStrip; ++i) {
+      Pb(i0 + i, 0) = ax[i];
+      Pb(i0 + i, 1) = ay[i];
+      Pb(i0 + i, 2) = az[i];
+    }
+  }
+  for (; i0 < rows; ++i0) {
+    float ax = 0, ay = 0, az = 0;
+    for (Index j = 0; j < m; ++j) {
+      const float p = F(r0 + i0, j);
+      ax += p * x[j];
+      ay += p * y[j];
+      az += p * z[j];
+    }
+    Pb(i0, 0) = ax;
+    Pb(i0, 1) = ay;
+    Pb(i0, 2) = az;
+  }
+}
+
 }  // namespace
 
 FrameDecoder make_frame_decoder(MatrixCRef F, MatrixCRef C) {
@@ -67,28 +108,47 @@ FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF
   return make_frame_decoder(compute_coordinates(C, CF, P_R, coordinates), C);
 }
 
+bool decodes_in_float64(const FrameDecoder& d, MatrixCRef cages) {
+  check_cages(d, cages, "decode_frames");
+  double reach = 0;  // max |C_j - o| over every frame's unknowns
+  for (Index c = 0; c < cages.cols(); ++c)
+    for (Index j = 0; j < cages.rows(); ++j)
+      reach = std::max(reach, std::abs(j < d.cage_vertices ? cages(j, c) - d.origin(c % 3) : cages(j, c)));
+  return std::ldexp(d.abs_row_sum_max * reach, -24) > d.tolerance;
+}
+
 Eigen::MatrixXd decode_frames(const FrameDecoder& d, MatrixCRef cages) {
+  return decode_frames(d, cages, decodes_in_float64(d, cages));
+}
+
+Eigen::MatrixXd decode_frames(const FrameDecoder& d, MatrixCRef cages, bool float64) {
   check_cages(d, cages, "decode_frames");
   const Index n = d.points(), k = cages.cols();
   Eigen::MatrixXd P(n, k);
   const Index blocks = (n + kBatchBlockRows - 1) / kBatchBlockRows;
-  double reach = 0;  // max |C_j - o| over every frame's unknowns
-  for (Index c = 0; c < k; ++c)
-    for (Index j = 0; j < cages.rows(); ++j)
-      reach = std::max(reach, std::abs(j < d.cage_vertices ? cages(j, c) - d.origin(c % 3) : cages(j, c)));
-  if (std::ldexp(d.abs_row_sum_max * reach, -24) > d.tolerance) {
-    internal::panel_product(d.F64, cages, P);
+  // One product per frame and block of rows (see frame_product): Eigen's
+  // GEMM rounds a column differently with the number of columns beside it
+  // (its kernels and blocking depend on it), so one product over all frames
+  // would make the bytes of a frame depend on how many were decoded with it.
+  // In float64 (rare: cages flying far), Eigen's product of each frame alone.
+  if (float64) {
+    internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+      const Index r0 = b * kBatchBlockRows, rows = std::min(kBatchBlockRows, n - r0);
+      for (Index c = 0; c < k; c += 3)
+        P.block(r0, c, rows, 3).noalias() = d.F64.middleRows(r0, rows) * cages.middleCols(c, 3);
+    });
     return P;
   }
   const Eigen::MatrixXf Cf = centred(d, cages);
   // P = F (C - o) + s o, block of rows by block of rows.
   internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
     const Index r0 = b * kBatchBlockRows, rows = std::min(kBatchBlockRows, n - r0);
-    Eigen::MatrixXf Pb(rows, k);
-    Pb.noalias() = d.F.middleRows(r0, rows) * Cf;
+    Eigen::MatrixXf Pb(rows, 3);
     const auto s = d.row_sums.segment(r0, rows);
-    for (Index c = 0; c < k; ++c)
-      P.col(c).segment(r0, rows) = Pb.col(c).cast<double>() + s * d.origin(c % 3);
+    for (Index f = 0; f < k; f += 3) {
+      frame_product(d.F, r0, rows, Cf.col(f).data(), Cf.col(f + 1).data(), Cf.col(f + 2).data(), Pb);
+      for (Index c = 0; c < 3; ++c) P.col(f + c).segment(r0, rows) = Pb.col(c).cast<double>() + s * d.origin(c);
+    }
   });
   return P;
 }

@@ -2,6 +2,7 @@
 
 #include <cager/codec/decoder.hpp>
 #include <cager/errors.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/timer.hpp>
 
 #include "internal/atomic_file.hpp"
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 
 namespace cager {
 namespace {
@@ -154,8 +156,18 @@ std::string pack_budget_warning(const PackPlan& plan) {
 }
 
 PackVerification write_verified_pack(const std::string& path, const PackPlan& plan, const Sequence& frames) {
+  const std::unique_ptr<FrameSource> source = sequence_frame_source(frames, "the packed frames");
+  return write_verified_pack(path, plan, *source, frames.frames());
+}
+
+PackVerification write_verified_pack(const std::string& path, const PackPlan& plan, FrameSource& frames,
+                                     Index chunk) {
   const CagerArchive& a = plan.archive;
   const SequenceMeasures& m = plan.measures;
+  if (frames.points() != a.reference_points.rows() || frames.frames() != a.cages.cols() / 3)
+    throw InvalidInputError(path + ": " + frames.name() + " has " + std::to_string(frames.points()) + " points and " +
+                            std::to_string(frames.frames()) + " frames, the pack " +
+                            std::to_string(a.reference_points.rows()) + " and " + std::to_string(a.cages.cols() / 3));
   internal::write_file_atomic(path, plan.bytes);
   // What a player does with the file alone, from the disk: parse it, compute
   // the coordinates, rebuild every frame; and the error of what it rebuilds.
@@ -180,16 +192,27 @@ PackVerification write_verified_pack(const std::string& path, const PackPlan& pl
   const FrameDecoder decoder =
       make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, back.coordinates);
   v.decode_coordinates_ms = ms_since(t1);
-  t1 = Clock::now();
-  const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages);
-  v.decode_frames_ms = ms_since(t1);
-  const double diag = bounding_box_diagonal(frames.frame(a.reference_frame));
-  for (Index t = 0; t < frames.frames(); ++t) {
-    const Eigen::VectorXd e = (decoded.middleCols(3 * t, 3) - frames.frame(t)).rowwise().norm();
-    v.l2_mean_decoded += std::sqrt(e.squaredNorm() / static_cast<double>(e.size())) / diag;
-    v.linf_max_decoded = std::max(v.linf_max_decoded, e.maxCoeff() / diag);
+  const Index T = back.cages.cols() / 3;
+  // Frame by frame, a chunk at a time: the precision chosen once over all
+  // the frames, so the measures do not depend on the chunk.
+  const bool float64 = decodes_in_float64(decoder, back.cages);
+  Eigen::MatrixXd original;
+  frames.read(a.reference_frame, 1, original);
+  const double diag = bounding_box_diagonal(original);
+  if (chunk <= 0) chunk = std::max<Index>(T, 1);
+  for (Index first = 0; first < T; first += chunk) {
+    const Index count = std::min(chunk, T - first);
+    t1 = Clock::now();
+    const Eigen::MatrixXd decoded = decode_frames(decoder, back.cages.middleCols(3 * first, 3 * count), float64);
+    v.decode_frames_ms += ms_since(t1);
+    frames.read(first, count, original);
+    for (Index k = 0; k < count; ++k) {
+      const Eigen::VectorXd e = (decoded.middleCols(3 * k, 3) - original.middleCols(3 * k, 3)).rowwise().norm();
+      v.l2_mean_decoded += std::sqrt(e.squaredNorm() / static_cast<double>(e.size())) / diag;
+      v.linf_max_decoded = std::max(v.linf_max_decoded, e.maxCoeff() / diag);
+    }
   }
-  v.l2_mean_decoded /= static_cast<double>(frames.frames());
+  v.l2_mean_decoded /= static_cast<double>(T);
   // The decoder rebuilds the points in float32 within 1e-4 of the cage's
   // diagonal (decoder.hpp); beyond that, what it rebuilds is not what was measured.
   const double slack = decoder.tolerance / (diag > 0 ? diag : 1.0);

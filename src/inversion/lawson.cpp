@@ -22,7 +22,8 @@
 #include <cager/errors.hpp>
 #include <cager/inversion/lawson.hpp>
 
-#include "internal/panel_product.hpp"
+#include "internal/frame_product.hpp"
+#include "internal/matrix_source.hpp"
 #include "internal/parallel.hpp"
 
 #include <algorithm>
@@ -47,12 +48,11 @@ FrameNorm parse_frame_norm(std::string_view name) {
 
 namespace {
 
-void check_options(MatrixCRef A, MatrixCRef B, const LawsonOptions& o) {
-  if (A.rows() != B.rows() || B.cols() % 3 != 0 || B.cols() == 0)
+void check_options(MatrixCRef A, FrameSource& B, const LawsonOptions& o) {
+  if (A.rows() != B.points() || B.frames() < 1)
     throw InvalidInputError("lawson: targets must be " + std::to_string(A.rows()) +
-                            " by 3T with T >= 1 (got " + std::to_string(B.rows()) + " by " +
-                            std::to_string(B.cols()) + ")");
-  if (!B.allFinite()) throw InvalidInputError("lawson: targets have NaN or Inf");
+                            " by 3T with T >= 1 (got " + std::to_string(B.points()) + " by " +
+                            std::to_string(3 * B.frames()) + ")");
   if (o.iterations < 0) throw InvalidInputError("lawson: iterations must be >= 0");
   if (!(o.exponent > 0.0 && std::isfinite(o.exponent)))
     throw InvalidInputError("lawson: exponent must be finite and > 0");
@@ -68,52 +68,91 @@ void report(const ProgressCallback& progress, double f) {
   if (progress && !progress("lawson", f)) throw Cancelled("lawson: cancelled");
 }
 
-// One weighted solve and its residuals.
+// One weighted solve and what its point errors e_it add up to, frame by
+// frame in order (never the k by T errors themselves).
 struct Solve {
   LinearInverse inverse;
-  Eigen::MatrixXd E;  // k by T point errors e_it
+  double max_error = 0.0;     // max_{i,t} e_it
+  double squared_sum = 0.0;   // sum_t sum_i e_it^2
+  double lower_bound = 0.0;   // max_t sum_i w_i e_it^2 / sum w
+  Eigen::VectorXd residual;   // per point: max_t e_it (worst) or sum_t e_it^2 (rms)
+  double max_target = 0.0;    // max |B|
 };
 
-Solve weighted_solve(MatrixCRef A, MatrixCRef B, const RegularizationTerm& term, MatrixCRef initial,
-                     const Eigen::VectorXd& w, const InversionOptions& inversion) {
-  const Index k = A.rows(), T = B.cols() / 3;
+// The errors of one chunk of frames under the solve's map, accumulated.
+void add_chunk_errors(Solve& s, MatrixCRef A, MatrixCRef X, MatrixCRef C, const Eigen::VectorXd& w,
+                      double w_sum, FrameNorm norm) {
+  const Index k = A.rows(), T = X.cols() / 3;
+  const Eigen::MatrixXd Q = internal::frame_products(A, C);
+  Eigen::VectorXd e2(k);
+  for (Index t = 0; t < T; ++t) {
+    const double* q = Q.data() + 3 * t * Q.outerStride();
+    const double* x = X.data() + 3 * t * X.outerStride();
+    const Index lq = Q.outerStride(), lx = X.outerStride();
+    internal::parallel_for(k, [&](std::ptrdiff_t i) {
+      const double d0 = x[i] - q[i], d1 = x[i + lx] - q[i + lq], d2 = x[i + 2 * lx] - q[i + 2 * lq];
+      e2(i) = d0 * d0 + d1 * d1 + d2 * d2;
+    });
+    double frame_sum = 0.0, weighted = 0.0;
+    for (Index i = 0; i < k; ++i) {
+      frame_sum += e2(i);
+      weighted += w(i) * e2(i);
+      const double e = std::sqrt(e2(i));
+      s.max_error = std::max(s.max_error, e);
+      if (norm == FrameNorm::worst) s.residual(i) = std::max(s.residual(i), e);
+      else s.residual(i) += e2(i);
+    }
+    s.squared_sum += frame_sum;
+    s.lower_bound = std::max(s.lower_bound, weighted / w_sum);
+  }
+}
+
+Solve weighted_solve(MatrixCRef A, FrameSource& B, Index chunk, const RegularizationTerm& term,
+                     MatrixCRef initial, const Eigen::VectorXd& w, const LawsonOptions& options) {
+  const Index k = A.rows(), T = B.frames();
   const Eigen::VectorXd sw = w.cwiseSqrt();
   Solve s;
-  s.inverse = precompute_inverse(sw.asDiagonal() * A, term, inversion);
+  s.inverse = precompute_inverse(sw.asDiagonal() * A, term, options.inversion);
   s.inverse.M = s.inverse.M * sw.asDiagonal();
-  const Eigen::MatrixXd C = apply_inverse(s.inverse, B, initial);
-  Eigen::MatrixXd R = B;
-  internal::panel_product(A, C, R, /*subtract=*/true);  // B - A C
-  s.E.resize(k, T);
-  internal::parallel_for(k, [&](std::ptrdiff_t i) {
-    for (Index t = 0; t < T; ++t) s.E(i, t) = R.row(i).segment(3 * t, 3).norm();
-  });
+  s.residual = Eigen::VectorXd::Zero(k);
+  const double w_sum = w.sum();
+  // One pass over the frames, chunk by chunk; a temporal map chains from the
+  // last frame of the previous chunk.
+  Eigen::MatrixXd X, previous = initial;
+  for (Index t0 = 0; t0 < T; t0 += chunk) {
+    const Index c = std::min(chunk, T - t0);
+    B.read(t0, c, X);
+    if (!X.allFinite()) throw InvalidInputError("lawson: targets have NaN or Inf");
+    s.max_target = std::max(s.max_target, X.cwiseAbs().maxCoeff());
+    const Eigen::MatrixXd C = apply_inverse(s.inverse, X, previous, t0);
+    if (s.inverse.previous.size() != 0) previous = C.rightCols(3);
+    add_chunk_errors(s, A, X, C, w, w_sum, options.frame_norm);
+  }
   return s;
 }
 
 }  // namespace
 
-LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm& term,
-                            MatrixCRef initial, const LawsonOptions& options) {
+LawsonResult lawson_inverse(MatrixCRef A, FrameSource& B, Index chunk_frames,
+                            const RegularizationTerm& term, MatrixCRef initial,
+                            const LawsonOptions& options) {
   check_options(A, B, options);
-  const Index k = A.rows(), T = B.cols() / 3;
+  const Index k = A.rows(), T = B.frames();
+  const Index chunk = chunk_frames > 0 ? std::min(chunk_frames, T) : T;
   const bool bounded = options.inversion.regularization == Regularization::none;
   LawsonResult result;
   LawsonTrace& trace = result.trace;
   Eigen::VectorXd w = Eigen::VectorXd::Ones(k);
-  const double exact = 1e-12 * B.cwiseAbs().maxCoeff();
   double best_error = 0.0;
   int without_progress = 0;
   report(options.progress, 0.0);
   for (int it = 0; it <= options.iterations; ++it) {
-    Solve s = weighted_solve(A, B, term, initial, w, options.inversion);
-    const double max_error = s.E.maxCoeff();
+    Solve s = weighted_solve(A, B, chunk, term, initial, w, options);
+    const double max_error = s.max_error;
+    const double exact = 1e-12 * s.max_target;
     trace.max_error.push_back(max_error);
-    trace.rms_error.push_back(std::sqrt(s.E.squaredNorm() / static_cast<double>(k * T)));
-    if (bounded) {
-      const Eigen::VectorXd weighted = (w.transpose() * s.E.cwiseAbs2()).transpose() / w.sum();
-      trace.lower_bound.push_back(std::sqrt(weighted.maxCoeff()));
-    }
+    trace.rms_error.push_back(std::sqrt(s.squared_sum / static_cast<double>(k * T)));
+    if (bounded) trace.lower_bound.push_back(std::sqrt(s.lower_bound));
     if (it > 0 && trace.rms_error.back() > (1.0 + options.rms_budget) * trace.rms_error.front()) {
       trace.over_budget = true;
       break;
@@ -136,9 +175,8 @@ LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm
 
     // Reweight from this solve's residuals (not the best's: Lawson's update
     // follows its own sequence).
-    Eigen::VectorXd r(k);
-    if (options.frame_norm == FrameNorm::worst) r = s.E.rowwise().maxCoeff();
-    else r = (s.E.cwiseAbs2().rowwise().sum() / static_cast<double>(T)).cwiseSqrt();
+    Eigen::VectorXd r = s.residual;
+    if (options.frame_norm == FrameNorm::rms) r = (r / static_cast<double>(T)).cwiseSqrt();
     // Residuals relative to the largest keep r^p in range for any p.
     r /= r.maxCoeff();
     w = w.cwiseProduct(r.array().pow(options.exponent).matrix());
@@ -148,6 +186,17 @@ LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm
   }
   report(options.progress, 1.0);
   return result;
+}
+
+LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm& term,
+                            MatrixCRef initial, const LawsonOptions& options) {
+  if (A.rows() != B.rows() || B.cols() % 3 != 0 || B.cols() == 0)
+    throw InvalidInputError("lawson: targets must be " + std::to_string(A.rows()) +
+                            " by 3T with T >= 1 (got " + std::to_string(B.rows()) + " by " +
+                            std::to_string(B.cols()) + ")");
+  if (!B.allFinite()) throw InvalidInputError("lawson: targets have NaN or Inf");
+  internal::MatrixFrameSource source(B);
+  return lawson_inverse(A, source, 0, term, initial, options);
 }
 
 }  // namespace cager

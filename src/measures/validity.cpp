@@ -16,6 +16,23 @@ namespace cager {
 
 namespace {
 
+// The aggregates over frames of the per-frame counts.
+void summarise(ValidityResult& r) {
+  const Index T = r.outside.size();
+  r.frames_invalid = 0;
+  if (T == 0) return;
+  r.outside_max = r.outside.maxCoeff();
+  r.folded_max = r.folded.maxCoeff();
+  r.self_intersections_max = r.self_intersections.maxCoeff();
+  r.outside_mean = r.outside.cast<double>().mean();
+  r.folded_mean = r.folded.cast<double>().mean();
+  r.self_intersections_mean = r.self_intersections.cast<double>().mean();
+  r.winding_min_all = r.winding_min.minCoeff();
+  r.winding_max_all = r.winding_max.maxCoeff();
+  for (Index t = 0; t < T; ++t)
+    if (r.outside(t) > 0 || r.folded(t) > 0 || r.self_intersections(t) > 0) ++r.frames_invalid;
+}
+
 ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, const MatrixCRef* X,
                         const ValidityOptions& o) {
   if (cages.cols() % 3 != 0 || Q.cols() != cages.cols())
@@ -68,16 +85,7 @@ ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, cons
     internal::parallel_for_dynamic(T, 1, frame);
 
   if (T == 0) return r;
-  r.outside_max = r.outside.maxCoeff();
-  r.folded_max = r.folded.maxCoeff();
-  r.self_intersections_max = r.self_intersections.maxCoeff();
-  r.outside_mean = r.outside.cast<double>().mean();
-  r.folded_mean = r.folded.cast<double>().mean();
-  r.self_intersections_mean = r.self_intersections.cast<double>().mean();
-  r.winding_min_all = r.winding_min.minCoeff();
-  r.winding_max_all = r.winding_max.maxCoeff();
-  for (Index t = 0; t < T; ++t)
-    if (r.outside(t) > 0 || r.folded(t) > 0 || r.self_intersections(t) > 0) ++r.frames_invalid;
+  summarise(r);
   if (X && Q.rows() > 0) {
     Index t = 0;
     r.worst_error = r.error_max.maxCoeff(&t);  // the first frame of the largest error
@@ -98,6 +106,30 @@ ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q,
 ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, MatrixCRef X,
                              const ValidityOptions& options) {
   return validity(cages, CF, Q, &X, options);
+}
+
+void append_validity(ValidityResult& r, const ValidityResult& next) {
+  if (r.error_max.size() != 0 || next.error_max.size() != 0)
+    throw InvalidInputError("append_validity: results with point errors cannot be appended");
+  const auto append_i = [](Eigen::VectorXi& a, const Eigen::VectorXi& b) {
+    Eigen::VectorXi c(a.size() + b.size());
+    c << a, b;
+    a = std::move(c);
+  };
+  const auto append_d = [](Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+    Eigen::VectorXd c(a.size() + b.size());
+    c << a, b;
+    a = std::move(c);
+  };
+  for (auto [a, b] : {std::pair{&r.outside, &next.outside}, std::pair{&r.folded, &next.folded},
+                      std::pair{&r.covered_twice, &next.covered_twice}, std::pair{&r.inverted, &next.inverted},
+                      std::pair{&r.self_intersections, &next.self_intersections},
+                      std::pair{&r.degenerate_faces, &next.degenerate_faces},
+                      std::pair{&r.exact_evaluations, &next.exact_evaluations}})
+    append_i(*a, *b);
+  append_d(r.winding_min, next.winding_min);
+  append_d(r.winding_max, next.winding_max);
+  summarise(r);
 }
 
 }  // namespace cager

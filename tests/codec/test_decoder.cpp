@@ -56,6 +56,31 @@ TEST(FrameDecoder, CagesFlyingFarAreDecodedInFloat64) {
   EXPECT_LT((decode_frames(d, s.cages) - exact).cwiseAbs().maxCoeff(), 1e-12 * scale);
 }
 
+TEST(FrameDecoder, ChunksInTheSequencesPrecisionAreTheBytesOfOneDecode) {
+  // 1100 points: two full blocks of rows and a partial one.
+  Scene s(Eigen::RowVector3d(3, -2, 1), 23);
+  s.P = test::random_points(1100, -0.9, 0.9, 8);
+  s.P.col(2) *= 1.5;
+  s.P.rowwise() += Eigen::RowVector3d(3, -2, 1);
+  const FrameDecoder d = make_frame_decoder(s.P, s.cage.V, s.cage.F);
+  for (const bool fly : {false, true}) {
+    Eigen::MatrixXd cages = s.cages;
+    if (fly) cages.middleCols(3 * 11, 3) *= 1e5;  // one frame far away: all of them in float64
+    const bool float64 = decodes_in_float64(d, cages);
+    EXPECT_EQ(float64, fly);
+    const Eigen::MatrixXd whole = decode_frames(d, cages);
+    for (const Index chunk : {Index{1}, Index{7}}) {
+      Eigen::MatrixXd pieces(whole.rows(), whole.cols());
+      for (Index first = 0; first < 23; first += chunk) {
+        const Index count = std::min<Index>(chunk, 23 - first);
+        pieces.middleCols(3 * first, 3 * count) = decode_frames(d, cages.middleCols(3 * first, 3 * count), float64);
+      }
+      EXPECT_EQ(std::memcmp(pieces.data(), whole.data(), sizeof(double) * static_cast<std::size_t>(whole.size())), 0)
+          << "chunk " << chunk << (fly ? " (float64)" : " (float32)");
+    }
+  }
+}
+
 TEST(FrameDecoder, OneFrameIsThatFrameOfAllFrames) {
   const Scene s;
   const FrameDecoder d = make_frame_decoder(s.P, s.cage.V, s.cage.F);

@@ -2,12 +2,15 @@
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/errors.hpp>
 
+#include "io/io_test_util.hpp"
 #include "support/shapes.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 namespace cager {
@@ -140,6 +143,28 @@ TEST(WriteVerifiedPack, AGoodFileIsWrittenAndMeasured) {
   EXPECT_NEAR(v.l2_mean_decoded, plan.measures.l2_mean, 1e-6);
   EXPECT_NEAR(v.linf_max_decoded, plan.measures.linf_max, 1e-6);
   EXPECT_GE(v.verify_ms, v.unpack_ms);
+}
+
+TEST(WriteVerifiedPack, FramesReadByChunksGiveTheSameFileAndMeasures) {
+  const Encoded& e = encoded();
+  const PackPlan plan = e.plan(0);
+  const ScratchFile whole_file("whole"), chunk_file("chunks");
+  const PackVerification whole = write_verified_pack(whole_file.path, plan, e.frames);
+  const std::string bytes = test::read_bytes(whole_file.path);
+  for (const Index chunk : {Index{1}, Index{7}, Index{0}}) {
+    const std::unique_ptr<FrameSource> source = sequence_frame_source(e.frames);
+    const PackVerification v = write_verified_pack(chunk_file.path, plan, *source, chunk);
+    EXPECT_EQ(std::memcmp(&v.l2_mean_decoded, &whole.l2_mean_decoded, sizeof(double)), 0) << chunk;
+    EXPECT_EQ(std::memcmp(&v.linf_max_decoded, &whole.linf_max_decoded, sizeof(double)), 0) << chunk;
+    EXPECT_TRUE(test::read_bytes(chunk_file.path) == bytes) << chunk;
+  }
+  // frames that are not the pack's: refused before anything is written
+  fs::remove(chunk_file.path);
+  Sequence fewer = e.frames;
+  fewer.X = e.frames.X.leftCols(9);
+  const std::unique_ptr<FrameSource> source = sequence_frame_source(fewer);
+  EXPECT_THROW(write_verified_pack(chunk_file.path, plan, *source, 2), InvalidInputError);
+  EXPECT_FALSE(fs::exists(chunk_file.path));
 }
 
 TEST(WriteVerifiedPack, ACorruptedFileIsRemoved) {

@@ -74,4 +74,31 @@ TEST_P(DatasetValidity, FastClassificationIsTheExactOne) {
 
 INSTANTIATE_TEST_SUITE_P(SharedData, DatasetValidity, ::testing::Values("horse-gallop", "samba"));
 
+// docs/benchmarks.md, "Cage validity": on horse-gallop's cage.obj with least
+// squares, the rotated term (global, mu 1) leaves 2 points outside in the
+// worst frame against 366, 200 self-intersecting pairs against 1,431, and
+// halves the edge stretch p95, for 1.4 times the mean L2.
+TEST(RotatedTermData, HorseGallopCageTanglesFarLess) {
+  const std::string dir = cager::test::shared_dataset("horse-gallop");
+  if (dir.empty()) GTEST_SKIP() << "dataset horse-gallop not present";
+  const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
+  const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
+  cager::EncodeOptions base;
+  base.solver = cager::Solver::lsq;
+  const cager::EncodeResult lap = cager::encode(seq, cage.V, cage.F, base);
+  cager::EncodeOptions o = base;
+  o.term = cager::TermKind::rotated;
+  o.inversion.regularization = cager::Regularization::global;
+  o.inversion.mu = 1.0;
+  const cager::EncodeResult rot = cager::encode(seq, cage.V, cage.F, o);
+  print("horse-gallop", "laplacian, input frames", lap.validity);
+  print("horse-gallop", "rotated, input frames", rot.validity);
+  EXPECT_LE(20 * rot.validity.outside_max, lap.validity.outside_max);
+  EXPECT_LE(5 * rot.validity.self_intersections_max, lap.validity.self_intersections_max);
+  EXPECT_LE(2 * rot.validity.folded_max, lap.validity.folded_max);
+  EXPECT_LT(2 * rot.measures.edge_stretch_p95, lap.measures.edge_stretch_p95);
+  EXPECT_LT(rot.measures.jitter_ratio, lap.measures.jitter_ratio);
+  EXPECT_LT(rot.measures.l2_mean, 1.5 * lap.measures.l2_mean);
+}
+
 }  // namespace

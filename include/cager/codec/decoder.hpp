@@ -4,7 +4,8 @@
 /// coordinates F of the reference points are computed once (precompute), then
 /// the points of any frame are one product with that frame's cage unknowns,
 /// P_t = F C_t (CAGER, Thiery, Tierny and Boubekeur 2012, section 6), and
-/// every frame at once is one product with all of them.
+/// several frames are decoded block of rows by block of rows, each block of F
+/// kept in cache while it multiplies every frame.
 ///
 /// F is kept in float32: it halves the bytes a frame's product streams (F is
 /// n by m and is read whole for every frame decoded alone), and the points it
@@ -54,9 +55,24 @@ FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF
 FrameDecoder make_frame_decoder(MatrixCRef F, MatrixCRef C);
 
 /// Every frame: `cages` is m by 3T (frame t in columns [3t, 3t+3)); returns
-/// the #P by 3T points, one blocked product over all frames (F is read once),
-/// in float32 unless its worst-case round-off exceeds `tolerance`.
+/// the #P by 3T points, by blocks of rows of F (each read once for all the
+/// frames), in float32 unless its worst-case round-off exceeds `tolerance`.
+/// Each frame's product is computed alone (every entry summed over the
+/// unknowns in order), so a frame's bytes do not depend on the frames decoded
+/// with it: a GEMM over several frames would round a column differently with
+/// the number of columns beside it.
 Eigen::MatrixXd decode_frames(const FrameDecoder& decoder, MatrixCRef cages);
+
+/// Whether `decode_frames(decoder, cages)` multiplies in float64: the
+/// worst-case float32 round-off over all the frames of `cages` exceeds the
+/// decoder's tolerance.
+bool decodes_in_float64(const FrameDecoder& decoder, MatrixCRef cages);
+
+/// `decode_frames` in the precision given, for a sequence decoded a chunk of
+/// frames at a time: with `float64` = decodes_in_float64 of all its frames,
+/// the chunks put together are the bytes of one decode_frames over all of
+/// them, whatever the chunk (every frame's product is computed alone).
+Eigen::MatrixXd decode_frames(const FrameDecoder& decoder, MatrixCRef cages, bool float64);
 
 /// The one rule for cage frames given by their vertices alone: true when
 /// `system` is Green, the coordinates have `unknowns` = #V + #T columns (cage

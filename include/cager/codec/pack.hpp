@@ -16,6 +16,7 @@
 
 #include <cager/codec/cager_file.hpp>
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
 #include <cager/pipeline.hpp>
@@ -74,7 +75,7 @@ std::string pack_budget_warning(const PackPlan& plan);
 struct PackVerification {
   double unpack_ms = 0;              ///< reading and parsing the file
   double decode_coordinates_ms = 0;  ///< the coordinates of the reference points
-  double decode_frames_ms = 0;       ///< every frame, one product
+  double decode_frames_ms = 0;       ///< every frame (the sum over the chunks)
   double verify_ms = 0;              ///< all of the read-back check
   double l2_mean_decoded = 0;        ///< of the decoded frames against `frames`, / diagonal
   double linf_max_decoded = 0;
@@ -88,5 +89,13 @@ struct PackVerification {
 /// file and throws Error naming it and what differs. IoError if it cannot be
 /// written.
 PackVerification write_verified_pack(const std::string& path, const PackPlan& plan, const Sequence& frames);
+
+/// The same, reading the original frames from `frames` and decoding the
+/// file's `chunk` frames at a time (0: all at once), so that the check holds
+/// O(points x chunk) of them: the measures are those of the Sequence
+/// overload, to the bit, whatever the chunk (`decode_ms` sums the chunks).
+/// InvalidInputError when `frames` has not the pack's points and frames.
+PackVerification write_verified_pack(const std::string& path, const PackPlan& plan, FrameSource& frames,
+                                     Index chunk = kDefaultChunkFrames);
 
 }  // namespace cager

@@ -30,6 +30,7 @@
 /// plain fit (solve 0 has unit weights).
 
 #include <cager/inversion/inversion.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/inversion/terms.hpp>
 #include <cager/types.hpp>
 
@@ -117,6 +118,16 @@ struct LawsonResult {
 /// precompute_inverse, Cancelled when the progress callback asks.
 LawsonResult lawson_inverse(MatrixCRef A, MatrixCRef B, const RegularizationTerm& term,
                             MatrixCRef initial = Eigen::MatrixXd(),
+                            const LawsonOptions& options = {});
+
+/// The same with the targets read from `B` (B.points() = k rows, frame t the
+/// targets of frame t), `chunk_frames` at a time (0: all at once): one pass
+/// over the frames per solve, memory O(k m + k chunk). The result is the
+/// same bits whatever the chunk (and those of the overload above).
+/// Throws as above, and InvalidInputError for NaN or Inf targets, found when
+/// their chunk is read.
+LawsonResult lawson_inverse(MatrixCRef A, FrameSource& B, Index chunk_frames,
+                            const RegularizationTerm& term, MatrixCRef initial = Eigen::MatrixXd(),
                             const LawsonOptions& options = {});
 
 }  // namespace cager

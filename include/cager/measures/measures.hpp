@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <memory>
+
 namespace cager {
 
 struct SequenceMeasures {
@@ -32,6 +34,29 @@ struct SequenceMeasures {
 /// Frames are reconstructed in chunks, never all at once.
 SequenceMeasures measure_sequence(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef C_R,
                                   IndexMatrixCRef CF, MatrixCRef P_R);
+
+/// measure_sequence over frames given a chunk at a time, in order: the same
+/// bits whatever the chunks (measure_sequence is this with one chunk). Holds
+/// O(#P + #edges x T) besides W, and the last two frames for the jitter.
+class SequenceMeasuresAccumulator {
+ public:
+  /// W (kept by reference: it must outlive the accumulator), C_R, CF, P_R as
+  /// measure_sequence; `frames`: the T frames that add() will be given.
+  SequenceMeasuresAccumulator(MatrixCRef W, MatrixCRef C_R, IndexMatrixCRef CF, MatrixCRef P_R,
+                              Index frames);
+  ~SequenceMeasuresAccumulator();
+  SequenceMeasuresAccumulator(SequenceMeasuresAccumulator&&) noexcept;
+  SequenceMeasuresAccumulator& operator=(SequenceMeasuresAccumulator&&) noexcept;
+  /// The next frames: cages m by 3c, X #P by 3c. InvalidInputError on bad
+  /// shapes or more frames than announced.
+  void add(MatrixCRef cages, MatrixCRef X);
+  /// The measures, once every frame was added (InvalidInputError before).
+  SequenceMeasures result() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 /// Conditioning of W and of a row selection W_H = W[rows, :]: the numbers of
 /// the paper's Figs. 6 and 9 (SPEC section 5).

@@ -69,4 +69,10 @@ ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q,
 ValidityResult cage_validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, MatrixCRef X,
                              const ValidityOptions& options = {});
 
+/// Appends the frames of `next` (cage_validity of the frames that follow
+/// those of `r`; both without reference frames) to `r`, and recomputes the
+/// aggregates over all the frames: the result of one cage_validity of all.
+/// InvalidInputError when either has point errors.
+void append_validity(ValidityResult& r, const ValidityResult& next);
+
 }  // namespace cager
