@@ -14,7 +14,9 @@ add_executable(cager_cli
   quality.cpp
   cmd_encode.cpp
   cmd_decode.cpp
+  stream_decode.cpp
   cmd_demo.cpp
+  cmd_batch.cpp
   cmd_bench.cpp
   cmd_codec.cpp
   cmd_coords.cpp

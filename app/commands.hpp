@@ -13,6 +13,8 @@ void add_encode_command(CLI::App& app, GlobalOptions& global);
 void add_decode_command(CLI::App& app, GlobalOptions& global);
 void add_demo_command(CLI::App& app, GlobalOptions& global);
 void add_bench_command(CLI::App& app, GlobalOptions& global);
+/// `cager batch`, in cmd_batch.cpp.
+void add_batch_command(CLI::App& app, GlobalOptions& global);
 void add_coords_command(CLI::App& app, GlobalOptions& global);
 void add_spectra_command(CLI::App& app, GlobalOptions& global);
 #ifdef CAGER_WITH_CAGEGEN

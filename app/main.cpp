@@ -47,6 +47,7 @@ int main(int argc, char** argv) {
   cager::cli::add_decode_command(app, global);
   cager::cli::add_demo_command(app, global);
   cager::cli::add_bench_command(app, global);
+  cager::cli::add_batch_command(app, global);
   cager::cli::add_codec_commands(app, global);
   cager::cli::add_coords_command(app, global);
   cager::cli::add_spectra_command(app, global);
