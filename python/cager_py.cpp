@@ -136,7 +136,9 @@ void bind_enums(py::module_& m) {
       .value("cotan", TermKind::cotan)
       .value("differential", TermKind::differential)
       .value("reference", TermKind::reference)
-      .value("previous", TermKind::previous);
+      .value("previous", TermKind::previous)
+      .value("rotated", TermKind::rotated)
+      .value("rigid", TermKind::rigid);
   py::enum_<FrameNorm>(m, "FrameNorm", "Lawson: which frame error the weights follow.")
       .value("worst", FrameNorm::worst)
       .value("rms", FrameNorm::rms);
@@ -351,7 +353,7 @@ void bind_pipeline(py::module_& m) {
         "The decoder of the points P_R in the cage (C, CF).");
   m.def("make_frame_decoder_from_weights", py::overload_cast<MatrixCRef, MatrixCRef>(&make_frame_decoder),
         py::arg("W"), py::arg("C"), Release(), "The decoder of user weights W (#P by #V) of the cage C.");
-  m.def("decode_frames", &decode_frames, py::arg("decoder"), py::arg("cages"), Release(),
+  m.def("decode_frames", py::overload_cast<const FrameDecoder&, MatrixCRef>(&decode_frames), py::arg("decoder"), py::arg("cages"), Release(),
         "Every frame (#P by 3T) from the cages (m by 3T), as `cager decode` computes them.");
   m.def("frame_unknowns", &frame_unknowns, py::arg("system"), py::arg("unknowns"), py::arg("C"), py::arg("CF"),
         py::arg("cages"), Release(),

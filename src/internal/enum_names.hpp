@@ -29,11 +29,13 @@ inline constexpr EnumNames<Solver, 4> kSolverNames = {
 inline constexpr EnumNames<Regularization, 3> kRegularizationNames = {
     {{Regularization::none, "none"}, {Regularization::spectral, "spectral"}, {Regularization::global, "global"}}};
 
-inline constexpr EnumNames<TermKind, 5> kTermKindNames = {{{TermKind::laplacian, "laplacian"},
+inline constexpr EnumNames<TermKind, 7> kTermKindNames = {{{TermKind::laplacian, "laplacian"},
                                                             {TermKind::cotan, "cotan"},
                                                             {TermKind::differential, "differential"},
                                                             {TermKind::reference, "reference"},
-                                                            {TermKind::previous, "previous"}}};
+                                                            {TermKind::previous, "previous"},
+                                                            {TermKind::rotated, "rotated"},
+                                                            {TermKind::rigid, "rigid"}}};
 
 /// The name of `value` in `names`, or nothing for a value the table lacks.
 template <typename Enum, std::size_t N>

@@ -5,6 +5,7 @@
 #include <cager/inversion/inversion.hpp>
 
 #include "internal/enum_names.hpp"
+#include "internal/frame_product.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
@@ -73,6 +74,12 @@ void check_inputs(MatrixCRef A, const RegularizationTerm& term, const InversionO
   if (term.d.size() != 0 && (term.d.rows() != term.D.rows() || term.d.cols() != 3))
     throw InvalidInputError("inversion: term target d must be " + std::to_string(term.D.rows()) +
                             " by 3");
+  if (term.frame_targets.size() != 0 &&
+      (term.frame_targets.rows() != term.D.rows() || term.frame_targets.cols() % 3 != 0))
+    throw InvalidInputError("inversion: term frame targets must be " + std::to_string(term.D.rows()) +
+                            " by 3T");
+  if (term.frame_targets.size() != 0 && term.temporal)
+    throw InvalidInputError("inversion: a term cannot be both temporal and frame-dependent");
   if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
     throw InvalidInputError("inversion: lambda must be in [0, 1]");
   if (!(o.mu >= 0.0)) throw InvalidInputError("inversion: mu must be >= 0");
@@ -127,6 +134,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
         svd.V * svd.s.cwiseInverse().asDiagonal() * svd.U.transpose();  // m by (k + r)
     inv.M = pinv.leftCols(k);
     if (term.temporal) inv.previous = w * pinv.rightCols(r) * Eigen::MatrixXd(term.D);
+    else if (term.frame_targets.size() != 0) inv.frame_offsets = w * pinv.rightCols(r) * term.frame_targets;
     else if (term.d.size() != 0) inv.offset = w * pinv.rightCols(r) * term.d;
     inv.regularized_directions = m;
     return inv;
@@ -181,27 +189,40 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
   inv.M.noalias() += VK_Ninv * G;
   const Eigen::MatrixXd to_target = lambda * VK_Ninv * DVK.transpose();  // m by r
   if (term.temporal) inv.previous = to_target * Eigen::MatrixXd(term.D);
+  else if (term.frame_targets.size() != 0) inv.frame_offsets = to_target * term.frame_targets;
   else if (term.d.size() != 0) inv.offset = to_target * term.d;
   return inv;
 }
 
-Eigen::MatrixXd apply_inverse(const LinearInverse& inverse, MatrixCRef B, MatrixCRef initial) {
+Eigen::MatrixXd apply_inverse(const LinearInverse& inverse, MatrixCRef B, MatrixCRef initial, Index first_frame) {
   const Index m = inverse.M.rows();
   if (B.rows() != inverse.M.cols() || B.cols() % 3 != 0)
     throw InvalidInputError("apply_inverse: targets must be " + std::to_string(inverse.M.cols()) +
                             " by 3T (got " + std::to_string(B.rows()) + " by " +
                             std::to_string(B.cols()) + ")");
   const Index T = B.cols() / 3;
-  Eigen::MatrixXd C = inverse.M * B;  // all frames in one product
   const bool temporal = inverse.previous.size() != 0;
+  const bool per_frame = inverse.frame_offsets.size() != 0;
+  if (first_frame < 0 || (per_frame && inverse.frame_offsets.cols() < 3 * (first_frame + T)))
+    throw InvalidInputError("apply_inverse: the map was built for " +
+                            std::to_string(inverse.frame_offsets.cols() / 3) + " frames, got frames [" +
+                            std::to_string(first_frame) + ", " + std::to_string(first_frame + T) + ")");
   if (temporal && (initial.rows() != m || initial.cols() != 3))
     throw InvalidInputError("apply_inverse: a temporal map needs the initial m by 3 unknowns");
+  // Frame by frame (frame_product.hpp): the unknowns of a frame are the same
+  // bits whether it is mapped alone, in a chunk or with the whole sequence,
+  // and a chunk's first frame chains from the `initial` its caller carried.
+  Eigen::MatrixXd C = internal::frame_products(inverse.M, B);
+  Eigen::MatrixXd previous = temporal ? Eigen::MatrixXd(initial) : Eigen::MatrixXd();
+  Eigen::MatrixXd pushed;
   for (Index t = 0; t < T; ++t) {
     auto Ct = C.middleCols(3 * t, 3);
     Ct += inverse.offset;
+    if (per_frame) Ct += inverse.frame_offsets.middleCols(3 * (first_frame + t), 3);
     if (temporal) {
-      if (t == 0) Ct.noalias() += inverse.previous * initial;
-      else Ct.noalias() += inverse.previous * C.middleCols(3 * (t - 1), 3);
+      internal::frame_products(inverse.previous, previous, pushed);
+      Ct += pushed;
+      previous = Ct;
     }
   }
   return C;

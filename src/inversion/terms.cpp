@@ -80,7 +80,11 @@ Eigen::SparseMatrix<double> cotangent_laplacian(MatrixCRef V, IndexMatrixCRef F)
   return normalised_laplacian(V.rows(), w);
 }
 
-RegularizationTerm make_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, Index unknowns) {
+bool needs_sequence(TermKind kind) { return kind == TermKind::rotated || kind == TermKind::rigid; }
+
+namespace {
+
+RegularizationTerm make_any_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, Index unknowns) {
   const Index nv = C_R.rows();
   if (unknowns < nv)
     throw InvalidInputError("make_term: " + std::to_string(unknowns) +
@@ -90,10 +94,12 @@ RegularizationTerm make_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, 
   Eigen::SparseMatrix<double> Dv;
   switch (kind) {
     case TermKind::laplacian:
-    case TermKind::differential: Dv = uniform_laplacian(nv, CF); break;
+    case TermKind::differential:
+    case TermKind::rotated: Dv = uniform_laplacian(nv, CF); break;
     case TermKind::cotan: Dv = cotangent_laplacian(C_R, CF); break;
     case TermKind::reference:
     case TermKind::previous:
+    case TermKind::rigid:
       Dv.resize(nv, nv);
       Dv.setIdentity();
       break;
@@ -109,6 +115,37 @@ RegularizationTerm make_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, 
   if (kind == TermKind::differential) term.d = Dv * C_R;
   if (kind == TermKind::reference) term.d = C_R;
   term.temporal = kind == TermKind::previous;
+  return term;
+}
+
+}  // namespace
+
+RegularizationTerm make_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF, Index unknowns) {
+  if (needs_sequence(kind))
+    throw InvalidInputError("make_term: the " + to_string(kind) +
+                            " term needs the sequence (make_sequence_term)");
+  return make_any_term(kind, C_R, CF, unknowns);
+}
+
+RegularizationTerm make_sequence_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF,
+                                      Index unknowns, MatrixCRef P_R, MatrixCRef X,
+                                      const LocalRigidOptions& options) {
+  RegularizationTerm term = make_any_term(kind, C_R, CF, unknowns);
+  if (!needs_sequence(kind)) return term;
+  const LocalRigidMotions motions = local_rigid_motions(C_R, P_R, X, options);
+  if (kind == TermKind::rigid) term.frame_targets = motions.positions;
+  else term.frame_targets = rotate_rows(motions, term.D.leftCols(C_R.rows()) * C_R);
+  return term;
+}
+
+RegularizationTerm make_sequence_term(TermKind kind, MatrixCRef C_R, IndexMatrixCRef CF,
+                                      Index unknowns, MatrixCRef P_R, FrameSource& frames,
+                                      Index chunk_frames, const LocalRigidOptions& options) {
+  RegularizationTerm term = make_any_term(kind, C_R, CF, unknowns);
+  if (!needs_sequence(kind)) return term;
+  const LocalRigidMotions motions = local_rigid_motions(C_R, P_R, frames, chunk_frames, options);
+  if (kind == TermKind::rigid) term.frame_targets = motions.positions;
+  else term.frame_targets = rotate_rows(motions, term.D.leftCols(C_R.rows()) * C_R);
   return term;
 }
 

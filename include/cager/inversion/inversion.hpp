@@ -45,11 +45,15 @@ struct InversionOptions {
   double ridge = 1e-12;
 };
 
-/// The precomputed map. `C_t = M b_t + offset (+ P C_{t-1} for temporal terms)`.
+/// The precomputed map. `C_t = M b_t + offset (+ P C_{t-1} for temporal terms)
+/// (+ frame t of frame_offsets for frame-dependent terms)`.
 struct LinearInverse {
   Eigen::MatrixXd M;               ///< m by k
   Eigen::MatrixXd offset;          ///< m by 3 (zero when d = 0)
   Eigen::MatrixXd previous;        ///< m by m for a temporal term, else empty
+  /// m by 3T for a term with frame_targets (N d_t, frame t in columns
+  /// [3t, 3t+3)), else empty: the map then applies to those T frames only.
+  Eigen::MatrixXd frame_offsets;
   Eigen::VectorXd singular_values; ///< of A, descending (m)
   Index regularized_directions = 0;///< |K| of the sub-spectral split
   bool ridge_added = false;        ///< the normal matrix needed the ridge
@@ -73,8 +77,11 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
 
 /// Applies the map to targets B (k by 3T, frame t in columns [3t, 3t+3)).
 /// \param initial for temporal maps, C_{-1} (m by 3), usually the reference unknowns.
+/// \param first_frame the frame number of B's first frame, for a map with
+/// frame_offsets applied to a chunk of the sequence (its columns
+/// [3 first_frame, 3 (first_frame + T)) are used).
 /// \returns the unknowns of every frame, m by 3T.
 Eigen::MatrixXd apply_inverse(const LinearInverse& inverse, MatrixCRef B,
-                              MatrixCRef initial = Eigen::MatrixXd());
+                              MatrixCRef initial = Eigen::MatrixXd(), Index first_frame = 0);
 
 }  // namespace cager
