@@ -37,6 +37,74 @@ CageGenResult build_auto_cage(const Mesh& mesh, const Sequence& sequence, Index 
   return build_cage(sequence.frame(reference), mesh.F, options);
 }
 
+namespace {
+
+nlohmann::json example_report(const CageByExampleResult& r, const CageByExampleOptions& o) {
+  nlohmann::json trace = nlohmann::json::array();
+  for (const CageByExampleTrial& t : r.trace)
+    trace.push_back({{"vertices", t.vertices},
+                     {"l2_mean", t.l2_mean},
+                     {"linf_max", t.linf_max},
+                     {"frames_invalid", t.frames_invalid},
+                     {"frames_broken", t.frames_broken},
+                     {"outside_max", t.outside_max},
+                     {"self_intersections_max", t.self_intersections_max},
+                     {"built", t.built},
+                     {"problem", t.problem},
+                     {"build_ms", t.build_ms},
+                     {"encode_ms", t.encode_ms},
+                     {"validity_ms", t.validity_ms}});
+  return {{"iterations", o.iterations},
+          {"solver", to_string(o.encode.solver)},
+          {"gain", o.gain},
+          {"power", o.power},
+          {"spread", o.spread},
+          {"chosen", r.chosen},
+          {"trace", trace},
+          {"total_ms", r.total_ms}};
+}
+
+}  // namespace
+
+CageGenResult build_cage_maybe_by_example(const Mesh& mesh, const Sequence& sequence,
+                                          const CageCommandOptions& o, const CageGenOptions& options,
+                                          const EncodeOptions& encode, nlohmann::json& example) {
+  example = nullptr;
+  if (o.no_example || o.all_frames || sequence.frames() == 0)
+    return build_auto_cage(mesh, sequence, o.reference, o.all_frames, options);
+  check_reference(o.reference, sequence);
+  CageByExampleOptions e;
+  e.cage = options;
+  e.cage.progress = {};
+  e.encode = encode;
+  e.encode.reference_frame = o.reference;
+  e.iterations = o.example_iterations;
+  e.gain = o.example_gain;
+  e.power = o.example_power;
+  e.progress = options.progress;
+  // The reference as build_auto_cage takes it (the mesh's doubles when the
+  // frame is their float32 rounding).
+  const bool exact = is_float32_rounding(sequence.frame(o.reference), mesh.V);
+  const Eigen::MatrixXd P = exact ? mesh.V : Eigen::MatrixXd(sequence.frame(o.reference));
+  CageByExampleResult r = cage_by_example(P, mesh.F, sequence, e);
+  example = example_report(r, e);
+  return std::move(r.cage);
+}
+
+std::string example_summary(const nlohmann::json& example) {
+  if (example.is_null()) return "";
+  const nlohmann::json& trace = example["trace"];
+  const nlohmann::json& first = trace.front();
+  const nlohmann::json& best = trace[example["chosen"].get<std::size_t>()];
+  return fmt::format(
+      "  caging by example ({} encode, {} rounds, {:.0f} ms): Linf max {:.4g} -> {:.4g}, "
+      "L2 mean {:.4g} -> {:.4g}, {} -> {} vertices, invalid frames {} -> {}\n",
+      example["solver"].get<std::string>(), trace.size() - 1, example["total_ms"].get<double>(),
+      first["linf_max"].get<double>(), best["linf_max"].get<double>(), first["l2_mean"].get<double>(),
+      best["l2_mean"].get<double>(), first["vertices"].get<Index>(), best["vertices"].get<Index>(),
+      first["frames_invalid"].get<Index>(), best["frames_invalid"].get<Index>());
+}
+
 nlohmann::json cage_report(const CageGenResult& r, const CageGenOptions& options) {
   nlohmann::json j;
   j["vertices"] = r.C.rows();
@@ -138,9 +206,13 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   warn_unremovable(outputs, warnings);
 
   const CageGenOptions options = make_cage_options(o, clock.progress());
+  EncodeOptions encode = lsq_encode_options();
+  encode.solver = parse_solver(o.example_solver);
+  nlohmann::json example;
   const CageGenResult result = clock.stage(
-      "build", [&] { return build_auto_cage(mesh, seq, o.reference, o.all_frames, options); });
+      "build", [&] { return build_cage_maybe_by_example(mesh, seq, o, options, encode, example); });
   nlohmann::json report = cage_report(result, options);
+  report["example"] = example;
   report["mesh"] = o.mesh;
   report["points"] = mesh.V.rows();
   report["input_faces"] = mesh.F.rows();
@@ -169,7 +241,7 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   report["timings_ms"].update(clock.json());
   write_json(report_out, report);
   outputs.commit();
-  std::string text = "cager cage\n" + cage_summary(report);
+  std::string text = "cager cage\n" + cage_summary(report) + example_summary(example);
   if (report.contains("compare")) {
     const auto line = [](const std::string& name, const nlohmann::json& c) {
       return fmt::format("  {:<40} {:>5} vertices, {} component(s), genus {}, volume ratio {:.4g}, "
@@ -204,8 +276,23 @@ void add_cage_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str()
       ->check(positive_number());
   cmd->add_flag("--separate-parts", o->separate_parts, "Keep the input's separate parts in separate shells where their offsets do not overlap");
-  cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): the reference frame's points are enclosed");
-  cmd->add_flag("--all-frames", o->all_frames, "Enclose every frame rigidly placed at the reference (needs --frames)");
+  cmd->add_option("--frames", o->frames, "Animation (.pc2, .mdd, OBJ directory or glob): the reference frame's points are enclosed, and the cage is refined where the animation's encode errs (caging by example; --no-example: not)");
+  cmd->add_flag("--all-frames", o->all_frames, "Enclose every frame rigidly placed at the reference (needs --frames; "
+                "builds the plain cage, not by example)");
+  cmd->add_flag("--no-example", o->no_example, "With --frames: the plain automatic cage of the reference frame, "
+                "not refined for the animation (caging by example)");
+  cmd->add_option("--example-iterations", o->example_iterations, "Caging by example: refinement rounds")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
+  cmd->add_option("--example-gain", o->example_gain, "Caging by example: importance added per round where the error is largest")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--example-power", o->example_power, "Caging by example: exponent of the normalised error in the importance")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--example-solver", o->example_solver, "Caging by example: the encode (unregularized) that measures each cage "
+                  "(maxvol, rect-maxvol, lsq, lawson)")
+      ->capture_default_str();
   cmd->add_option("--reference", o->reference, "Reference frame (with --frames)")->capture_default_str();
   cmd->add_option("--report", o->report, "JSON report (default: the cage path with .json)");
   cmd->add_option("--compare", o->compare, "Another cage of the same shape (OBJ) to measure beside the new one");

@@ -2,6 +2,7 @@
 
 #include "cli_common.hpp"
 
+#include <cager/cagegen/cage_by_example.hpp>
 #include <cager/cagegen/cagegen.hpp>
 #include <cager/mesh.hpp>
 
@@ -23,6 +24,12 @@ struct CageCommandOptions {
   bool separate_parts = false;
   bool all_frames = false;
   Index reference = 0;
+  /// With frames (and not all_frames): plain automatic cage instead of caging by example.
+  bool no_example = false;
+  int example_iterations = 6;  ///< CageByExampleOptions::iterations
+  std::string example_solver = "lsq";
+  double example_gain = 300.0;  ///< CageByExampleOptions::gain
+  double example_power = 2.0;   ///< CageByExampleOptions::power
 };
 
 /// The library options of `cager cage` (and of `encode --cage auto`).
@@ -32,6 +39,17 @@ CageGenOptions make_cage_options(const CageCommandOptions& o, ProgressCallback p
 /// used where it has any), or for every frame placed at it when `all_frames`.
 CageGenResult build_auto_cage(const Mesh& mesh, const Sequence& sequence, Index reference,
                               bool all_frames, const CageGenOptions& options);
+
+/// The automatic cage of `cager cage` and `encode --cage auto`: caging by
+/// example (cage_by_example, its encode options `encode`) when the sequence
+/// has frames and neither `o.no_example` nor `o.all_frames` is set, else
+/// build_auto_cage. `example` receives the refinement's trace (null when none ran).
+CageGenResult build_cage_maybe_by_example(const Mesh& mesh, const Sequence& sequence,
+                                          const CageCommandOptions& o, const CageGenOptions& options,
+                                          const EncodeOptions& encode, nlohmann::json& example);
+
+/// One line on the refinement's first and chosen cages (empty for null).
+std::string example_summary(const nlohmann::json& example);
 
 /// The cage's counts, shape measures and stage timings as JSON.
 nlohmann::json cage_report(const CageGenResult& result, const CageGenOptions& options);

@@ -14,6 +14,7 @@
 
 #include <cager/errors.hpp>
 #include <cager/noise.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/io/gltf.hpp>
 #include <cager/io/npy.hpp>
 #include <cager/io/obj.hpp>
@@ -39,6 +40,8 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.maxvol.delta = o.delta;
   e.rect_maxvol.rows = o.rows;
   e.rect_maxvol.maxvol.delta = o.delta;
+  e.compute_measures = o.measures != "none";
+  e.compute_validity = o.measures == "all";
   e.lawson.iterations = o.lawson_iterations;
   e.lawson.exponent = o.lawson_exponent;
   e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
@@ -72,6 +75,7 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
     if (!o.target.empty())
       throw InvalidInputError("--target is only used with a user term (--term D.npy)");
     e.term = parse_term_kind(o.term);
+    e.local_rigid.neighbours = o.term_neighbours;
   }
   e.progress = std::move(progress);
   return e;
@@ -133,10 +137,20 @@ EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock,
       in.cage_size = std::move(choice.report);
     }
     const CageGenOptions copt = make_cage_options(c, clock.progress());
-    const CageGenResult built =
-        clock.stage("cage", [&] { return build_auto_cage(in.mesh, in.seq, o.reference, false, copt); });
+    // Caging by example measures each cage with this encode's coordinates,
+    // by full least squares unregularized (as `cager cage` does); user weights belong to one cage, so they leave it out.
+    CoordsChoice coords = parse_coords(o.coords, o.hc_resolution);
+    c.no_example = o.cage_no_example || coords.weights.has_value();
+    c.example_iterations = o.cage_example_iterations;
+    c.reference = o.reference;
+    EncodeOptions measure = lsq_encode_options();  // as `cager cage` measures
+    measure.coordinates = coords.options;
+    nlohmann::json example;
+    const CageGenResult built = clock.stage(
+        "cage", [&] { return build_cage_maybe_by_example(in.mesh, in.seq, c, copt, measure, example); });
     in.cage = {built.C, built.CF};
     in.auto_cage = cage_report(built, copt);
+    in.auto_cage["example"] = example;
 #else
     throw InvalidInputError("--cage auto needs a build with CAGER_BUILD_CAGEGEN=ON");
 #endif
@@ -152,7 +166,8 @@ EncodeInputs read_encode_inputs(const EncodeCommandOptions& o, RunClock& clock,
 
 /// What the library would refuse only after the work, named by option here,
 /// and what the inputs cannot give.
-void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& options, const EncodeInputs& in) {
+void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& options, const Mesh& cage,
+                          const std::string& mesh_path, Index points) {
   if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
     throw InvalidInputError("--lambda " + fmt::format("{:g}", o.lambda) + ": must be in [0, 1]");
   if (!(o.mu >= 0.0 && std::isfinite(o.mu)))
@@ -165,16 +180,20 @@ void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& op
     throw InvalidInputError("--noise " + fmt::format("{:g}", o.noise) + ": must be finite and >= 0");
   if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
     throw InvalidInputError("--spectrum-tau " + fmt::format("{:g}", o.spectrum_tau) + ": must be in [0, 1)");
-  const Mesh& cage = in.cage;
+  if (o.chunk_frames < 0)
+    throw InvalidInputError("--chunk-frames " + std::to_string(o.chunk_frames) + ": must be >= 0 (0: the whole sequence)");
+  if (o.measures == "none" && (!o.pack.empty() || o.report || o.target_linf > 0 || o.target_l2 > 0 || o.max_bytes > 0))
+    throw InvalidInputError("--measures none: --pack, --report and the cage size search need the errors "
+                            "(use --measures errors)");
   if (options.weights)
     check_weights_shape({.options = options.coordinates, .weights = options.weights, .name = o.coords},
-                        in.seq.points(), o.frames, cage.V.rows(), o.cage);
+                        points, o.frames, cage.V.rows(), o.cage);
   const Index m = options.weights ? cage.V.rows()
                                   : unknown_count(options.coordinates.system, cage.V.rows(), cage.F.rows());
-  if (in.seq.points() < m)
+  if (points < m)
     throw InvalidInputError(fmt::format("{}: {} points, fewer than the {} unknowns of {} with {} coordinates: "
                                         "the fit is underdetermined (a coarser cage or more points)",
-                                        in.mesh_path, in.seq.points(), m, o.cage, o.coords));
+                                        mesh_path, points, m, o.cage, o.coords));
   if (!o.pack.empty() && options.weights)
     throw InvalidInputError("--pack: a .cager file stores no weights (the decoder recomputes them), "
                             "so it cannot hold an encoding made with user weights " + o.coords);
@@ -252,10 +271,152 @@ std::string encode_terminal_summary(const EncodeCommandOptions& o, const EncodeR
          "report.json}\n";
 }
 
+/// Whether this run reads, encodes and writes its frames a chunk at a time.
+/// The automatic cage, the noise study, --pack, --gltf and --report work on
+/// the whole sequence in memory, and so does --chunk-frames 0.
+bool streams(const EncodeCommandOptions& o) {
+  return o.chunk_frames > 0 && o.cage != "auto" && !(o.noise > 0.0) && o.pack.empty() && o.gltf.empty() &&
+         !o.report;
+}
+
+/// The frames of `base` with the reference frame replaced by the mesh's
+/// doubles when it is their float32 rounding (as use_exact_reference does to
+/// a sequence in memory).
+class ExactReferenceSource final : public FrameSource {
+ public:
+  ExactReferenceSource(FrameSource& base, Index reference, MatrixCRef V) : base_(base), reference_(reference), V_(V) {
+    Eigen::MatrixXd frame;
+    base_.read(reference_, 1, frame);
+    exact_ = is_float32_rounding(frame, V_);
+  }
+  bool exact() const { return exact_; }
+  Index points() const override { return base_.points(); }
+  Index frames() const override { return base_.frames(); }
+  double fps() const override { return base_.fps(); }
+  double start_frame() const override { return base_.start_frame(); }
+  void read(Index first, Index count, Eigen::MatrixXd& out) override {
+    base_.read(first, count, out);
+    if (exact_ && reference_ >= first && reference_ < first + count) out.middleCols(3 * (reference_ - first), 3) = V_;
+  }
+  std::string name() const override { return base_.name(); }
+
+ private:
+  FrameSource& base_;
+  Index reference_;
+  Eigen::MatrixXd V_;
+  bool exact_ = false;
+};
+
+/// The streaming run's inputs: the mesh, the frames (opened, not read) and the cage.
+struct StreamInputs {
+  std::string mesh_path;
+  Mesh mesh;
+  std::unique_ptr<FrameSource> file;
+  std::unique_ptr<ExactReferenceSource> frames;
+  Mesh cage;
+};
+
+StreamInputs open_stream_inputs(const EncodeCommandOptions& o, RunClock& clock) {
+  if (o.target_linf > 0 || o.target_l2 > 0 || o.max_bytes > 0)
+    throw InvalidInputError("--target-linf, --target-l2 and --max-bytes choose the size of an automatic cage: "
+                            "they need --cage auto");
+  if (o.mesh.empty() && !is_gltf_path(o.frames))
+    throw InvalidInputError("--mesh is required unless --frames is a glTF file (.gltf, .glb)");
+  StreamInputs in;
+  in.mesh_path = o.mesh.empty() ? o.frames : o.mesh;
+  in.mesh = clock.stage("read", [&] { return read_mesh(in.mesh_path); });
+  in.file = clock.stage("read", [&] { return open_frame_source(o.frames, {.gltf_fps = o.fps}); });
+  if (in.file->points() != in.mesh.V.rows())
+    throw InvalidInputError(o.frames + ": " + std::to_string(in.file->points()) + " points per frame, but " +
+                            in.mesh_path + " has " + std::to_string(in.mesh.V.rows()) + " vertices");
+  if (o.reference < 0 || o.reference >= in.file->frames())
+    throw InvalidInputError("--reference " + std::to_string(o.reference) + " is out of range: the sequence has " +
+                            std::to_string(in.file->frames()) + " frames");
+  in.frames = std::make_unique<ExactReferenceSource>(*in.file, o.reference, in.mesh.V);
+  in.cage = clock.stage("read", [&] { return read_cage(o.cage); });
+  Eigen::MatrixXd P_R;
+  in.frames->read(o.reference, 1, P_R);
+  require_components_enclose(in.cage.V, in.cage.F, P_R, o.cage);
+  return in;
+}
+
+/// Encodes chunk by chunk into the staged cages.pc2 (and unknowns.npy).
+EncodeResult encode_into_files(const EncodeCommandOptions& o, const EncodeOptions& options, StreamInputs& in,
+                               const EncodePaths& paths, const OutputSet& outputs, RunClock& clock) {
+  FrameSource& frames = *in.frames;
+  const Index nv = in.cage.V.rows(), T = frames.frames();
+  const Index m = unknown_count(options.coordinates.system, nv, in.cage.F.rows());
+  const FrameSinkInfo info{.points = nv, .frames = T, .fps = frames.fps(), .start_frame = frames.start_frame()};
+  std::unique_ptr<FrameSink> cages = open_frame_sink(outputs.staged(paths.cages), info, in.cage.F);
+  std::unique_ptr<NpyColumnWriter> unknowns;
+  if (paths.with_unknowns) unknowns = std::make_unique<NpyColumnWriter>(outputs.staged(paths.unknowns), m, 3 * T);
+  bool finite = true;
+  const EncodeResult result = clock.stage("encode", [&] {
+    try {
+      return encode(frames, in.cage.V, in.cage.F, options, [&](Index, MatrixCRef U) {
+        finite = finite && U.allFinite();
+        cages->write(U.topRows(nv));
+        if (unknowns) unknowns->write(U);
+      });
+    } catch (const SolverError& e) {
+      throw SolverError(in.mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
+    }
+  });
+  if (!finite)
+    throw SolverError(in.mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): the fitted cages have NaN "
+                      "or infinite values; nothing was written");
+  cages->commit();
+  if (unknowns) unknowns->commit();
+  return result;
+}
+
+/// `cager encode` with its frames a chunk at a time: memory O(#P m + #P chunk).
+nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
+  RunClock clock(global);
+  Warnings warnings(global);
+  StreamInputs in = open_stream_inputs(o, clock);
+  const Mesh& cage = in.cage;
+  EncodeSettings settings{.mesh = in.mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
+                          .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
+  settings.read_ms = clock.ms("read");
+  EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
+  options.chunk_frames = o.chunk_frames;
+  check_encode_options(o, options, cage, in.mesh_path, in.frames->points());
+  OutputSet outputs;
+  const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
+  // The quality warnings come after the frames were written to the staged
+  // files: under --strict nothing is put in place all the same.
+  const EncodeResult result = encode_into_files(o, options, in, paths, outputs, clock);
+  warn_encode_quality(warnings, result, o.cage, in.mesh_path, o.out);
+  clock.stage("write", [&] { write_obj(outputs.staged(paths.cage), cage.V, cage.F, "cager reference cage"); });
+  settings.write_ms = clock.ms("write");
+  std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(paths.cage)},
+                                                              {"cages.pc2", outputs.staged(paths.cages)}};
+  if (paths.with_unknowns) written.emplace_back("unknowns.npy", outputs.staged(paths.unknowns));
+
+  nlohmann::json report = encode_report(result, options, settings);
+  Sequence timing;
+  timing.fps = in.frames->fps();
+  timing.start_frame = in.frames->start_frame();
+  report["frames"] = in.frames->frames();
+  report.update(encode_manifest(written, timing.fps, timing.start_frame));
+  if (const std::vector<double> times = uneven_frame_times(o.frames, timing); !times.empty())
+    report["frame_times"] = times;
+  add_encode_quality(report, result);
+  report["reference_points"] = in.frames->exact() ? "mesh" : "frames";
+  report["warnings"] = warnings.json();
+  report["timings_ms"].update(clock.json());
+  write_json(outputs.staged(paths.report), report);
+  outputs.commit();
+  say(global, encode_terminal_summary(o, result, report, paths));
+  return report;
+}
+
 }  // namespace
 
 nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   apply_threads(global);
+  if (streams(o)) return run_streaming_encode(o, global);
   RunClock clock(global);
   if (o.report) require_report_viewer();  // before the work
   Warnings warnings(global);
@@ -266,8 +427,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
                           .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
   settings.read_ms = clock.ms("read");
 
-  const EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
-  check_encode_options(o, options, in);
+  EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
+  options.chunk_frames = o.chunk_frames;
+  check_encode_options(o, options, cage, in.mesh_path, seq.points());
   OutputSet outputs;
   const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
 
@@ -353,8 +515,13 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
   cmd.add_option("--lambda", o.lambda, "Spectral: weight of the term against the data, in [0, 1]")
       ->capture_default_str();
   cmd.add_option("--mu", o.mu, "Global: weight of the term")->capture_default_str();
-  cmd.add_option("--term", o.term, "Term: laplacian, cotan, differential, reference, previous, or a matrix D.npy")
+  cmd.add_option("--term", o.term, "Term: laplacian, cotan, differential, reference, previous, rotated (reference "
+                 "differential coordinates rotated by the points' local motion), rigid (vertices carried by it), "
+                 "or a matrix D.npy")
       ->capture_default_str();
+  cmd.add_option("--term-neighbours", o.term_neighbours,
+                 "rotated / rigid terms: points per cage vertex whose rigid motion carries it")
+      ->capture_default_str()->check(CLI::Range(Index{3}, Index{1} << 30));
   cmd.add_option("--target", o.target, "Target d.npy of a user term (default 0)");
   cmd.add_option("--noise", o.noise,
                  "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
@@ -375,6 +542,12 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str()->check(positive_number());
   cmd->add_option("--cage", o->cage, "Reference cage (closed, outward-oriented OBJ), or auto to build one")->required();
   cmd->add_option("--cage-vertices", o->cage_vertices, "With --cage auto: target cage vertices")->capture_default_str();
+  cmd->add_flag("--cage-no-example", o->cage_no_example, "With --cage auto: the plain automatic cage, not refined "
+                "where this encode errs (caging by example)");
+  cmd->add_option("--cage-example-iterations", o->cage_example_iterations,
+                  "With --cage auto: rounds of caging by example")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
   cmd->add_option("--target-linf", o->target_linf, "With --cage auto: the smallest cage whose Linf max reaches this "
                   "fraction of the diagonal (sizes searched from --cage-vertices)")->check(CLI::PositiveNumber);
   cmd->add_option("--target-l2", o->target_l2, "With --cage auto: the smallest cage whose mean L2 reaches this "
@@ -407,6 +580,13 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
   cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, that add under 1% to the mean L2; a warning if 24 bits do not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
+  cmd->add_option("--chunk-frames", o->chunk_frames, "Frames read, encoded and written at a time (0: the whole "
+                  "sequence in memory; --cage auto, --noise, --pack, --gltf and --report read it whole)")
+      ->capture_default_str();
+  cmd->add_option("--measures", o->measures, "What to measure: all; errors (no per-frame cage validity, the "
+                  "costliest measure on dense captures); none (the cages alone)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"all", "errors", "none"}));
   cmd->add_flag("--report", o->report, "Also write OUT/report.html: the animation, cage and error in 3D (cager report)");
   add_global_flags(*cmd, global);
   cmd->callback([o, &global] { run_encode(*o, global); });

@@ -27,6 +27,7 @@ struct EncodeCommandOptions {
   double mu = InversionOptions{}.mu;
   std::string term = "laplacian";  ///< a TermKind name or a D.npy path
   std::string target;              ///< d.npy for a user term
+  Index term_neighbours = LocalRigidOptions{}.neighbours;  ///< rotated / rigid terms
   double delta = MaxVolOptions{}.delta;
   int lawson_iterations = LawsonOptions{}.iterations;  ///< --solver lawson
   double lawson_exponent = LawsonOptions{}.exponent;
@@ -36,6 +37,9 @@ struct EncodeCommandOptions {
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames
   Index cage_vertices = 400;  ///< with cage = "auto": target vertices of the generated cage
+  /// With cage = "auto": the plain automatic cage, not caging by example.
+  bool cage_no_example = false;
+  int cage_example_iterations = 6;  ///< with cage = "auto": rounds of caging by example
   /// With cage = "auto", at most one (0: off): the smallest cage reaching this
   /// Linf max or mean L2 (fractions of the diagonal), or the most accurate
   /// one packing within these bytes; the search starts at cage_vertices.
@@ -48,6 +52,12 @@ struct EncodeCommandOptions {
   double noise = 0.0;
   unsigned seed = 1;  ///< seed of the noise
   bool report = false;  ///< also write OUT/report.html (cager report)
+  /// Frames read, encoded and written at a time (0: the whole sequence in
+  /// memory). --cage auto, --noise, --pack, --gltf and --report read the
+  /// whole sequence whatever this is.
+  Index chunk_frames = kDefaultChunkFrames;
+  /// all, errors (no per-frame validity) or none.
+  std::string measures = "all";
 };
 
 /// Builds the library options from the command's (parses names, reads .npy terms).

@@ -4,6 +4,7 @@
 find_package(CGAL REQUIRED)
 
 add_library(cager_cagegen
+  cage_by_example.cpp
   cage_size.cpp
   cagegen.cpp
   checks.cpp

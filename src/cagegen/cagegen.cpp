@@ -5,6 +5,7 @@
 #include <cager/errors.hpp>
 
 #include "cagegen/cgal_steps.hpp"
+#include "cagegen/rebuild.hpp"
 #include "internal/parallel.hpp"
 #include "internal/progress.hpp"
 #include <cager/timer.hpp>
@@ -17,6 +18,7 @@
 #include <limits>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <utility>
@@ -328,7 +330,8 @@ bool spans_volume(MatrixCRef P) {
   return s(0) > 1e-12 * s(2);
 }
 
-CageGenResult build(const WrapInput& in, MatrixCRef enclose, const CageGenOptions& options) {
+CageGenResult build(const WrapInput& in, MatrixCRef enclose, const CageGenOptions& options,
+                    Mesh* wrap_out = nullptr) {
   const auto start = Clock::now();
   CageGenResult result;
   result.diagonal = bounding_box_diagonal(enclose);
@@ -394,6 +397,7 @@ CageGenResult build(const WrapInput& in, MatrixCRef enclose, const CageGenOption
     result.offset_absolute = offset;
     result.wrap_vertices = wrap.V.rows();
     result.timings.total = ms_since(start);
+    if (wrap_out != nullptr) *wrap_out = wrap;
     return result;
   }
   throw SolverError("build_cage: no cage passed the checks after " +
@@ -414,10 +418,7 @@ void rigid_fit(MatrixCRef X, MatrixCRef Y, Eigen::Matrix3d& R, Eigen::RowVector3
   t = cy - cx * R.transpose();
 }
 
-}  // namespace
-
-CageGenResult build_cage(MatrixCRef V, IndexMatrixCRef F, const CageGenOptions& options) {
-  require_input(V, F, options, "build_cage");
+WrapInput single_shape(MatrixCRef V, IndexMatrixCRef F) {
   WrapInput in;
   in.V = V;
   in.F = F.rows() > 0 ? Eigen::MatrixXi(F) : Eigen::MatrixXi(0, 3);
@@ -426,8 +427,57 @@ CageGenResult build_cage(MatrixCRef V, IndexMatrixCRef F, const CageGenOptions& 
   in.cloud = F.rows() == 0;
   in.shape_V = V;
   in.shape_F = in.F;
-  return build(in, V, options);
+  return in;
 }
+
+}  // namespace
+
+CageGenResult build_cage(MatrixCRef V, IndexMatrixCRef F, const CageGenOptions& options) {
+  require_input(V, F, options, "build_cage");
+  return build(single_shape(V, F), V, options);
+}
+
+namespace internal {
+
+CageGenResult build_cage_keeping_wrap(MatrixCRef V, IndexMatrixCRef F, const CageGenOptions& options,
+                                      Mesh& wrap) {
+  require_input(V, F, options, "build_cage");
+  return build(single_shape(V, F), V, options, &wrap);
+}
+
+std::optional<CageGenResult> rebuild_cage(const Mesh& wrap, MatrixCRef V, IndexMatrixCRef F,
+                                          const CageGenResult& first, const CageGenOptions& options,
+                                          const std::vector<double>& importance, std::string& problem) {
+  const auto start = Clock::now();
+  CageGenResult r = first;
+  r.timings = {};
+  HullSimplifyOptions simplify;
+  simplify.target_vertices = options.target_vertices;
+  simplify.uniformity = options.uniformity;
+  simplify.relax_passes = options.relax_passes;
+  simplify.margin = 0.5 * first.offset_absolute;
+  simplify.importance = importance;
+  Mesh cage = simplify_enclosing(wrap, V, simplify);
+  r.timings.simplify = ms_since(start);
+  const auto t = Clock::now();
+  const CageValidity validity = check_generated_cage(cage.V, cage.F, V);
+  r.timings.check = ms_since(t);
+  if (!validity.ok()) {
+    problem = validity.problem;
+    return std::nullopt;
+  }
+  const Eigen::MatrixXi F0 = F.rows() > 0 ? Eigen::MatrixXi(F) : Eigen::MatrixXi(0, 3);
+  r.measures = measure(cage.V, cage.F, V, F0, {}, validity, false);
+  r.C = std::move(cage.V);
+  r.CF = std::move(cage.F);
+  r.component_genus = validity.component_genus;
+  r.enclosed_min_winding_number = validity.min_winding_number;
+  r.attempts = 1;
+  r.timings.total = ms_since(start);
+  return r;
+}
+
+}  // namespace internal
 
 CageGenResult build_cage_for_sequence(const Sequence& sequence, IndexMatrixCRef F,
                                       Index reference_frame, const CageGenOptions& options) {

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 
 #include <functional>
+#include <vector>
 
 namespace cager::internal {
 
@@ -34,6 +35,11 @@ struct HullSimplifyOptions {
   int relax_passes = 0;
   /// Least distance (absolute) the relaxation keeps between points and surface.
   double margin = 0;
+  /// Importance of each input vertex (empty: all 1, else #V values >= 1): a
+  /// collapse costs its quadric cost times the larger importance of its two
+  /// vertices, and the kept vertex takes that larger value, so that regions
+  /// of high importance keep more vertices.
+  std::vector<double> importance;
   std::function<bool(double)> progress;
 };
 

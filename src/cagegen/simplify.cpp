@@ -255,6 +255,12 @@ struct HullState {
   HullSimplifyStats stats;
   double tolerance = 0;  ///< slack of the plane constraints (round-off only)
   double uniformity = 0;  ///< weight of the squared edge length in the cost
+  std::vector<double> importance;  ///< per vertex index (empty: all 1)
+
+  double importance_of(VertexIndex a, VertexIndex b) const {
+    if (importance.empty()) return 1.0;
+    return std::max(importance[a.idx()], importance[b.idx()]);
+  }
 
   explicit HullState(SurfaceMesh& mesh) : sm(mesh) {}
 
@@ -605,6 +611,8 @@ class HullPolicy {
   void update_after_collapse(const P& profile, const V kept) const {
     state_->quadric[kept.idx()] =
         state_->quadric[profile.v0().idx()] + state_->quadric[profile.v1().idx()];
+    if (!state_->importance.empty())
+      state_->importance[kept.idx()] = state_->importance_of(profile.v0(), profile.v1());
   }
 
   template <typename P>
@@ -615,7 +623,8 @@ class HullPolicy {
         state_->quadric[profile.v0().idx()] + state_->quadric[profile.v1().idx()];
     const double area = Q.topLeftCorner<3, 3>().trace();
     const double length2 = (to_eigen(profile.p0()) - to_eigen(profile.p1())).squaredNorm();
-    return HullState::evaluate(Q, to_eigen(*placement)) + state_->uniformity * area * length2;
+    return state_->importance_of(profile.v0(), profile.v1()) *
+           (HullState::evaluate(Q, to_eigen(*placement)) + state_->uniformity * area * length2);
   }
 
  private:
@@ -699,6 +708,11 @@ Mesh simplify_enclosing(const Mesh& mesh, MatrixCRef points, const HullSimplifyO
   const double diag = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
   state.tolerance = 1e-12 * diag;
   state.uniformity = options.uniformity;
+  if (!options.importance.empty()) {
+    if (static_cast<Index>(options.importance.size()) != mesh.V.rows())
+      throw InvalidInputError("simplify_enclosing: one importance per vertex is needed");
+    state.importance = options.importance;
+  }
   state.grid.rebuild(sm);
 
   if (state.live > options.target_vertices) {

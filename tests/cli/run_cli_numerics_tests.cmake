@@ -108,6 +108,18 @@ file(COPY ${WORK}/outside/cages.pc2 DESTINATION ${WORK}/loose)
 run_fail(decode_far "encloses none" decode --mesh ${IN}/bar.obj --cage ${WORK}/far.obj
   --cages ${WORK}/loose/cages.pc2 -o ${WORK}/far.pc2 -q)
 
+# The rotated term (per-frame targets): runs, says so in report.json, and
+# refuses a neighbourhood too small for a rotation.
+run_ok(encode_rotated encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj
+  --term rotated --reg global --mu 1 -o ${WORK}/rotated -q)
+json_number(term ${WORK}/rotated/report.json regularization term)
+json_number(neighbours ${WORK}/rotated/report.json regularization term_neighbours)
+if(NOT term STREQUAL "rotated" OR NOT neighbours EQUAL 32)
+  message(SEND_ERROR "[encode_rotated] report.json says term '${term}', term_neighbours '${neighbours}'")
+endif()
+run_fail(encode_rotated_k2 "term-neighbours" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2
+  --cage ${IN}/cage.obj --term rotated --term-neighbours 2 -o ${WORK}/rotated2 -q)
+
 # transfer: a model entirely outside the reference cage is refused; one
 # sticking out of it is warned about.
 run_ok(encode_demo encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${IN}/cage.obj -o ${WORK}/enc -q)
@@ -159,19 +171,29 @@ run_fail(cage_two_components "two.obj: the cage has 2 components and component 2
 
 # `encode --cage auto` and `cage --mesh` build the same cage: the PC2's
 # reference frame is the float32 rounding of the OBJ's vertices, and both use
-# the OBJ's doubles (on elastic-cow the float32 points give another cage).
+# the OBJ's doubles (on elastic-cow the float32 points give another cage);
+# the plain cage without frames or with --cage-no-example, and the cage by
+# example (one round) from the same frames.
 set(COW ${DATA}/elastic-cow)
 if(EXISTS ${COW}/reference.obj)
   run_ok(cage_mesh cage --mesh ${COW}/reference.obj -o ${WORK}/cow_cage.obj -q)
   run_ok(encode_auto encode --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2 --cage auto
-    -o ${WORK}/cow_auto -q)
-  file(STRINGS ${WORK}/cow_cage.obj a REGEX "^[vf] ")
-  file(STRINGS ${WORK}/cow_auto/cage.obj b REGEX "^[vf] ")
-  if(NOT a STREQUAL b)
-    message(SEND_ERROR "[auto_cage_same] encode --cage auto and cage --mesh built different cages")
-  else()
-    message(STATUS "[auto_cage_same] ok")
-  endif()
+    --cage-no-example -o ${WORK}/cow_auto -q)
+  run_ok(cage_example cage --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2
+    --example-iterations 1 -o ${WORK}/cow_example.obj -q)
+  run_ok(encode_auto_example encode --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2 --cage auto
+    --cage-example-iterations 1 -o ${WORK}/cow_auto_example -q)
+  foreach(pair "cow_cage.obj;cow_auto/cage.obj" "cow_example.obj;cow_auto_example/cage.obj")
+    list(GET pair 0 first)
+    list(GET pair 1 second)
+    file(STRINGS ${WORK}/${first} a REGEX "^[vf] ")
+    file(STRINGS ${WORK}/${second} b REGEX "^[vf] ")
+    if(NOT a STREQUAL b)
+      message(SEND_ERROR "[auto_cage_same] ${first} and ${second} are different cages")
+    else()
+      message(STATUS "[auto_cage_same] ${first} = ${second}")
+    endif()
+  endforeach()
   json_number(src ${WORK}/cow_auto/report.json reference_points)
   if(NOT src STREQUAL "mesh")
     message(SEND_ERROR "[auto_cage_same] reference_points is '${src}', expected mesh")
