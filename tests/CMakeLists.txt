@@ -50,7 +50,15 @@ target_link_libraries(cager_tests PRIVATE cager_test_support GTest::gtest_main c
 target_link_libraries(cager_tests PRIVATE nlohmann_json::nlohmann_json)
 # the MVC determinism test sets OpenMP's thread count
 target_link_libraries(cager_tests PRIVATE OpenMP::OpenMP_CXX)
-gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit")
+# ctest -j runs several test processes on few cores: OpenMP's default
+# spin-waiting at barriers then burns the time slices the other processes
+# need (the unit label took 4 times as long on 2 cores). Every test here
+# waits passively; a user's own run of cager is not affected.
+set(CAGER_TEST_ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+gtest_discover_tests(cager_tests DISCOVERY_TIMEOUT 60 TEST_LIST unit_tests)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/unit_labels.cmake
+  "set_tests_properties(\${unit_tests} PROPERTIES LABELS \"unit\" ENVIRONMENT ${CAGER_TEST_ENVIRONMENT})\n")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/unit_labels.cmake)
 
 # Regression tests on ../shared/data (skip when it is absent).
 add_executable(cager_regression_tests
@@ -62,7 +70,7 @@ target_link_libraries(cager_regression_tests PRIVATE cager_test_support GTest::g
 # (a PROPERTIES list would be flattened to its first label: see cagegen below)
 gtest_discover_tests(cager_regression_tests DISCOVERY_TIMEOUT 60 TEST_LIST regression_tests)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake
-  "set_tests_properties(\${regression_tests} PROPERTIES LABELS \"regression;data\")\n")
+  "set_tests_properties(\${regression_tests} PROPERTIES LABELS \"regression;data\" ENVIRONMENT ${CAGER_TEST_ENVIRONMENT})\n")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake)
 
 # CLI tests drive the real binary (not built when CAGER_BUILD_CLI is off).
@@ -106,8 +114,8 @@ if(CAGER_BUILD_CAGEGEN)
   gtest_discover_tests(cager_cagegen_tests DISCOVERY_TIMEOUT 60
     TEST_FILTER "SharedData/*:DatasetCage*" TEST_LIST cagegen_data_tests)
   file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/cagegen_labels.cmake
-    "set_tests_properties(\${cagegen_unit_tests} PROPERTIES LABELS \"unit;cagegen\")\n"
-    "set_tests_properties(\${cagegen_data_tests} PROPERTIES LABELS \"cagegen;data\")\n")
+    "set_tests_properties(\${cagegen_unit_tests} PROPERTIES LABELS \"unit;cagegen\" ENVIRONMENT ${CAGER_TEST_ENVIRONMENT})\n"
+    "set_tests_properties(\${cagegen_data_tests} PROPERTIES LABELS \"cagegen;data\" ENVIRONMENT ${CAGER_TEST_ENVIRONMENT})\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES
     ${CMAKE_CURRENT_BINARY_DIR}/cagegen_labels.cmake)
 endif()
@@ -171,3 +179,7 @@ if(CAGER_INSTALL AND NOT (CAGER_SANITIZE OR CAGER_LIBFUZZER))
     bash ${PROJECT_SOURCE_DIR}/scripts/test_package.sh --installed-from ${PROJECT_BINARY_DIR})
   set_tests_properties(package PROPERTIES LABELS "package" TIMEOUT 600)
 endif()
+
+# The tests added here (not the discovered ones above): the same passive wait.
+get_property(cager_added_tests DIRECTORY PROPERTY TESTS)
+set_tests_properties(${cager_added_tests} PROPERTIES ENVIRONMENT ${CAGER_TEST_ENVIRONMENT})
