@@ -31,6 +31,13 @@
 // round-off grows like 1/h. There the contribution is, exactly, h times a
 // smooth function of h^2 (the integral over the face of h |y - x|^-4), so it is
 // evaluated at a safe height h0 on the same side and scaled by h / h0.
+//
+// Points are evaluated kLanes at a time (lane_weights): every vertex, edge
+// and face quantity above is an Eigen array of one value per point, so the
+// arithmetic runs in SIMD registers. A point of the batch that meets any
+// boundary case (near a vertex, an edge or a face's plane) is evaluated again
+// alone by point_weights, which handles them; the batch path is the common
+// case only, with the same formula in the same order.
 
 #include <cager/coordinates/mvc.hpp>
 #include <cager/errors.hpp>
@@ -46,9 +53,16 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <unordered_map>
 #include <vector>
+
+// arc_angle and the batch path pass GCC/clang vectors (VecD) between functions
+// of this file only, so the ABI change GCC notes for them without AVX is moot.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 namespace cager {
 namespace {
@@ -68,7 +82,10 @@ constexpr double kLiftRatio = 1e-4;
 // reduces to |t| <= tan(pi/8) with one division and evaluates a degree-10
 // polynomial in t^2 (a Chebyshev fit of (atan(t) - t) / t^3 of relative error
 // below 1e-17) by Estrin's scheme: within 3 ulp of atan2, twice as fast.
-double arc_angle(double s, double c) {
+// T is double, or the GCC/clang vector of one double per lane of the batch
+// path (VecD below), where the branches become compares and blends.
+template <typename T>
+T arc_angle(T s, T c) {
   constexpr double kPi = 3.14159265358979323846;
   constexpr double kTanPiOver8 = 0.41421356237309504880;
   constexpr double a0 = -0.333333333333333301597, a1 = 0.199999999999955206778,
@@ -77,19 +94,19 @@ double arc_angle(double s, double c) {
                    a6 = -0.066645114473819480001, a7 = 0.0585814891280220988165,
                    a8 = -0.0508544973794025986132, a9 = 0.0392316582955871913028,
                    a10 = -0.0191768871190622589893;
-  const double ac = std::abs(c);
-  const bool steep = s > ac;
-  const double num = steep ? ac : s, den = steep ? s : ac;
-  if (!(den > 0.0)) return 0.0;
-  const bool reduce = num > kTanPiOver8 * den;
-  const double t = (reduce ? num - den : num) / (reduce ? num + den : den);
-  const double z = t * t, z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
-  const double p = ((a0 + a1 * z) + z2 * (a2 + a3 * z)) +
-                   z4 * ((a4 + a5 * z) + z2 * (a6 + a7 * z)) + z8 * ((a8 + a9 * z) + z2 * a10);
-  double a = (reduce ? kPi / 4.0 : 0.0) + (t + t * z * p);
-  if (steep) a = kPi / 2.0 - a;
-  if (c < 0.0) a = kPi - a;
-  return a;
+  const T ac = c < 0.0 ? -c : c;
+  const auto steep = s > ac;
+  const T num = steep ? ac : s, den = steep ? s : ac;
+  const auto reduce = num > kTanPiOver8 * den;
+  // den = 0 (s = c = 0) divides 0 by 0: the angle there is set to 0 below.
+  const T t = (reduce ? num - den : num) / (reduce ? num + den : den);
+  const T z = t * t, z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+  const T p = ((a0 + a1 * z) + z2 * (a2 + a3 * z)) + z4 * ((a4 + a5 * z) + z2 * (a6 + a7 * z)) +
+              z8 * ((a8 + a9 * z) + z2 * a10);
+  T a = (reduce ? T{} + kPi / 4.0 : T{}) + (t + t * z * p);
+  a = steep ? kPi / 2.0 - a : a;
+  a = c < 0.0 ? kPi - a : a;
+  return den > 0.0 ? a : T{};
 }
 
 struct Edge {
@@ -217,6 +234,16 @@ void add_lifted(const Cage& cage, const Face& f, const Vec3& x, double h, double
 
 enum class PointStatus : std::uint8_t { ok, bad_sum };
 
+// Normalises row (#V) to sum 1.
+PointStatus normalise(double* row, std::size_t nv) {
+  double sum = 0.0;
+  for (std::size_t j = 0; j < nv; ++j) sum += row[j];
+  if (!(std::abs(sum) > 0.0) || !std::isfinite(sum)) return PointStatus::bad_sum;
+  const double inv_sum = 1.0 / sum;
+  for (std::size_t j = 0; j < nv; ++j) row[j] *= inv_sum;
+  return PointStatus::ok;
+}
+
 // The distances and unit directions from x to the vertices, into ws. At a
 // vertex: that vertex's unit weight into row (the nearest one, should several
 // be within tol), and true.
@@ -328,12 +355,146 @@ PointStatus point_weights(const Cage& cage, const Vec3& x, Workspace& ws, double
     row[v2] += m.dot(N2) * inv_det * ws.inv_d[v2];
   }
 
-  double sum = 0.0;
-  for (std::size_t j = 0; j < nv; ++j) sum += row[j];
-  if (!(std::abs(sum) > 0.0) || !std::isfinite(sum)) return PointStatus::bad_sum;
-  const double inv_sum = 1.0 / sum;
-  for (std::size_t j = 0; j < nv; ++j) row[j] *= inv_sum;
-  return PointStatus::ok;
+  return normalise(row, nv);
+}
+
+// The batch path: kLanes points at once, one array element per point.
+constexpr int kLanes = 4;
+using Lane = Eigen::Array<double, kLanes, 1>;
+using LaneMask = std::array<bool, kLanes>;
+struct Lane3 {
+  Lane x, y, z;
+};
+// The same lanes as a GCC/clang vector, whose comparisons and ?: compile to
+// compares and blends (Eigen 3.4 evaluates a select one coefficient at a
+// time, and arc_angle's branches on random data mispredict half the time).
+using VecD = double __attribute__((vector_size(sizeof(double) * kLanes)));
+
+Lane lane_arc_angle(const Lane& s, const Lane& c) {
+  VecD vs, vc;
+  std::memcpy(&vs, s.data(), sizeof vs);
+  std::memcpy(&vc, c.data(), sizeof vc);
+  const VecD a = arc_angle(vs, vc);
+  Lane out;
+  std::memcpy(out.data(), &a, sizeof a);
+  return out;
+}
+
+Lane dot(const Lane3& a, const Lane3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+Lane3 cross(const Lane3& a, const Lane3& b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+Lane3 minus(const Lane3& a, const Lane3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+Lane3 scaled(const Lane& k, const Lane3& a) { return {k * a.x, k * a.y, k * a.z}; }
+
+// The Workspace of a batch: per vertex and per edge, one value per lane.
+struct LaneWorkspace {
+  std::vector<Lane3> u, edge_m, edge_n;
+  std::vector<Lane> d, inv_d;
+  explicit LaneWorkspace(const Cage& cage)
+      : u(cage.vertices.size()),
+        edge_m(cage.edges.size()),
+        edge_n(cage.edges.size()),
+        d(cage.vertices.size()),
+        inv_d(cage.vertices.size()) {}
+};
+
+// point_weights for the points x (one per lane) without their boundary
+// cases: accumulates each lane's unnormalised weights into rows[lane] (#V,
+// zeroed by the caller) and returns the lanes whose point is within the
+// tolerance of a vertex or an edge, or near a face's plane (the cases
+// point_weights treats apart): their rows are to be computed again alone.
+LaneMask lane_weights(const Cage& cage, const Lane3& x, LaneWorkspace& ws, const std::array<double*, kLanes>& rows) {
+  const double tol = cage.tolerance;
+  Lane nearest = Lane::Constant(INFINITY);
+  for (std::size_t j = 0; j < cage.vertices.size(); ++j) {
+    const Vec3& v = cage.vertices[j];
+    const Lane3 D{v.x() - x.x, v.y() - x.y, v.z() - x.z};
+    const Lane dj = dot(D, D).sqrt();
+    const Lane inv = dj.inverse();
+    ws.d[j] = dj;
+    ws.inv_d[j] = inv;
+    ws.u[j] = scaled(inv, D);
+    nearest = nearest.min(dj);
+  }
+  LaneMask apart{};
+  for (int l = 0; l < kLanes; ++l) apart[l] = nearest[l] < tol;
+  for (std::size_t e = 0; e < cage.edges.size(); ++e) {
+    const Edge& edge = cage.edges[e];
+    const std::size_t a = static_cast<std::size_t>(edge.a), b = static_cast<std::size_t>(edge.b);
+    const Lane3 N = cross(ws.u[a], ws.u[b]);
+    const Lane s = dot(N, N).sqrt();
+    const Lane c = dot(ws.u[a], ws.u[b]);
+    const Lane reach = ws.d[a] * ws.d[b] * s;
+    Lane k = 0.5 * (lane_arc_angle(s, c) / s - 1.0);
+    for (int l = 0; l < kLanes; ++l) {
+      apart[l] = apart[l] || (c[l] < 0.0 && reach[l] < tol * edge.length);
+      if (!(s[l] > 0.0)) k[l] = 0.0;  // (0/0 there)
+    }
+    ws.edge_n[e] = N;
+    ws.edge_m[e] = scaled(k, N);
+  }
+  for (const Face& f : cage.faces) {
+    if (f.degenerate) continue;
+    const std::size_t v0 = static_cast<std::size_t>(f.v[0]);
+    const std::size_t v1 = static_cast<std::size_t>(f.v[1]);
+    const std::size_t v2 = static_cast<std::size_t>(f.v[2]);
+    const Lane ah = (f.normal.x() * x.x + f.normal.y() * x.y + f.normal.z() * x.z - f.offset).abs();
+    const Lane lift = kLiftRatio * ws.d[v0].min(ws.d[v1]).min(ws.d[v2]);
+    for (int l = 0; l < kLanes; ++l) apart[l] = apart[l] || ah[l] <= tol || ah[l] < lift[l];
+    const std::size_t e0 = static_cast<std::size_t>(f.e[0]);
+    const std::size_t e1 = static_cast<std::size_t>(f.e[1]);
+    const std::size_t e2 = static_cast<std::size_t>(f.e[2]);
+    const Lane3 c = cross(minus(ws.u[v1], ws.u[v0]), minus(ws.u[v2], ws.u[v0]));
+    const Lane3 m{0.5 * c.x + f.sign[0] * ws.edge_m[e0].x + f.sign[1] * ws.edge_m[e1].x + f.sign[2] * ws.edge_m[e2].x,
+                  0.5 * c.y + f.sign[0] * ws.edge_m[e0].y + f.sign[1] * ws.edge_m[e1].y + f.sign[2] * ws.edge_m[e2].y,
+                  0.5 * c.z + f.sign[0] * ws.edge_m[e0].z + f.sign[1] * ws.edge_m[e1].z + f.sign[2] * ws.edge_m[e2].z};
+    const Lane3 N0 = scaled(Lane::Constant(f.sign[0]), ws.edge_n[e0]);
+    const Lane3 N1 = scaled(Lane::Constant(f.sign[1]), ws.edge_n[e1]);
+    const Lane3 N2 = scaled(Lane::Constant(f.sign[2]), ws.edge_n[e2]);
+    const Lane det = dot(ws.u[v0], N0);
+    Lane inv_det = det.inverse();
+    for (int l = 0; l < kLanes; ++l)
+      if (det[l] == 0.0) inv_det[l] = 0.0;  // adds nothing, as point_weights skips it
+    const Lane w0 = dot(m, N0) * inv_det * ws.inv_d[v0];
+    const Lane w1 = dot(m, N1) * inv_det * ws.inv_d[v1];
+    const Lane w2 = dot(m, N2) * inv_det * ws.inv_d[v2];
+    for (int l = 0; l < kLanes; ++l) {
+      rows[static_cast<std::size_t>(l)][v0] += w0[l];
+      rows[static_cast<std::size_t>(l)][v1] += w1[l];
+      rows[static_cast<std::size_t>(l)][v2] += w2[l];
+    }
+  }
+  return apart;
+}
+
+// The weights of points [begin, end) of P into the first end - begin rows
+// of rows (row-major, #V columns), batch by batch, boundary cases alone.
+template <typename Rows>
+void chunk_weights(const Cage& cage, MatrixCRef P, Index begin, Index end, Workspace& ws, LaneWorkspace& lws,
+                   Rows& rows, std::vector<PointStatus>& status) {
+  const std::size_t nv = cage.vertices.size();
+  std::vector<double> spare(nv);
+  for (Index i0 = begin; i0 < end; i0 += kLanes) {
+    // A short last batch repeats its last point into a spare row.
+    Lane3 x;
+    std::array<double*, kLanes> row{};
+    for (int l = 0; l < kLanes; ++l) {
+      const Index i = std::min(i0 + l, end - 1);
+      x.x[l] = P(i, 0);
+      x.y[l] = P(i, 1);
+      x.z[l] = P(i, 2);
+      row[static_cast<std::size_t>(l)] = i0 + l < end ? rows.row(i0 + l - begin).data() : spare.data();
+      std::fill(row[static_cast<std::size_t>(l)], row[static_cast<std::size_t>(l)] + nv, 0.0);
+    }
+    const LaneMask apart = lane_weights(cage, x, lws, row);
+    for (int l = 0; l < kLanes && i0 + l < end; ++l) {
+      const Index i = i0 + l;
+      double* r = row[static_cast<std::size_t>(l)];
+      status[static_cast<std::size_t>(i)] =
+          apart[l] ? point_weights(cage, P.row(i).transpose(), ws, r) : normalise(r, nv);
+    }
+  }
 }
 
 void validate(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P, const MvcOptions& options) {
@@ -362,13 +523,12 @@ Eigen::MatrixXd mean_value_coordinates(MatrixCRef C, IndexMatrixCRef CF, MatrixC
     const Index first = chunks * slab / slabs, last = chunks * (slab + 1) / slabs;
     internal::parallel_for(last - first, [&](std::ptrdiff_t c) {
       Workspace ws(cage);
+      LaneWorkspace lws(cage);
       // Rows are gathered row-major, then copied as one block: writing each
       // row straight into the column-major W touches #V cache lines per point.
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows(kChunk, nv);
       const Index begin = (first + c) * kChunk, end = std::min(np, begin + kChunk);
-      for (Index i = begin; i < end; ++i)
-        status[static_cast<std::size_t>(i)] =
-            point_weights(cage, P.row(i).transpose(), ws, rows.row(i - begin).data());
+      chunk_weights(cage, P, begin, end, ws, lws, rows, status);
       W.middleRows(begin, end - begin) = rows.topRows(end - begin);
     });
     internal::report_progress(options.progress, "mean value coordinates", static_cast<double>(last) / chunks,

@@ -366,5 +366,27 @@ TEST(Mvc, DeterministicWhateverTheThreadCount) {
   EXPECT_EQ(parallel, again);
 }
 
+TEST(Mvc, APointsWeightsDoNotDependOnTheOtherPoints) {
+  // Points are evaluated several at a time, those at a boundary case alone:
+  // a point's row is the same bits whatever its neighbours in P, on the
+  // boundary, near it or far from it.
+  const Mesh cage = bumpy_sphere();
+  const FacePoints on_faces = face_points(cage, 6, 23);
+  Eigen::MatrixXd P(23, 3);
+  P << test::random_points_in_ball(10, 0.6, 21), on_faces.P, cage.V.topRows(3),
+      0.5 * (cage.V.row(cage.F(0, 0)) + cage.V.row(cage.F(0, 1))), test::random_points(3, -2.0, 2.0, 22);
+  const Eigen::MatrixXd W = mean_value_coordinates(cage.V, cage.F, P);
+  ASSERT_TRUE(W.allFinite());
+  // in reverse order, each point meets other batch neighbours
+  const Eigen::MatrixXd reversed = mean_value_coordinates(cage.V, cage.F, P.colwise().reverse());
+  for (Index i = 0; i < P.rows(); ++i) {
+    const Eigen::MatrixXd alone = mean_value_coordinates(cage.V, cage.F, P.row(i));
+    EXPECT_EQ(Eigen::MatrixXd(W.row(i)), alone) << "point " << i;
+    EXPECT_EQ(Eigen::MatrixXd(W.row(i)), Eigen::MatrixXd(reversed.row(P.rows() - 1 - i))) << "point " << i;
+  }
+  // The boundary points still interpolate: a cage vertex gets its unit weight.
+  for (Index k = 0; k < 3; ++k) EXPECT_NEAR(W(16 + k, k), 1.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace cager
