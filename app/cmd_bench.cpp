@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "report.hpp"
 #include "study.hpp"
+#include "svg_plot.hpp"
 
 #include <cager/demo.hpp>
 #include <cager/errors.hpp>
@@ -22,6 +23,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 namespace cager::cli {
 
@@ -40,6 +42,13 @@ struct BenchCommandOptions {
   /// Also pack every default-setting encode into a .cager file and tabulate
   /// the compression (compression.md, compression.json).
   bool compression = false;
+  /// Automatic cage sizes of the error-against-bytes curve (empty: none):
+  /// each dataset encoded with `--cage auto --cage-vertices N` (caging by
+  /// example) and packed, with the first of --configs (lsq:none by default).
+  std::vector<Index> curve;
+  /// Figures of other methods to draw beside the curve (JSON, see
+  /// bench/peers/dem_bones.json), or empty.
+  std::string peers;
 };
 
 namespace {
@@ -187,6 +196,111 @@ std::string scaling_table(const BenchCommandOptions& o, const GlobalOptions& glo
   return md;
 }
 
+/// One point of the error-against-bytes curve: an encode with an automatic
+/// cage of `vertices` vertices, packed; or nothing when the run failed.
+std::optional<nlohmann::json> curve_point(const BenchCommandOptions& o, const std::string& name, Index vertices,
+                                          const std::string& config, const GlobalOptions& global) {
+  const auto colon = config.find(':');
+  EncodeCommandOptions e;
+  e.mesh = o.data + "/" + name + "/reference.obj";
+  e.frames = o.data + "/" + name + "/animation.pc2";
+  e.cage = "auto";
+  e.cage_vertices = vertices;
+  e.solver = config.substr(0, colon);
+  e.reg = colon != std::string::npos ? config.substr(colon + 1) : "none";
+  e.out = fmt::format("{}/{}/curve/v{}", o.out, name, vertices);
+  e.pack = e.out + "/" + name + ".cager";
+  say(global, fmt::format("bench: {} curve, automatic cage of {} vertices, {} ...\n", name, vertices, config));
+  GlobalOptions quiet = global;
+  quiet.quiet = true;
+  if (!in_child([&] { run_encode(e, quiet); })) {
+    say(global, fmt::format("bench: {} curve {} vertices FAILED\n", name, vertices));
+    return std::nullopt;
+  }
+  const nlohmann::json r = read_json(e.out + "/report.json");
+  const nlohmann::json& p = r["pack"];
+  return nlohmann::json{{"dataset", name}, {"config", config}, {"requested_vertices", vertices},
+                        {"cage_vertices", r["cage_vertices"]}, {"bytes", p["bytes"]},
+                        {"l2_mean_decoded", p["l2_mean_decoded"]}, {"linf_max_decoded", p["linf_max_decoded"]},
+                        {"l2_mean", r["l2_mean"]}, {"linf_max", r["linf_max"]}, {"bits", p["bits"]},
+                        {"encode_ms", r["timings_ms"]["encode"]}, {"total_ms", r["timings_ms"]["total"]}};
+}
+
+/// The curve of one dataset: a Markdown table (cager's points, then the
+/// peers' rows) and two SVG charts (mean L2 and max Linf, in % of the
+/// diagonal, against KB), the peers as segments across their byte counts.
+std::string curve_section(const BenchCommandOptions& o, const std::string& name, const nlohmann::json& points,
+                          const nlohmann::json& peers, const GlobalOptions& global) {
+  std::string md = fmt::format(
+      "\n### {}\n\n| method | cage vertices | bytes | L2 mean % (decoded) | Linf max % (decoded) | total s |\n"
+      "|---|---:|---:|---:|---:|---:|\n",
+      name);
+  svg::Series l2, linf;
+  l2.name = linf.name = "cager";
+  for (const nlohmann::json& p : points) {
+    md += fmt::format("| cager {} | {} | {} | {:.3f} | {:.2f} | {:.1f} |\n", p["config"].get<std::string>(),
+                      p["cage_vertices"].get<long>(), p["bytes"].get<long>(),
+                      100.0 * p["l2_mean_decoded"].get<double>(), 100.0 * p["linf_max_decoded"].get<double>(),
+                      p["total_ms"].get<double>() / 1000.0);
+    l2.x.push_back(p["bytes"].get<double>() / 1000.0);
+    l2.y.push_back(100.0 * p["l2_mean_decoded"].get<double>());
+    linf.x.push_back(l2.x.back());
+    linf.y.push_back(100.0 * p["linf_max_decoded"].get<double>());
+  }
+  std::vector<svg::Series> l2_series = {l2}, linf_series = {linf};
+  const std::vector<std::string> colors = {"#d62728", "#ff7f0e", "#2ca02c", "#9467bd"};
+  std::size_t k = 0;
+  if (peers.contains(name))
+    for (const nlohmann::json& peer : peers[name]) {
+      std::vector<double> kb;
+      for (const nlohmann::json& b : peer["bytes"]) kb.push_back(b.get<double>() / 1000.0);
+      std::sort(kb.begin(), kb.end());
+      std::string bytes;
+      for (const nlohmann::json& b : peer["bytes"]) bytes += (bytes.empty() ? "" : ", ") + fmt::format("{}", b.get<long>());
+      md += fmt::format("| {} | | {} | {:.3f} | {:.2f} | |\n", peer["name"].get<std::string>(), bytes,
+                        100.0 * peer["l2_mean"].get<double>(), 100.0 * peer["linf_max"].get<double>());
+      const std::string color = colors[k++ % colors.size()];
+      for (auto [series, key] : {std::pair{&l2_series, "l2_mean"}, std::pair{&linf_series, "linf_max"}}) {
+        svg::Series s;
+        s.name = peer["name"].get<std::string>();
+        s.x = kb;
+        s.y.assign(kb.size(), 100.0 * peer[key].get<double>());
+        s.color = color;
+        s.dash = "6 3";
+        series->push_back(s);
+      }
+    }
+  for (const auto& [what, series] : {std::pair{"l2", l2_series}, std::pair{"linf", linf_series}}) {
+    const std::string path = fmt::format("{}/curve-{}-{}.svg", o.out, name, what);
+    const bool is_l2 = std::string(what) == "l2";
+    svg::ChartOptions chart;
+    chart.title = fmt::format("{}: {} against bytes", name, is_l2 ? "mean L2" : "max Linf");
+    chart.x_label = "KB";
+    chart.y_label = is_l2 ? "L2 mean, % of diagonal" : "Linf max, % of diagonal";
+    write_text(path, svg::line_chart(series, chart));
+    say(global, fmt::format("bench: wrote {}\n", path));
+  }
+  return md;
+}
+
+/// Every dataset's error-against-bytes curve: curve.md, curve.json and the charts.
+void run_curve(const BenchCommandOptions& o, const std::vector<std::string>& names, const GlobalOptions& global) {
+  const std::string config = o.configs == BenchCommandOptions{}.configs ? "lsq:none" : o.configs.front();
+  const nlohmann::json peers = o.peers.empty() ? nlohmann::json::object() : read_json(o.peers);
+  nlohmann::json all = nlohmann::json::array();
+  std::string md = "Error against bytes: each automatic cage size encoded (caging by example), packed, decoded";
+  if (peers.contains("source")) md += "; beside it " + peers["source"].get<std::string>();
+  md += ".\n";
+  for (const std::string& name : names) {
+    nlohmann::json points = nlohmann::json::array();
+    for (const Index vertices : o.curve)
+      if (auto p = curve_point(o, name, vertices, config, global)) points.push_back(*p);
+    all.insert(all.end(), points.begin(), points.end());
+    md += curve_section(o, name, points, peers.value("datasets", nlohmann::json::object()), global);
+  }
+  write_study(o.out, "curve", all, md, global);
+}
+
 }  // namespace
 
 void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
@@ -195,6 +309,12 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
       o.compression && o.configs == BenchCommandOptions{}.configs ? std::vector<std::string>{"maxvol:spectral"} : o.configs;
   const std::vector<std::string> names = dataset_names(o);
   if (o.coords.empty()) throw InvalidInputError("bench: --coords needs at least one coordinate system");
+  if (!o.curve.empty()) {
+    if (o.compression || o.scaling) throw InvalidInputError("bench: --curve runs alone (not with --compression or --scaling)");
+    run_curve(o, names, global);
+    write_runs_index(o.out, "cager bench", global);
+    return;
+  }
   BenchTables tables;
   for (const std::string& name : names)
     for (const std::string& coords : o.coords)
@@ -220,6 +340,14 @@ void add_bench_command(CLI::App& app, GlobalOptions& global) {
   cmd->add_flag("--compression", o->compression,
                 "Pack every encode (default setting only, unless --configs) into a .cager file; tabulate sizes, ratios, "
                 "errors before and after quantisation and decode times (compression.md, compression.json)");
+  cmd->add_option("--curve", o->curve,
+                  "Error against bytes: encode each dataset with an automatic cage of each of these vertex counts "
+                  "(caging by example) and pack it, with the first of --configs (default lsq:none); "
+                  "curve.md, curve.json, curve-DATASET-{l2,linf}.svg. Runs alone: no other table")
+      ->delimiter(',');
+  cmd->add_option("--peers", o->peers, "With --curve: other methods' figures to draw beside it "
+                  "(JSON: {\"source\": TEXT, \"datasets\": {NAME: [{\"name\", \"l2_mean\", \"linf_max\", \"bytes\": [...]}]}})")
+      ->check(CLI::ExistingFile);
   add_study_callback(*cmd, global, o, run_bench);
 }
 
