@@ -330,7 +330,7 @@ void add_bench_command(CLI::App& app, GlobalOptions& global) {
   CLI::App* cmd = app.add_subcommand("bench", "End-to-end benchmark: encode every dataset of a data folder, tabulate every measure");
   cmd->add_option("--data", o->data, "Folder of datasets (each with reference.obj, animation.pc2, cage.obj)")
       ->capture_default_str();
-  cmd->add_option("--datasets", o->datasets, "Only these datasets");
+  cmd->add_option("--datasets", o->datasets, "Only these datasets (space or comma separated)")->delimiter(',');
   cmd->add_option("--configs", o->configs, "solver:regularization pairs to run")->capture_default_str();
   add_coords_options(*cmd, o->coords, o->hc_resolution,
                      "Coordinate systems (mvc, green, harmonic, W.npy), comma separated: every config runs with each");
