@@ -74,12 +74,21 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_BINARY_DIR}/regression_labels.cmake)
 
 # CLI tests drive the real binary (not built when CAGER_BUILD_CLI is off).
+# Their parts on ../shared/data run unless CAGER_TEST_REAL_DATA is off
+# (scripts/sanitize.sh turns it off: under the sanitizers those encodes took
+# most of an hour; the Release suite runs them).
+option(CAGER_TEST_REAL_DATA "The CLI tests' parts on ../shared/data (gtest ones: label data)" ON)
+if(CAGER_TEST_REAL_DATA)
+  set(CAGER_CLI_TEST_DATA ${PROJECT_SOURCE_DIR}/../shared/data)
+else()
+  set(CAGER_CLI_TEST_DATA ${CMAKE_CURRENT_BINARY_DIR}/real-data-off)  # never created: those parts skip
+endif()
 if(CAGER_BUILD_CLI)
   # One CMake script per area, each with its own scratch folder, all labelled "cli".
   function(cager_cli_test name script)
     add_test(NAME ${name} COMMAND ${CMAKE_COMMAND}
       -DCAGER=$<TARGET_FILE:cager_cli> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/${name}_work
-      -DDATA=${PROJECT_SOURCE_DIR}/../shared/data
+      -DDATA=${CAGER_CLI_TEST_DATA}
       -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/${script})
     set_tests_properties(${name} PROPERTIES LABELS "cli")
   endfunction()
