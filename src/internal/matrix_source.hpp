@@ -1,6 +1,7 @@
 #pragma once
-// A FrameSource over a matrix of frames already in memory (not copied), for
-// the whole-sequence entry points that run the streaming code.
+// A FrameSource over a matrix of frames already in memory (not copied): the
+// whole-sequence entry points that run the streaming code, and
+// sequence_frame_source. check_frame_range: every source's range check.
 
 #include <cager/errors.hpp>
 #include <cager/io/frame_stream.hpp>
@@ -8,29 +9,37 @@
 #include <Eigen/Core>
 
 #include <string>
+#include <utility>
 
 namespace cager::internal {
+
+/// InvalidInputError unless [first, first + count) lies in [0, frames).
+inline void check_frame_range(const std::string& name, Index first, Index count, Index frames) {
+  if (first < 0 || count < 0 || first > frames - count)
+    throw InvalidInputError(name + ": frames [" + std::to_string(first) + ", " +
+                            std::to_string(first + count) + ") requested, the source has " +
+                            std::to_string(frames));
+}
 
 class MatrixFrameSource final : public FrameSource {
  public:
   explicit MatrixFrameSource(const Eigen::Ref<const Eigen::MatrixXd>& X, double fps = 24.0,
-                             double start_frame = 0.0)
-      : X_(X), fps_(fps), start_frame_(start_frame) {}
+                             double start_frame = 0.0, std::string name = "sequence")
+      : X_(X), fps_(fps), start_frame_(start_frame), name_(std::move(name)) {}
   Index points() const override { return X_.rows(); }
   Index frames() const override { return X_.cols() / 3; }
   double fps() const override { return fps_; }
   double start_frame() const override { return start_frame_; }
   void read(Index first, Index count, Eigen::MatrixXd& out) override {
-    if (first < 0 || count < 0 || first + count > frames())
-      throw InvalidInputError("frames [" + std::to_string(first) + ", " + std::to_string(first + count) +
-                              ") are not inside the " + std::to_string(frames()) + " frames of the sequence");
+    check_frame_range(name_, first, count, frames());
     out = X_.middleCols(3 * first, 3 * count);
   }
-  std::string name() const override { return "sequence"; }
+  std::string name() const override { return name_; }
 
  private:
   Eigen::Ref<const Eigen::MatrixXd> X_;
   double fps_, start_frame_;
+  std::string name_;
 };
 
 }  // namespace cager::internal

@@ -10,6 +10,7 @@
 #include <cager/io/obj_sequence.hpp>
 #include <cager/io/pc2.hpp>
 
+#include "internal/matrix_source.hpp"
 #include "internal/parallel.hpp"
 #include "io/file_util.hpp"
 #include "io/point_cache.hpp"
@@ -27,13 +28,7 @@
 namespace cager {
 namespace {
 
-/// InvalidInputError unless [first, first + count) lies in [0, frames).
-void check_range(const std::string& name, Index first, Index count, Index frames) {
-  if (first < 0 || count < 0 || first > frames - count)
-    throw InvalidInputError(name + ": frames [" + std::to_string(first) + ", " +
-                            std::to_string(first + count) + ") requested, the source has " +
-                            std::to_string(frames));
-}
+using internal::check_frame_range;
 
 /// PC2 or MDD: a header, then n xyz float32 triples per frame from `offset`.
 class PointCacheSource final : public FrameSource {
@@ -63,7 +58,7 @@ class PointCacheSource final : public FrameSource {
   double start_frame() const override { return start_frame_; }
   std::string name() const override { return file_.path(); }
   void read(Index first, Index count, Eigen::MatrixXd& out) override {
-    check_range(file_.path(), first, count, frames_);
+    check_frame_range(file_.path(), first, count, frames_);
     const std::uint64_t frame_bytes = static_cast<std::uint64_t>(n_) * 12;
     internal::read_xyz_frames(file_, offset_ + frame_bytes * static_cast<std::uint64_t>(first), n_, count, big_,
                               first, out);
@@ -92,7 +87,7 @@ class ObjFramesSource final : public FrameSource {
   double start_frame() const override { return Sequence{}.start_frame; }
   std::string name() const override { return spec_; }
   void read(Index first, Index count, Eigen::MatrixXd& out) override {
-    check_range(spec_, first, count, frames());
+    check_frame_range(spec_, first, count, frames());
     const Index n = points();
     out.resize(n, 3 * count);
     // In parallel; the error of the earliest frame wins, whatever the threads.
@@ -138,31 +133,13 @@ class GltfSource final : public FrameSource {
   double start_frame() const override { return baker_->start_frame(); }
   std::string name() const override { return path_; }
   void read(Index first, Index count, Eigen::MatrixXd& out) override {
-    check_range(path_, first, count, frames());
+    check_frame_range(path_, first, count, frames());
     baker_->bake(first, count, out);
   }
 
  private:
   std::string path_;
   std::unique_ptr<internal::GltfFrameBaker> baker_;
-};
-
-class SequenceSource final : public FrameSource {
- public:
-  SequenceSource(const Sequence& sequence, std::string name) : seq_(sequence), name_(std::move(name)) {}
-  Index points() const override { return seq_.points(); }
-  Index frames() const override { return seq_.frames(); }
-  double fps() const override { return seq_.fps; }
-  double start_frame() const override { return seq_.start_frame; }
-  std::string name() const override { return name_; }
-  void read(Index first, Index count, Eigen::MatrixXd& out) override {
-    check_range(name_, first, count, frames());
-    out = seq_.X.middleCols(3 * first, 3 * count);
-  }
-
- private:
-  const Sequence& seq_;
-  std::string name_;
 };
 
 }  // namespace
@@ -176,7 +153,8 @@ std::unique_ptr<FrameSource> open_frame_source(const std::string& path, const Se
 }
 
 std::unique_ptr<FrameSource> sequence_frame_source(const Sequence& sequence, std::string name) {
-  return std::make_unique<SequenceSource>(sequence, std::move(name));
+  return std::make_unique<internal::MatrixFrameSource>(sequence.X, sequence.fps, sequence.start_frame,
+                                                       std::move(name));
 }
 
 }  // namespace cager
