@@ -165,15 +165,24 @@ cager::EncodeOptions rotated_options(cager::Solver solver) {
 // (the paper's default) some frames' cages intersect themselves or leave
 // points out; with the rotated differential coordinates every frame is
 // valid, for at most 25% more mean L2 error.
-TEST(RotatedTerm, ABentBarStaysValidWhereTheLaplacianFolds) {
+// The bar bent by `angle` (radians) encoded with the default Laplacian term
+// and with the rotated one, by `solver`.
+struct BentBarEncodes {
+  cager::EncodeResult lap, rot;
+};
+BentBarEncodes encode_bent_bar(double angle, cager::Solver solver) {
   const Bar b;
   cager::Sequence seq;
-  seq.X = knee(b.P_R, 6, 1.0);
+  seq.X = knee(b.P_R, 6, angle);
+  cager::EncodeOptions base;
+  base.solver = solver;
+  return {cager::encode(seq, b.cage.V, b.cage.F, base),
+          cager::encode(seq, b.cage.V, b.cage.F, rotated_options(solver))};
+}
+
+TEST(RotatedTerm, ABentBarStaysValidWhereTheLaplacianFolds) {
   for (cager::Solver solver : {cager::Solver::maxvol, cager::Solver::lsq}) {
-    cager::EncodeOptions base;
-    base.solver = solver;
-    const cager::EncodeResult lap = cager::encode(seq, b.cage.V, b.cage.F, base);
-    const cager::EncodeResult rot = cager::encode(seq, b.cage.V, b.cage.F, rotated_options(solver));
+    const auto [lap, rot] = encode_bent_bar(1.0, solver);
     const std::string what = cager::to_string(solver);
     ASSERT_GT(lap.validity.frames_invalid, 0) << what;  // the premise: the default fails somewhere
     EXPECT_EQ(rot.validity.frames_invalid, 0) << what;
@@ -184,14 +193,8 @@ TEST(RotatedTerm, ABentBarStaysValidWhereTheLaplacianFolds) {
 // Bent 86 degrees: neither is valid everywhere, but the rotated term at
 // least halves the self-intersecting face pairs and the points in folds.
 TEST(RotatedTerm, ABentBarFoldsLessThanWithTheLaplacian) {
-  const Bar b;
-  cager::Sequence seq;
-  seq.X = knee(b.P_R, 6, 1.5);
   for (cager::Solver solver : {cager::Solver::maxvol, cager::Solver::lsq}) {
-    cager::EncodeOptions base;
-    base.solver = solver;
-    const cager::EncodeResult lap = cager::encode(seq, b.cage.V, b.cage.F, base);
-    const cager::EncodeResult rot = cager::encode(seq, b.cage.V, b.cage.F, rotated_options(solver));
+    const auto [lap, rot] = encode_bent_bar(1.5, solver);
     const std::string what = cager::to_string(solver);
     ASSERT_GT(folds(lap.validity), 0) << what;
     EXPECT_LE(2 * folds(rot.validity), folds(lap.validity)) << what;
