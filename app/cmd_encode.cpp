@@ -370,20 +370,57 @@ EncodeResult encode_into_files(const EncodeCommandOptions& o, const EncodeOption
   return result;
 }
 
+/// What both encode paths set up alike before the fit: the report's
+/// settings, the library's options (checked against the inputs) and the
+/// output paths, staged in `outputs`.
+struct EncodeSetup {
+  EncodeSettings settings;
+  EncodeOptions options;
+  EncodePaths paths;
+};
+
+EncodeSetup set_up_encode(const EncodeCommandOptions& o, const std::string& mesh_path, const Mesh& cage, Index points,
+                          RunClock& clock, OutputSet& outputs, Warnings& warnings) {
+  EncodeSetup s;
+  s.settings = {.mesh = mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
+                .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
+  s.settings.read_ms = clock.ms("read");
+  s.options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
+  s.options.chunk_frames = o.chunk_frames;
+  check_encode_options(o, s.options, cage, mesh_path, points);
+  s.paths = stage_encode_outputs(o, s.options, cage, outputs, warnings);
+  return s;
+}
+
+/// The report both encode paths write: the fit's measures and settings, the
+/// manifest of `written`, the frame times, where the reference points came
+/// from and the warnings. `timing` gives the fps and start frame.
+nlohmann::json fit_report(const EncodeCommandOptions& o, const EncodeResult& result, const EncodeOptions& options,
+                          const EncodeSettings& settings,
+                          const std::vector<std::pair<std::string, std::string>>& written, const Sequence& timing,
+                          bool exact_reference, const Warnings& warnings) {
+  nlohmann::json report = encode_report(result, options, settings);
+  // The manifest: what this run wrote, so that decode and transfer can tell
+  // a stale or foreign file in the folder.
+  report.update(encode_manifest(written, timing.fps, timing.start_frame));
+  // An MDD's uneven frame times, which a PC2 cannot hold: decode and transfer
+  // write them back into an MDD output.
+  if (const std::vector<double> times = uneven_frame_times(o.frames, timing); !times.empty())
+    report["frame_times"] = times;
+  add_encode_quality(report, result);
+  report["reference_points"] = exact_reference ? "mesh" : "frames";
+  report["warnings"] = warnings.json();
+  return report;
+}
+
 /// `cager encode` with its frames a chunk at a time: memory O(#P m + #P chunk).
 nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalOptions& global) {
   RunClock clock(global);
   Warnings warnings(global);
   StreamInputs in = open_stream_inputs(o, clock);
   const Mesh& cage = in.cage;
-  EncodeSettings settings{.mesh = in.mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
-                          .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
-  settings.read_ms = clock.ms("read");
-  EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
-  options.chunk_frames = o.chunk_frames;
-  check_encode_options(o, options, cage, in.mesh_path, in.frames->points());
   OutputSet outputs;
-  const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
+  auto [settings, options, paths] = set_up_encode(o, in.mesh_path, cage, in.frames->points(), clock, outputs, warnings);
   // The quality warnings come after the frames were written to the staged
   // files: under --strict nothing is put in place all the same.
   const EncodeResult result = encode_into_files(o, options, in, paths, outputs, clock);
@@ -394,17 +431,11 @@ nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalO
                                                               {"cages.pc2", outputs.staged(paths.cages)}};
   if (paths.with_unknowns) written.emplace_back("unknowns.npy", outputs.staged(paths.unknowns));
 
-  nlohmann::json report = encode_report(result, options, settings);
   Sequence timing;
   timing.fps = in.frames->fps();
   timing.start_frame = in.frames->start_frame();
+  nlohmann::json report = fit_report(o, result, options, settings, written, timing, in.frames->exact(), warnings);
   report["frames"] = in.frames->frames();
-  report.update(encode_manifest(written, timing.fps, timing.start_frame));
-  if (const std::vector<double> times = uneven_frame_times(o.frames, timing); !times.empty())
-    report["frame_times"] = times;
-  add_encode_quality(report, result);
-  report["reference_points"] = in.frames->exact() ? "mesh" : "frames";
-  report["warnings"] = warnings.json();
   report["timings_ms"].update(clock.json());
   write_json(outputs.staged(paths.report), report);
   outputs.commit();
@@ -423,15 +454,8 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const EncodeInputs in = read_encode_inputs(o, clock, global, warnings);
   const Mesh& cage = in.cage;
   const Sequence& seq = in.seq;
-  EncodeSettings settings{.mesh = in.mesh_path, .frames = o.frames, .cage = o.cage, .coords = o.coords,
-                          .term = o.term, .cage_vertices = cage.V.rows(), .cage_faces = cage.F.rows()};
-  settings.read_ms = clock.ms("read");
-
-  EncodeOptions options = make_encode_options(o, cage.V.rows(), cage.F.rows(), clock.progress());
-  options.chunk_frames = o.chunk_frames;
-  check_encode_options(o, options, cage, in.mesh_path, seq.points());
   OutputSet outputs;
-  const EncodePaths paths = stage_encode_outputs(o, options, cage, outputs, warnings);
+  auto [settings, options, paths] = set_up_encode(o, in.mesh_path, cage, seq.points(), clock, outputs, warnings);
 
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
@@ -464,19 +488,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
       clock.stage("write", [&] { return write_encode_files(o, result, cage, seq, paths, outputs); });
   settings.write_ms = clock.ms("write");
 
-  nlohmann::json report = encode_report(result, options, settings);
-  // The manifest: what this run wrote, so that decode and transfer can tell
-  // a stale or foreign file in the folder.
-  report.update(encode_manifest(written, seq.fps, seq.start_frame));
-  // An MDD's uneven frame times, which a PC2 cannot hold: decode and transfer
-  // write them back into an MDD output.
-  if (const std::vector<double> times = uneven_frame_times(o.frames, seq); !times.empty())
-    report["frame_times"] = times;
+  nlohmann::json report = fit_report(o, result, options, settings, written, seq, in.exact_reference, warnings);
   if (!in.auto_cage.is_null()) report["auto_cage"] = in.auto_cage;
   if (!in.cage_size.is_null()) report["cage_size"] = in.cage_size;
-  add_encode_quality(report, result);
-  report["reference_points"] = in.exact_reference ? "mesh" : "frames";
-  report["warnings"] = warnings.json();
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);
   if (!o.pack.empty()) {
     report["pack"] = clock.stage("pack", [&] { return write_pack(outputs.staged(o.pack), pack, noisy ? input : seq); });
