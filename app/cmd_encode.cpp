@@ -420,7 +420,11 @@ nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalO
   StreamInputs in = open_stream_inputs(o, clock);
   const Mesh& cage = in.cage;
   OutputSet outputs;
-  auto [settings, options, paths] = set_up_encode(o, in.mesh_path, cage, in.frames->points(), clock, outputs, warnings);
+  // Named members, not a structured binding: clang 14 cannot capture one in a lambda.
+  EncodeSetup setup = set_up_encode(o, in.mesh_path, cage, in.frames->points(), clock, outputs, warnings);
+  EncodeSettings& settings = setup.settings;
+  EncodeOptions& options = setup.options;
+  const EncodePaths& paths = setup.paths;
   // The quality warnings come after the frames were written to the staged
   // files: under --strict nothing is put in place all the same.
   const EncodeResult result = encode_into_files(o, options, in, paths, outputs, clock);
@@ -455,7 +459,11 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   const Mesh& cage = in.cage;
   const Sequence& seq = in.seq;
   OutputSet outputs;
-  auto [settings, options, paths] = set_up_encode(o, in.mesh_path, cage, seq.points(), clock, outputs, warnings);
+  // Named members, not a structured binding: clang 14 cannot capture one in a lambda.
+  EncodeSetup setup = set_up_encode(o, in.mesh_path, cage, seq.points(), clock, outputs, warnings);
+  EncodeSettings& settings = setup.settings;
+  EncodeOptions& options = setup.options;
+  const EncodePaths& paths = setup.paths;
 
   // Noise study: encode a perturbed copy, measure against both.
   const bool noisy = o.noise > 0.0;
