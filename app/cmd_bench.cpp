@@ -23,7 +23,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <optional>
 
 namespace cager::cli {
 
@@ -197,8 +196,9 @@ std::string scaling_table(const BenchCommandOptions& o, const GlobalOptions& glo
 }
 
 /// One point of the error-against-bytes curve: an encode with an automatic
-/// cage of `vertices` vertices, packed; or nothing when the run failed.
-std::optional<nlohmann::json> curve_point(const BenchCommandOptions& o, const std::string& name, Index vertices,
+/// cage of `vertices` vertices, packed; a point marked "failed" when the run
+/// failed, so that the table says so rather than leaving it out.
+nlohmann::json curve_point(const BenchCommandOptions& o, const std::string& name, Index vertices,
                                           const std::string& config, const GlobalOptions& global) {
   const auto colon = config.find(':');
   EncodeCommandOptions e;
@@ -215,7 +215,7 @@ std::optional<nlohmann::json> curve_point(const BenchCommandOptions& o, const st
   quiet.quiet = true;
   if (!in_child([&] { run_encode(e, quiet); })) {
     say(global, fmt::format("bench: {} curve {} vertices FAILED\n", name, vertices));
-    return std::nullopt;
+    return nlohmann::json{{"dataset", name}, {"config", config}, {"requested_vertices", vertices}, {"failed", true}};
   }
   const nlohmann::json r = read_json(e.out + "/report.json");
   const nlohmann::json& p = r["pack"];
@@ -238,6 +238,11 @@ std::string curve_section(const BenchCommandOptions& o, const std::string& name,
   svg::Series l2, linf;
   l2.name = linf.name = "cager";
   for (const nlohmann::json& p : points) {
+    if (p.value("failed", false)) {
+      md += fmt::format("| cager {} | {} (requested) | failed | | | |\n", p["config"].get<std::string>(),
+                        p["requested_vertices"].get<long>());
+      continue;
+    }
     md += fmt::format("| cager {} | {} | {} | {:.3f} | {:.2f} | {:.1f} |\n", p["config"].get<std::string>(),
                       p["cage_vertices"].get<long>(), p["bytes"].get<long>(),
                       100.0 * p["l2_mean_decoded"].get<double>(), 100.0 * p["linf_max_decoded"].get<double>(),
@@ -283,8 +288,22 @@ std::string curve_section(const BenchCommandOptions& o, const std::string& name,
   return md;
 }
 
+/// The runs that failed among `runs` (each a JSON object, "failed" when so).
+std::size_t failed_runs(const nlohmann::json& runs) {
+  return static_cast<std::size_t>(
+      std::count_if(runs.begin(), runs.end(), [](const nlohmann::json& r) { return r.value("failed", false); }));
+}
+
+/// After every table is written: a failed run makes the command fail too,
+/// so that a script does not take a table with holes for a complete one.
+void throw_if_failed(const nlohmann::json& runs, const std::string& table) {
+  if (const std::size_t failed = failed_runs(runs); failed > 0)
+    throw Error(fmt::format("bench: {} of {} runs failed (their rows in {} say \"failed\"; the errors are above)",
+                            failed, runs.size(), table));
+}
+
 /// Every dataset's error-against-bytes curve: curve.md, curve.json and the charts.
-void run_curve(const BenchCommandOptions& o, const std::vector<std::string>& names, const GlobalOptions& global) {
+nlohmann::json run_curve(const BenchCommandOptions& o, const std::vector<std::string>& names, const GlobalOptions& global) {
   const std::string config = o.configs == BenchCommandOptions{}.configs ? "lsq:none" : o.configs.front();
   const nlohmann::json peers = o.peers.empty() ? nlohmann::json::object() : read_json(o.peers);
   nlohmann::json all = nlohmann::json::array();
@@ -294,11 +313,12 @@ void run_curve(const BenchCommandOptions& o, const std::vector<std::string>& nam
   for (const std::string& name : names) {
     nlohmann::json points = nlohmann::json::array();
     for (const Index vertices : o.curve)
-      if (auto p = curve_point(o, name, vertices, config, global)) points.push_back(*p);
+      points.push_back(curve_point(o, name, vertices, config, global));
     all.insert(all.end(), points.begin(), points.end());
     md += curve_section(o, name, points, peers.value("datasets", nlohmann::json::object()), global);
   }
   write_study(o.out, "curve", all, md, global);
+  return all;
 }
 
 }  // namespace
@@ -311,8 +331,9 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   if (o.coords.empty()) throw InvalidInputError("bench: --coords needs at least one coordinate system");
   if (!o.curve.empty()) {
     if (o.compression || o.scaling) throw InvalidInputError("bench: --curve runs alone (not with --compression or --scaling)");
-    run_curve(o, names, global);
+    const nlohmann::json points = run_curve(o, names, global);
     write_runs_index(o.out, "cager bench", global);
+    throw_if_failed(points, o.out + "/curve.md");
     return;
   }
   BenchTables tables;
@@ -323,6 +344,7 @@ void run_bench(const BenchCommandOptions& o, const GlobalOptions& global) {
   write_study(o.out, "bench", tables.all, tables.md, global);
   if (o.compression) write_study(o.out, "compression", tables.compression, tables.compression_md, global, "\n");
   write_runs_index(o.out, "cager bench", global);
+  throw_if_failed(tables.all, o.out + "/bench.md");
 }
 
 void add_bench_command(CLI::App& app, GlobalOptions& global) {

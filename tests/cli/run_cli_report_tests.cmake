@@ -136,6 +136,15 @@ string(JSON points LENGTH "${curve_json}")
 if(NOT points EQUAL 2)
   message(SEND_ERROR "[bench_curve] curve.json has ${points} points, expected 2")
 endif()
+# A size that cannot be built: its row says "failed", and the command fails
+# once every table is written.
+run_fail(bench_curve_failed "1 of 2 runs failed" bench --data ${WORK}/data --datasets bar --curve 24,1
+         -o ${WORK}/curve_failed --quiet)
+file(READ ${WORK}/curve_failed/curve.md failed_md)
+if(NOT failed_md MATCHES "\\| cager lsq:none \\| 1 \\(requested\\) \\| failed \\|" OR
+   NOT failed_md MATCHES "\\| cager lsq:none \\| [0-9]+ \\| [0-9]+ \\|")
+  message(SEND_ERROR "[bench_curve_failed] curve.md lacks the failed row or the one that ran:\n${failed_md}")
+endif()
 run_fail(bench_curve_alone "--curve runs alone" bench --data ${WORK}/data --curve 24 --compression -o ${WORK}/curve2)
 run_ok(compare compare --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj
        --solvers maxvol lsq --regs none spectral -o ${WORK}/compare --quiet)
