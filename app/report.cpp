@@ -100,6 +100,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["l2_max"] = m.l2_max;
   j["linf_mean"] = m.linf_mean;
   j["linf_max"] = m.linf_max;
+  j["linf_worst"] = {{"point", m.worst_point}, {"frame", m.worst_frame}};
   j["jitter"] = m.jitter;
   j["motion_jitter"] = m.motion_jitter;
   j["jitter_ratio"] = m.jitter_ratio;
@@ -108,7 +109,8 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["laplacian_ratio_max"] = m.laplacian_ratio_max;
   if (m.l2.size() == 0)  // not measured (--measures none): no number that reads as an error of 0
     for (const char* key : {"diagonal", "l2_mean", "l2_max", "linf_mean", "linf_max", "jitter", "motion_jitter",
-                            "jitter_ratio", "edge_stretch_max", "edge_stretch_p95", "laplacian_ratio_max"})
+                            "jitter_ratio", "edge_stretch_max", "edge_stretch_p95", "laplacian_ratio_max",
+                            "linf_worst"})
       j[key] = nullptr;
   j["reference_residual"] = r.reference_residual;
   const bool conditioned = r.conditioning.sv_W.size() > 0;
@@ -142,7 +144,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                      {"write", s.write_ms},
                      {"total", s.read_ms + r.timings.total + s.write_ms}};
   j["peak_rss_mb"] = peak_rss_mb();
-  j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}};
+  j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}, {"linf_point", to_json_int(m.linf_point)}};
   if (r.validity.outside.size() > 0) j["validity"] = validity_json(r.validity);
   return j;
 }
@@ -153,10 +155,10 @@ std::string format_cell(const nlohmann::json& v, const char* format) {
 
 std::string encode_table_header() {
   return "| dataset | coords | solver:reg | points | frames | cage V | unknowns | L2 mean | L2 max | Linf mean | "
-         "Linf max | jitter ratio | stretch max | stretch p95 | Lap. ratio | ref. residual | cond F | cond F_H | "
+         "Linf max | Linf at (point @ frame) | jitter ratio | stretch max | stretch p95 | Lap. ratio | ref. residual | cond F | cond F_H | "
          "outside max | folds max | self-int. max | swaps | read ms | coords ms | selection ms | factor. ms | inversion ms | measures ms | cond. ms | "
          "encode ms | peak MiB |\n"
-         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
          "---:|---:|---:|---:|---:|---:|---:|\n";
 }
 
@@ -167,11 +169,15 @@ std::string encode_table_row(const std::string& name, const std::string& config,
   const nlohmann::json none;
   const auto& v = r.contains("validity") ? r["validity"] : none;
   auto validity = [&](const char* key) { return v.is_object() && v.contains(key) ? c(v[key], "{:.0f}") : "-"; };
-  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | "
+  const nlohmann::json& w = r.contains("linf_worst") ? r["linf_worst"] : none;
+  const std::string worst = w.is_object() && w["point"].get<long>() >= 0
+                                ? fmt::format("{} @ {}", w["point"].get<long>(), w["frame"].get<long>())
+                                : "-";
+  return fmt::format("| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | "
                      "{} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
                      name, coords, config, r["points"].get<long>(), r["frames"].get<long>(),
                      r["cage_vertices"].get<long>(), r["unknowns"].get<long>(), c(r["l2_mean"], "{:.3g}"),
-                     c(r["l2_max"], "{:.3g}"), c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"),
+                     c(r["l2_max"], "{:.3g}"), c(r["linf_mean"], "{:.3g}"), c(r["linf_max"], "{:.3g}"), worst,
                      c(r["jitter_ratio"], "{:.3g}"), c(r["edge_stretch_max"], "{:.3g}"),
                      c(r["edge_stretch_p95"], "{:.3g}"), c(r["laplacian_ratio_max"], "{:.3g}"),
                      c(r["reference_residual"], "{:.2g}"), c(r["cond_F"], "{:.3g}"), c(r["cond_FH"], "{:.3g}"),
@@ -204,8 +210,12 @@ std::string encode_summary(const nlohmann::json& j) {
   if (j["l2_mean"].is_null()) {
     s += "  error and cage measures: not measured (--measures none)\n";
   } else {
-    s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}\n",
+    s += fmt::format("  error (of the diagonal): L2 mean {:.3e} max {:.3e}, Linf mean {:.3e} max {:.3e}",
                      num(j["l2_mean"]), num(j["l2_max"]), num(j["linf_mean"]), num(j["linf_max"]));
+    if (j.contains("linf_worst") && j["linf_worst"]["point"].get<long>() >= 0)
+      s += fmt::format(" (point {}, frame {})", j["linf_worst"]["point"].get<long>(),
+                       j["linf_worst"]["frame"].get<long>());
+    s += "\n";
     s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
                      num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
                      num(j["laplacian_ratio_max"]));

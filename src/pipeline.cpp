@@ -201,6 +201,8 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
     m.l2.setConstant(inf);
     m.linf.setConstant(inf);
     m.l2_mean = m.l2_max = m.linf_mean = m.linf_max = inf;
+    m.linf_point.setConstant(-1);
+    m.worst_point = m.worst_frame = -1;
     r.green_vertex_only = std::move(m);
   }
   r.timings.measures = s.measures_ms + ms_since(t0);

@@ -97,6 +97,8 @@ def test_coordinates_maxvol_measures(demo_dir):
     np.testing.assert_array_equal(result.selection.rows, sel.rows)
     m = cager.measure_sequence(result.W, result.cages, seq.X, cage.V, cage.F, mesh.V)
     assert m.linf_max == result.measures.linf_max and m.l2.shape == (seq.frames,)
+    assert 0 <= m.worst_frame < seq.frames and m.worst_point == m.linf_point[m.worst_frame]
+    assert m.linf[m.worst_frame] == m.linf_max and m.worst_point == result.measures.worst_point
 
 
 def test_pack_unpack_round_trip(demo_dir, tmp_path):

@@ -82,6 +82,7 @@ SequenceMeasuresAccumulator::SequenceMeasuresAccumulator(MatrixCRef W, MatrixCRe
   s.r.diagonal = bounding_box_diagonal(P_R);
   s.r.l2.resize(frames);
   s.r.linf.resize(frames);
+  s.r.linf_point.resize(frames);
   s.E = edges(CF);
   s.len_R.resize(s.E.rows());
   for (Index e = 0; e < s.E.rows(); ++e) s.len_R(e) = (C_R.row(s.E(e, 0)) - C_R.row(s.E(e, 1))).norm();
@@ -100,14 +101,16 @@ void SequenceMeasuresAccumulator::State::add_frame(const Eigen::MatrixXd& Q, Ind
   const double diag = r.diagonal > 0 ? r.diagonal : 1.0;
   const Eigen::MatrixXd Xt = X.middleCols(3 * t, 3);
   double e2_sum = 0.0, e2_max = 0.0;
+  Index worst = 0;
   for (Index i = 0; i < n; ++i) {
     const double d0 = Q(i, 3 * t) - Xt(i, 0), d1 = Q(i, 3 * t + 1) - Xt(i, 1), d2 = Q(i, 3 * t + 2) - Xt(i, 2);
     const double e2 = d0 * d0 + d1 * d1 + d2 * d2;
     e2_sum += e2;
-    e2_max = std::max(e2_max, e2);
+    if (e2 > e2_max) e2_max = e2, worst = i;
   }
   r.l2(added) = n > 0 ? std::sqrt(e2_sum / static_cast<double>(n)) / diag : 0.0;
   r.linf(added) = std::sqrt(e2_max) / diag;
+  r.linf_point(added) = n > 0 ? static_cast<int>(worst) : -1;
 
   Eigen::MatrixXd Ct = cages.block(0, 3 * t, nv, 3);
   for (Index e = 0; e < E.rows(); ++e) {
@@ -149,7 +152,8 @@ SequenceMeasures SequenceMeasuresAccumulator::result() const {
     r.l2_mean = r.l2.mean();
     r.l2_max = r.l2.maxCoeff();
     r.linf_mean = r.linf.mean();
-    r.linf_max = r.linf.maxCoeff();
+    r.linf_max = r.linf.maxCoeff(&r.worst_frame);  // the first frame of the largest
+    r.worst_point = r.linf_point(r.worst_frame);
   }
   // Jitter of the cage vertices against the motion's own acceleration.
   const double interior = static_cast<double>(T - 2);

@@ -53,6 +53,33 @@ TEST(Measures, ConstantOffsetGivesKnownErrors) {
   EXPECT_NEAR(m.linf_max, 0.3 / diag, 1e-15);
 }
 
+TEST(Measures, TheWorstErrorIsLocatedByPointAndFrame) {
+  Fixture fx;
+  const Eigen::MatrixXd X = fx.frames([&](Index) { return fx.cage.V; });
+  Eigen::MatrixXd C = X;
+  C(2, 3 * 1 + 1) += 0.2;  // frame 1: point 2 off by 0.2
+  C(6, 3 * 3 + 2) -= 0.5;  // frame 3: point 6 off by 0.5, the largest
+  C(4, 3 * 4 + 0) += 0.5;  // frame 4: point 4 off by as much, later
+  C(5, 3 * 4 + 0) += 0.1;
+  const auto m = cager::measure_sequence(fx.W, C, X, fx.cage.V, fx.cage.F, fx.cage.V);
+  EXPECT_EQ(m.worst_frame, 3);  // the first frame of the largest error
+  EXPECT_EQ(m.worst_point, 6);
+  EXPECT_NEAR(m.linf_max, 0.5 / std::sqrt(12.0), 1e-15);
+  ASSERT_EQ(m.linf_point.size(), fx.T);
+  EXPECT_EQ(m.linf_point(1), 2);
+  EXPECT_EQ(m.linf_point(3), 6);
+  EXPECT_EQ(m.linf_point(4), 4);
+  EXPECT_EQ(m.linf_point(0), 0);  // no error: the first point
+  // Chunks give the same answer.
+  cager::SequenceMeasuresAccumulator acc(fx.W, fx.cage.V, fx.cage.F, fx.cage.V, fx.T);
+  acc.add(C.leftCols(6), X.leftCols(6));
+  acc.add(C.rightCols(9), X.rightCols(9));
+  const auto c = acc.result();
+  EXPECT_EQ(c.worst_frame, 3);
+  EXPECT_EQ(c.worst_point, 6);
+  EXPECT_EQ(c.linf_point, m.linf_point);
+}
+
 TEST(Measures, JitterIsZeroForUniformMotionAndKnownForAcceleration) {
   Fixture fx;
   const Eigen::RowVector3d v(0.1, 0.2, -0.1);

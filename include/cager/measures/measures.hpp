@@ -15,7 +15,11 @@ struct SequenceMeasures {
   double diagonal = 0;           ///< bounding-box diagonal of P_R (the unit)
   Eigen::VectorXd l2;            ///< per frame: sqrt(mean_i e_ti^2) / diag
   Eigen::VectorXd linf;          ///< per frame: max_i e_ti / diag
+  Eigen::VectorXi linf_point;    ///< per frame: the point i of that largest error (the first such)
   double l2_mean = 0, l2_max = 0, linf_mean = 0, linf_max = 0;
+  /// Where linf_max is: its point (a row of the points) and frame (the
+  /// first frame of the largest error); -1 when no frame was measured.
+  Index worst_point = -1, worst_frame = -1;
   double jitter = 0;             ///< mean ||C_{t+1} - 2C_t + C_{t-1}|| / diag over cage vertices, interior frames
   double motion_jitter = 0;      ///< the same measure of the input points
   double jitter_ratio = 0;       ///< jitter / motion_jitter (0 if the motion has none)
