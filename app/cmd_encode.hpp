@@ -3,6 +3,7 @@
 #include "cli_common.hpp"
 
 #include <cager/codec/cager_file.hpp>
+#include <cager/codec/pack.hpp>
 #include <cager/io/sequence_io.hpp>
 #include <cager/pipeline.hpp>
 
@@ -48,6 +49,9 @@ struct EncodeCommandOptions {
   int size_trials = 8;                                     ///< sizes tried at most
   /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
   int bits = 0;
+  double pack_l2_budget = PackPlanOptions{}.max_l2_increase;      ///< --pack-l2-budget
+  double pack_linf_budget = PackPlanOptions{}.max_linf_increase;  ///< --pack-linf-budget
+  PackPlanOptions pack_plan() const { return {.bits = bits, .max_l2_increase = pack_l2_budget, .max_linf_increase = pack_linf_budget}; }
   /// Noise study: displace every input point by up to noise x diagonal (0: off).
   double noise = 0.0;
   unsigned seed = 1;  ///< seed of the noise

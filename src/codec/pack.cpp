@@ -39,10 +39,11 @@ CagerArchive make_archive(const EncodeResult& result, IndexMatrixCRef faces, con
 class QuantisationSearch {
  public:
   QuantisationSearch(const EncodeResult& result, const Mesh& cage, const Sequence& frames, Index reference_frame,
-                     double limit)
-      : result_(result), cage_(cage), frames_(frames), reference_frame_(reference_frame), limit_(limit) {}
+                     double l2_limit, double linf_limit)
+      : result_(result), cage_(cage), frames_(frames), reference_frame_(reference_frame), l2_limit_(l2_limit),
+        linf_limit_(linf_limit) {}
 
-  bool within_budget(const SequenceMeasures& q) const { return q.l2_mean <= limit_; }
+  bool within_budget(const SequenceMeasures& q) const { return q.l2_mean <= l2_limit_ && q.linf_max <= linf_limit_; }
 
   PackPlan choose(const CagerArchive& a, const Eigen::VectorXd& influence, int bits) const {
     PackPlan c;
@@ -96,7 +97,7 @@ class QuantisationSearch {
   const Mesh& cage_;
   const Sequence& frames_;
   Index reference_frame_;
-  double limit_;
+  double l2_limit_, linf_limit_;
 };
 
 bool bit_equal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
@@ -129,9 +130,12 @@ std::string format(const char* pattern, double a, double b, double c, double d) 
 
 PackPlan plan_pack(const EncodeResult& result, IndexMatrixCRef faces, const Mesh& cage, const Sequence& frames,
                    const CoordinatesOptions& coordinates, Index reference_frame, const PackPlanOptions& options) {
+  if (!(options.max_l2_increase >= 0) || !(options.max_linf_increase >= 0))
+    throw InvalidInputError("plan_pack: the budgets (max_l2_increase, max_linf_increase) must be >= 0");
   CagerArchive a = make_archive(result, faces, cage, frames, coordinates, reference_frame);
-  const double l2 = result.measures.l2_mean;
-  const QuantisationSearch search(result, cage, frames, reference_frame, (1.0 + options.max_l2_increase) * l2);
+  const double l2 = result.measures.l2_mean, linf = result.measures.linf_max;
+  const QuantisationSearch search(result, cage, frames, reference_frame, (1.0 + options.max_l2_increase) * l2,
+                                  (1.0 + options.max_linf_increase) * linf);
   PackPlan best = search.choose(a, result.W.colwise().norm().transpose(), options.bits);
   {
     PackPlan uniform = search.choose(a, Eigen::VectorXd(), options.bits);
@@ -143,16 +147,26 @@ PackPlan plan_pack(const EncodeResult& result, IndexMatrixCRef faces, const Mesh
   best.archive = std::move(a);
   best.searched = options.bits == 0;
   best.encode_l2_mean = l2;
+  best.encode_linf_max = linf;
+  best.budget = options;
   best.within_budget = search.within_budget(best.measures);
   return best;
 }
 
 std::string pack_budget_warning(const PackPlan& plan) {
   if (!plan.searched || plan.within_budget) return {};
-  const double increase = plan.encode_l2_mean > 0 ? plan.measures.l2_mean / plan.encode_l2_mean - 1.0 : 0.0;
-  return format("--pack: quantisation at %.0f bits, the most, adds %.2f%% to the mean L2 of the fit "
-                "(%.3e of the diagonal, %.3e quantised), over the 1%% budget; the file keeps that error",
-                plan.options.bits, 100.0 * increase, plan.encode_l2_mean, plan.measures.l2_mean);
+  const double l2 = plan.encode_l2_mean > 0 ? plan.measures.l2_mean / plan.encode_l2_mean - 1.0 : 0.0;
+  const double linf = plan.encode_linf_max > 0 ? plan.measures.linf_max / plan.encode_linf_max - 1.0 : 0.0;
+  std::string over;
+  if (l2 > plan.budget.max_l2_increase)
+    over = format("%.2f%% to the mean L2 of the fit (%.3e of the diagonal, %.3e quantised), over its %.4g%% budget",
+                  100.0 * l2, plan.encode_l2_mean, plan.measures.l2_mean, 100.0 * plan.budget.max_l2_increase);
+  if (linf > plan.budget.max_linf_increase)
+    over += (over.empty() ? "" : ", and ") +
+            format("%.2f%% to the max Linf of the fit (%.3e of the diagonal, %.3e quantised), over its %.4g%% budget",
+                   100.0 * linf, plan.encode_linf_max, plan.measures.linf_max, 100.0 * plan.budget.max_linf_increase);
+  return format("--pack: quantisation at %.0f bits, the most, adds ", plan.options.bits, 0, 0, 0) + over +
+         "; the file keeps that error";
 }
 
 PackVerification write_verified_pack(const std::string& path, const PackPlan& plan, const Sequence& frames) {

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cstring>
+#include <limits>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -44,8 +45,8 @@ struct Encoded {
     result = encode(frames, cage.V, cage.F, {});
   }
 
-  PackPlan plan(int bits) const {
-    return plan_pack(result, mesh.F, cage, frames, {}, reference, {.bits = bits});
+  PackPlan plan(int bits, double linf_budget = PackPlanOptions{}.max_linf_increase) const {
+    return plan_pack(result, mesh.F, cage, frames, {}, reference, {.bits = bits, .max_linf_increase = linf_budget});
   }
   /// The measures of `cages` quantised with `bits` and `levels`, row steps as `like` chose.
   SequenceMeasures quantised(const PackPlan& like, int bits, std::int64_t levels) const {
@@ -82,20 +83,50 @@ TEST(PlanPack, TheSearchKeepsTheFewestBitsAndLevelsWithinTheBudget) {
   EXPECT_TRUE(plan.within_budget);
   EXPECT_EQ(plan.encode_l2_mean, l2);
   EXPECT_LE(plan.measures.l2_mean, 1.01 * l2);
+  const double linf = e.result.measures.linf_max;
+  EXPECT_EQ(plan.encode_linf_max, linf);
+  EXPECT_LE(plan.measures.linf_max, 1.02 * linf);
   const int b = plan.options.bits;
   ASSERT_GE(b, 6);
   ASSERT_LE(b, 24);
-  // The levels lie between those of one bit less (which miss the budget,
+  // The levels lie between those of one bit less (which miss a budget,
   // unless the search started there) and those of b bits.
   const std::int64_t levels = plan.options.levels;
   EXPECT_GT(levels, (std::int64_t{1} << (b - 1)) - 1);
   EXPECT_LE(levels, (std::int64_t{1} << b) - 1);
   if (b > 6) {
-    EXPECT_GT(e.quantised(plan, b - 1, 0).l2_mean, 1.01 * l2);
+    const SequenceMeasures fewer = e.quantised(plan, b - 1, 0);
+    EXPECT_TRUE(fewer.l2_mean > 1.01 * l2 || fewer.linf_max > 1.02 * linf);
   }
   // What was measured is what the quantisation gives.
   EXPECT_EQ(e.quantised(plan, b, levels).l2_mean, plan.measures.l2_mean);
   EXPECT_EQ(pack_budget_warning(plan), "");
+}
+
+TEST(PlanPack, TheLinfBudgetTakesMoreBitsWhereTheMeanAloneWouldLetTheWorstPointGo) {
+  const Encoded& e = encoded();
+  const double inf = std::numeric_limits<double>::infinity();
+  const PackPlan mean_only = e.plan(0, inf), tight = e.plan(0, 0.001), loose = e.plan(0);
+  const double l2 = e.result.measures.l2_mean, linf = e.result.measures.linf_max;
+  for (const PackPlan* p : {&mean_only, &tight, &loose}) {
+    EXPECT_TRUE(p->within_budget);
+    EXPECT_LE(p->measures.l2_mean, 1.01 * l2);
+  }
+  // The mean alone: one bit less misses the mean's budget (the old search).
+  const int b = mean_only.options.bits;
+  if (b > 6) {
+    EXPECT_GT(e.quantised(mean_only, b - 1, 0).l2_mean, 1.01 * l2);
+  }
+  EXPECT_LE(tight.measures.linf_max, 1.001 * linf);
+  EXPECT_LE(loose.measures.linf_max, 1.02 * linf);
+  // A tighter budget never takes fewer bits, nor a smaller file.
+  EXPECT_GE(tight.options.bits, loose.options.bits);
+  EXPECT_GE(loose.options.bits, mean_only.options.bits);
+  EXPECT_GE(tight.bytes.size(), mean_only.bytes.size());
+  // Where the mean's budget holds and the Linf's does not, the Linf decides.
+  EXPECT_GT(tight.options.bits, mean_only.options.bits);
+  EXPECT_THROW(plan_pack(e.result, e.mesh.F, e.cage, e.frames, {}, e.reference, {.max_linf_increase = -1}),
+               InvalidInputError);
 }
 
 TEST(PlanPack, FixedBitsAreKeptAndTheArchiveIsTheEncoding) {
@@ -125,9 +156,15 @@ TEST(PlanPack, AMissedBudgetIsWarnedAbout) {
   plan.options.bits = 24;
   plan.encode_l2_mean = 1e-3;
   plan.measures.l2_mean = 1.5e-3;
+  plan.encode_linf_max = plan.measures.linf_max = 1e-2;
   EXPECT_EQ(pack_budget_warning(plan),
             "--pack: quantisation at 24 bits, the most, adds 50.00% to the mean L2 of the fit (1.000e-03 of the "
-            "diagonal, 1.500e-03 quantised), over the 1% budget; the file keeps that error");
+            "diagonal, 1.500e-03 quantised), over its 1% budget; the file keeps that error");
+  plan.measures.linf_max = 1.1e-2;
+  EXPECT_EQ(pack_budget_warning(plan),
+            "--pack: quantisation at 24 bits, the most, adds 50.00% to the mean L2 of the fit (1.000e-03 of the "
+            "diagonal, 1.500e-03 quantised), over its 1% budget, and 10.00% to the max Linf of the fit (1.000e-02 "
+            "of the diagonal, 1.100e-02 quantised), over its 2% budget; the file keeps that error");
   plan.within_budget = true;
   EXPECT_EQ(pack_budget_warning(plan), "");
 }

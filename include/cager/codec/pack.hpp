@@ -8,7 +8,9 @@
 /// `plan_pack` measures that error with the same measures as the encoding
 /// (measure_sequence on the cages a decoder sees, against the input frames)
 /// and, when asked to search, keeps the fewest bits, then the fewest levels,
-/// whose quantisation adds under a budget (1%) to the mean L2.
+/// whose quantisation adds under a budget to the mean L2 (1%) and to the max
+/// Linf (2%): a mean alone lets a few points far from their handles, the
+/// ones the worst error is about, take the quantisation's whole step.
 /// `write_verified_pack` then writes the file and does what a player does
 /// with it alone: reads it back from the disk, recomputes the coordinates,
 /// rebuilds every frame, and refuses (removing the file) what does not give
@@ -30,13 +32,15 @@ namespace cager {
 
 struct PackPlanOptions {
   /// Quantisation bits in [2, 24]; 0: searched, the fewest bits in [6, 24]
-  /// that meet `max_l2_increase`, then, between that count and one bit less,
-  /// the fewest levels that still do (a step need not be a power of two:
-  /// every level saved narrows the residuals zstd codes).
+  /// that meet both budgets, then, between that count and one bit less, the
+  /// fewest levels that still do (a step need not be a power of two: every
+  /// level saved narrows the residuals zstd codes).
   int bits = 0;
   /// The budget of a search: quantised mean L2 <= (1 + max_l2_increase) x
-  /// the fit's mean L2.
+  /// the fit's mean L2, and quantised max Linf <= (1 + max_linf_increase) x
+  /// the fit's max Linf (infinity: no limit on the Linf). Both >= 0.
   double max_l2_increase = 0.01;
+  double max_linf_increase = 0.02;
 };
 
 /// A `.cager` file chosen and packed in memory.
@@ -47,8 +51,10 @@ struct PackPlan {
   std::string bytes;            ///< the file
   double pack_ms = 0;           ///< time pack_cager took
   double encode_l2_mean = 0;    ///< mean L2 of the fit, before quantisation
+  double encode_linf_max = 0;   ///< max Linf of the fit, before quantisation
+  PackPlanOptions budget;       ///< the options it was planned with
   bool searched = false;        ///< bits were chosen against the budget (PackPlanOptions::bits = 0)
-  bool within_budget = true;    ///< quantisation adds under the budget to the mean L2
+  bool within_budget = true;    ///< quantisation adds under both budgets (mean L2, max Linf)
 };
 
 /// Chooses the quantisation of an encode result and packs it in memory;
