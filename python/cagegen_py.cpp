@@ -2,8 +2,10 @@
 // (include/cager/cagegen/cagegen.hpp). A module of its own because the
 // builder uses GPL parts of CGAL: `cager_cagegen` is GPL-3.0-or-later, the
 // module `cager` is not (python/LICENSE.md). Its errors are `cager`'s
-// exception classes, so `import cager` comes first.
+// exception classes, and caging by example takes `cager`'s EncodeOptions, so
+// `import cager` comes first.
 
+#include <cager/cagegen/cage_by_example.hpp>
 #include <cager/cagegen/cagegen.hpp>
 #include <cager/errors.hpp>
 
@@ -106,6 +108,49 @@ PYBIND11_MODULE(cager_cagegen, m) {
       },
       py::arg("X"), py::arg("F"), py::arg("reference_frame") = 0, py::arg("options") = CageGenOptions{}, Release(),
       "A cage of the reference frame of X (#P by 3T) that encloses every frame.");
+  py::class_<CageByExampleOptions>(m, "CageByExampleOptions",
+                                   "Caging by example: error-driven refinement of the automatic cage "
+                                   "(include/cager/cagegen/cage_by_example.hpp)")
+      .def(py::init<>())
+      .def_readwrite("cage", &CageByExampleOptions::cage, "the builder's options (target_vertices: every cage's)")
+      .def_readwrite("encode", &CageByExampleOptions::encode,
+                     "cager.EncodeOptions of the encode that measures each cage (default: lsq, no regularization); "
+                     "its reference_frame is the frame whose points V are")
+      .def_readwrite("iterations", &CageByExampleOptions::iterations, "refinement rounds after the plain cage")
+      .def_readwrite("gain", &CageByExampleOptions::gain, "importance added per round where the error is largest")
+      .def_readwrite("power", &CageByExampleOptions::power, "exponent of the normalised error in the importance")
+      .def_readwrite("spread", &CageByExampleOptions::spread,
+                     "fraction of the diagonal beyond a wrap vertex's nearest point within which points give it "
+                     "their error")
+      .def_readwrite("check_validity", &CageByExampleOptions::check_validity,
+                     "check every frame's cage of each tried encode; never choose one whose fit breaks more frames "
+                     "than the plain cage's");
+  py::class_<CageByExampleTrial>(m, "CageByExampleTrial", "One cage tried (errors in fractions of the diagonal).")
+      .def_readonly("vertices", &CageByExampleTrial::vertices)
+      .def_readonly("l2_mean", &CageByExampleTrial::l2_mean)
+      .def_readonly("linf_max", &CageByExampleTrial::linf_max)
+      .def_readonly("frames_invalid", &CageByExampleTrial::frames_invalid, "-1 when not checked")
+      .def_readonly("frames_broken", &CageByExampleTrial::frames_broken, "frames that fold or intersect themselves")
+      .def_readonly("outside_max", &CageByExampleTrial::outside_max)
+      .def_readonly("self_intersections_max", &CageByExampleTrial::self_intersections_max)
+      .def_readonly("built", &CageByExampleTrial::built, "False when the rebuild failed the builder's checks")
+      .def_readonly("problem", &CageByExampleTrial::problem)
+      .def_readonly("build_ms", &CageByExampleTrial::build_ms)
+      .def_readonly("encode_ms", &CageByExampleTrial::encode_ms)
+      .def_readonly("validity_ms", &CageByExampleTrial::validity_ms);
+  py::class_<CageByExampleResult>(m, "CageByExampleResult")
+      .def_readonly("cage", &CageByExampleResult::cage, "the chosen cage (CageGenResult)")
+      .def_readonly("trace", &CageByExampleResult::trace, "every cage tried; trace[0] is the plain automatic cage")
+      .def_readonly("chosen", &CageByExampleResult::chosen, "index of the chosen cage in trace")
+      .def_readonly("total_ms", &CageByExampleResult::total_ms);
+  m.def(
+      "cage_by_example",
+      [](MatrixCRef V, IndexMatrixCRef F, MatrixCRef X, const CageByExampleOptions& options) {
+        return cage_by_example(V, F, Sequence{.X = X}, options);
+      },
+      py::arg("V"), py::arg("F"), py::arg("X"), py::arg("options") = CageByExampleOptions{}, Release(),
+      "The cage of the shape (V, F) that encodes the frames X (#P by 3T; frame options.encode.reference_frame "
+      "at V) best, at options.cage.target_vertices vertices.");
   m.def("check_generated_cage", &check_generated_cage, py::arg("C"), py::arg("CF"), py::arg("P"), Release());
   m.def("self_intersects", &self_intersects, py::arg("V"), py::arg("F"), Release());
 }

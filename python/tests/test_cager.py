@@ -227,6 +227,26 @@ def test_cage_builder_module(demo_dir):
         cagegen.build_cage(mesh.V, mesh.F[:, :2])
 
 
+def test_cage_by_example_refines_the_automatic_cage(demo_dir):
+    cagegen = pytest.importorskip("cager_cagegen", reason="built with CAGER_BUILD_CAGEGEN only")
+    mesh, seq, cage = read_inputs(demo_dir)
+    o = cagegen.CageByExampleOptions()
+    o.cage.target_vertices = 40
+    o.iterations = 2
+    assert o.encode.solver == cager.Solver.lsq  # the default measuring encode
+    r = cagegen.cage_by_example(mesh.V, mesh.F, seq.X, o)
+    assert len(r.trace) == 3 and 0 <= r.chosen < len(r.trace)
+    plain, chosen = r.trace[0], r.trace[r.chosen]
+    assert plain.built and chosen.built and chosen.frames_invalid >= 0
+    assert chosen.linf_max <= plain.linf_max and chosen.frames_broken <= plain.frames_broken
+    assert cagegen.check_generated_cage(r.cage.C, r.cage.CF, mesh.V).ok()
+    # The chosen cage's own encode (the measuring one) gives the trace's figures.
+    m = cager.encode(seq, r.cage.C, r.cage.CF, o.encode).measures
+    assert m.linf_max == pytest.approx(chosen.linf_max, rel=1e-9)
+    with pytest.raises(cager.InvalidInputError):
+        cagegen.cage_by_example(mesh.V, mesh.F, seq.X[:-1], o)
+
+
 def test_results_are_views_not_copies(demo_dir):
     mesh, seq, cage = read_inputs(demo_dir)
     r = cager.encode(seq, cage.V, cage.F)
