@@ -59,32 +59,43 @@ const Animation* twisting_box() {
   return a.get();
 }
 
-// The horse-gallop encode with its cage: cage vertices of every frame and
-// the decoded points F C_t.
+// A dataset's encode with its cage: cage vertices of every frame and the
+// decoded points F C_t (null when ../shared/data lacks it).
+std::unique_ptr<Animation> encoded(const std::string& name) {
+  const std::string dir = std::string(CAGER_SHARED_DATA_DIR) + "/" + name;
+  if (!std::filesystem::exists(dir + "/animation.pc2")) return nullptr;
+  auto p = std::make_unique<Animation>();
+  p->cage = cager::read_obj(dir + "/cage.obj");
+  const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
+  const cager::EncodeResult e = cager::encode(seq, p->cage.V, p->cage.F, {.compute_measures = false});
+  p->cages = e.cages.topRows(p->cage.V.rows());
+  p->Q = e.W * e.cages;
+  p->X = seq.X;
+  return p;
+}
+
+// horse-gallop: a cage animation that folds in places.
 const Animation* horse() {
-  static std::unique_ptr<Animation> h = [] {
-    const std::string dir = std::string(CAGER_SHARED_DATA_DIR) + "/horse-gallop";
-    if (!std::filesystem::exists(dir + "/animation.pc2")) return std::unique_ptr<Animation>();
-    auto p = std::make_unique<Animation>();
-    p->cage = cager::read_obj(dir + "/cage.obj");
-    const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
-    const cager::EncodeResult e = cager::encode(seq, p->cage.V, p->cage.F, {.compute_measures = false});
-    p->cages = e.cages.topRows(p->cage.V.rows());
-    p->Q = e.W * e.cages;
-    p->X = seq.X;
-    return p;
-  }();
+  static const std::unique_ptr<Animation> h = encoded("horse-gallop");
   return h.get();
 }
 
+// elephant-gallop (42,321 points, 998 faces): its provided cage's animation
+// is a tangle (tens of thousands of crossing face pairs a frame, winding
+// numbers from -16 to 19), the worst case of both tests.
+const Animation* elephant() {
+  static const std::unique_ptr<Animation> e = encoded("elephant-gallop");
+  return e.get();
+}
+
 void run_validity(benchmark::State& state, const Animation* a) {
-  if (!a) return state.SkipWithError("../shared/data/horse-gallop absent");
+  if (!a) return state.SkipWithError("the dataset is absent from ../shared/data");
   for (auto _ : state) benchmark::DoNotOptimize(cager::cage_validity(a->cages, a->cage.F, a->Q, a->X));
   state.SetItemsProcessed(state.iterations() * a->Q.size() / 3);
 }
 
 void run_winding(benchmark::State& state, const Animation* a) {
-  if (!a) return state.SkipWithError("../shared/data/horse-gallop absent");
+  if (!a) return state.SkipWithError("the dataset is absent from ../shared/data");
   const Eigen::Index T = a->Q.cols() / 3;
   for (auto _ : state)
     for (Eigen::Index t = 0; t < T; ++t)
@@ -93,13 +104,13 @@ void run_winding(benchmark::State& state, const Animation* a) {
 }
 
 void run_exact_one_frame(benchmark::State& state, const Animation* a) {
-  if (!a) return state.SkipWithError("../shared/data/horse-gallop absent");
+  if (!a) return state.SkipWithError("the dataset is absent from ../shared/data");
   for (auto _ : state) benchmark::DoNotOptimize(cager::winding_numbers(a->cages.leftCols(3), a->cage.F, a->Q.leftCols(3)));
   state.SetItemsProcessed(state.iterations() * a->Q.rows());
 }
 
 void run_self_intersections(benchmark::State& state, const Animation* a) {
-  if (!a) return state.SkipWithError("../shared/data/horse-gallop absent");
+  if (!a) return state.SkipWithError("the dataset is absent from ../shared/data");
   const Eigen::Index T = a->cages.cols() / 3;
   for (auto _ : state)
     for (Eigen::Index t = 0; t < T; ++t)
@@ -113,6 +124,9 @@ void BM_fast_winding_box(benchmark::State& s) { run_winding(s, twisting_box()); 
 void BM_fast_winding_horse(benchmark::State& s) { run_winding(s, horse()); }
 void BM_exact_winding_one_frame_horse(benchmark::State& s) { run_exact_one_frame(s, horse()); }
 void BM_self_intersections_horse(benchmark::State& s) { run_self_intersections(s, horse()); }
+void BM_validity_elephant(benchmark::State& s) { run_validity(s, elephant()); }
+void BM_fast_winding_elephant(benchmark::State& s) { run_winding(s, elephant()); }
+void BM_self_intersections_elephant(benchmark::State& s) { run_self_intersections(s, elephant()); }
 
 }  // namespace
 
@@ -122,3 +136,6 @@ BENCHMARK(BM_validity_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_fast_winding_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_self_intersections_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_exact_winding_one_frame_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_validity_elephant)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_fast_winding_elephant)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_self_intersections_elephant)->Unit(benchmark::kMillisecond)->UseRealTime();
