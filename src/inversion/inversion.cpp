@@ -6,6 +6,8 @@
 
 #include "internal/enum_names.hpp"
 #include "internal/frame_product.hpp"
+#include "internal/panel_product.hpp"
+#include "internal/parallel.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
@@ -13,7 +15,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace cager {
 
@@ -27,36 +31,93 @@ Regularization parse_regularization(std::string_view name) {
 
 namespace {
 
-struct ThinSvd {
-  Eigen::MatrixXd U;  // k by m
-  Eigen::VectorXd s;  // m, descending
-  Eigen::MatrixXd V;  // m by m
+// A tall A (k by m) as Q R by blocks of rows (TSQR): each block's Householder
+// QR on its own thread, then one QR of their stacked triangles. The block
+// count depends on k and m alone, never on the thread count, so the bytes do
+// not either. Q is never formed: apply_q gives Q [Y; 0].
+class TallQr {
+ public:
+  explicit TallQr(MatrixCRef A) : k_(A.rows()), m_(A.cols()) {
+    constexpr Index kMaxBlocks = 4;
+    const Index blocks = std::clamp<Index>(k_ / (4 * m_), 1, kMaxBlocks);  // each block >= 4m rows
+    for (Index b = 0; b <= blocks; ++b) start_.push_back(k_ * b / blocks);
+    blocks_.resize(static_cast<std::size_t>(blocks));
+    internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+      blocks_[static_cast<std::size_t>(b)].compute(A.middleRows(start_[b], start_[b + 1] - start_[b]));
+    });
+    if (blocks == 1) {
+      R_ = upper(blocks_[0]);
+      return;
+    }
+    Eigen::MatrixXd stacked(blocks * m_, m_);
+    for (Index b = 0; b < blocks; ++b) stacked.middleRows(b * m_, m_) = upper(blocks_[static_cast<std::size_t>(b)]);
+    stack_.compute(stacked);
+    R_ = upper(stack_);
+  }
+
+  const Eigen::MatrixXd& R() const { return R_; }
+
+  /// Q [Y; 0] (k by c) for Y m by c.
+  Eigen::MatrixXd apply_q(const Eigen::MatrixXd& Y) const {
+    const Index blocks = static_cast<Index>(blocks_.size()), c = Y.cols();
+    Eigen::MatrixXd tops;  // each block's m by c top: [Y; 0] through the stacked QR's Q
+    if (blocks > 1) {
+      tops = Eigen::MatrixXd::Zero(blocks * m_, c);
+      tops.topRows(m_) = Y;
+      tops.applyOnTheLeft(stack_.householderQ());
+    }
+    Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(k_, c);
+    internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
+      auto Zb = Z.middleRows(start_[b], start_[b + 1] - start_[b]);
+      Zb.topRows(m_) = blocks > 1 ? Eigen::MatrixXd(tops.middleRows(b * m_, m_)) : Y;
+      Zb.applyOnTheLeft(blocks_[static_cast<std::size_t>(b)].householderQ());
+    });
+    return Z;
+  }
+
+ private:
+  Eigen::MatrixXd upper(const Eigen::HouseholderQR<Eigen::MatrixXd>& qr) const {
+    return qr.matrixQR().topRows(m_).triangularView<Eigen::Upper>();
+  }
+
+  Index k_, m_;
+  std::vector<Index> start_;
+  std::vector<Eigen::HouseholderQR<Eigen::MatrixXd>> blocks_;
+  Eigen::HouseholderQR<Eigen::MatrixXd> stack_;
+  Eigen::MatrixXd R_;
 };
 
-// For tall matrices a Householder QR first (level-3, blocked) leaves only the
-// m by m triangle for the SVD; U is recovered as Q U_R.
+// The thin SVD A = U S V^T (k by m, k >= m) with U kept implicit: for tall
+// matrices U = Q [U_R; 0] with Q R a TallQr of A and U_R S V^T the SVD of the
+// m by m triangle R (level-3 QR first, then the small SVD); otherwise the SVD
+// of A itself. The maps built from U are of the form X U^T, so U is never
+// formed: (X U^T)^T = Q [U_R X^T; 0], one application of Q.
+struct ThinSvd {
+  std::optional<TallQr> qr;  // empty: U_R is U itself
+  Eigen::MatrixXd UR;        // m by m (k by m without qr)
+  Eigen::VectorXd s;         // m, descending
+  Eigen::MatrixXd V;         // m by m
+
+  /// X U^T (c by k) for X c by m.
+  Eigen::MatrixXd times_u_transpose(const Eigen::MatrixXd& X) const {
+    const Eigen::MatrixXd top = internal::panel_product(UR, X.transpose());  // U_R X^T
+    return (qr ? qr->apply_q(top) : top).transpose();
+  }
+};
+
 ThinSvd thin_svd(MatrixCRef A, bool need_vectors) {
   const Index k = A.rows(), m = A.cols();
   ThinSvd r;
   const unsigned flags = need_vectors ? Eigen::ComputeThinU | Eigen::ComputeThinV : 0;
   if (k > m + m / 2) {
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(A);
-    const Eigen::MatrixXd R = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
-    Eigen::BDCSVD<Eigen::MatrixXd> svd(R, flags);
+    r.qr.emplace(A);
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(r.qr->R(), flags);
     r.s = svd.singularValues();
-    if (need_vectors) {
-      r.V = svd.matrixV();
-      r.U = Eigen::MatrixXd::Zero(k, m);
-      r.U.topRows(m) = svd.matrixU();
-      r.U.applyOnTheLeft(qr.householderQ());
-    }
+    if (need_vectors) r.V = svd.matrixV(), r.UR = svd.matrixU();
   } else {
     Eigen::BDCSVD<Eigen::MatrixXd> svd(A, flags);
     r.s = svd.singularValues();
-    if (need_vectors) {
-      r.V = svd.matrixV();
-      r.U = svd.matrixU();
-    }
+    if (need_vectors) r.V = svd.matrixV(), r.UR = svd.matrixU();
   }
   return r;
 }
@@ -131,7 +192,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
     inv.singular_values = singular_values(A);
     require_full_rank(svd.s, "global regularization");
     const Eigen::MatrixXd pinv =
-        svd.V * svd.s.cwiseInverse().asDiagonal() * svd.U.transpose();  // m by (k + r)
+        svd.times_u_transpose(svd.V * svd.s.cwiseInverse().asDiagonal());  // V S^{-1} U^T, m by (k + r)
     inv.M = pinv.leftCols(k);
     if (term.temporal) inv.previous = w * pinv.rightCols(r) * Eigen::MatrixXd(term.D);
     else if (term.frame_targets.size() != 0) inv.frame_offsets = w * pinv.rightCols(r) * term.frame_targets;
@@ -155,10 +216,15 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
   const Index l = m - s;
   if (l > 0) require_full_rank(svd.s.head(l), "inversion");
 
-  // Low part: the plain data fit V_L S_L^{-1} U_L^T.
+  // Low part: the plain data fit V_L S_L^{-1} U_L^T. M = X U^T, X m by m
+  // built column block by column block (L, then K below), U applied once.
   const Eigen::MatrixXd VL_SLinv = svd.V.leftCols(l) * svd.s.head(l).cwiseInverse().asDiagonal();
-  inv.M = VL_SLinv * svd.U.leftCols(l).transpose();
-  if (s == 0) return inv;
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(m, m);
+  X.leftCols(l) = VL_SLinv;
+  if (s == 0) {
+    inv.M = svd.times_u_transpose(X);
+    return inv;
+  }
 
   // High part: minimise lambda ||D (V_L g_L + V_K g_K) - d||^2
   //                    + (1 - lambda) ||S_K g_K - U_K^T b||^2 over g_K.
@@ -182,11 +248,12 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
     if (llt.info() != Eigen::Success)
       throw SolverError("sub-spectral regularization: normal matrix is not positive definite");
   }
-  // G maps b to the right-hand side of the normal equations (s by k).
-  Eigen::MatrixXd G = (1.0 - lambda) * sK.asDiagonal() * svd.U.rightCols(s).transpose();
-  G.noalias() -= lambda * (DVK.transpose() * DVL) * svd.U.leftCols(l).transpose();
+  // G = G_U U^T maps b to the right-hand side of the normal equations
+  // (s by k): G_U = [-lambda (D V_K)^T D V_L S_L^{-1} | (1 - lambda) S_K].
   const Eigen::MatrixXd VK_Ninv = llt.solve(VK.transpose()).transpose();  // m by s = V_K N^{-1}
-  inv.M.noalias() += VK_Ninv * G;
+  X.leftCols(l).noalias() -= lambda * VK_Ninv * (DVK.transpose() * DVL);
+  X.rightCols(s) = (1.0 - lambda) * VK_Ninv * sK.asDiagonal();
+  inv.M = svd.times_u_transpose(X);
   const Eigen::MatrixXd to_target = lambda * VK_Ninv * DVK.transpose();  // m by r
   if (term.temporal) inv.previous = to_target * Eigen::MatrixXd(term.D);
   else if (term.frame_targets.size() != 0) inv.frame_offsets = to_target * term.frame_targets;
