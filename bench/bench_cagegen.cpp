@@ -8,6 +8,7 @@
 #include <cager/errors.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
+#include <cager/process_memory.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -98,4 +99,13 @@ BENCHMARK(BM_CageElephantGallop)
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// Run with the memory settings of the `cager` program (process_memory.hpp),
+// so that the kernels are timed as the program runs them.
+int main(int argc, char** argv) {
+  cager::tune_process_memory(argv);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -5,6 +5,7 @@
 #include <cager/io/obj.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/mesh.hpp>
+#include <cager/process_memory.hpp>
 
 #include "geodesic_sphere.hpp"
 
@@ -93,4 +94,13 @@ BENCHMARK(BM_enclosure_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// Run with the memory settings of the `cager` program (process_memory.hpp),
+// so that the kernels are timed as the program runs them.
+int main(int argc, char** argv) {
+  cager::tune_process_memory(argv);
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
