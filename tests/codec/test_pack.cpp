@@ -9,10 +9,11 @@
 #include <unistd.h>
 
 #include <cstring>
-#include <limits>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace cager {
 namespace {
@@ -103,29 +104,56 @@ TEST(PlanPack, TheSearchKeepsTheFewestBitsAndLevelsWithinTheBudget) {
   EXPECT_EQ(pack_budget_warning(plan), "");
 }
 
-TEST(PlanPack, TheLinfBudgetTakesMoreBitsWhereTheMeanAloneWouldLetTheWorstPointGo) {
+TEST(PlanPack, EachBudgetHoldsAndOneBitLessMissesOne) {
   const Encoded& e = encoded();
   const double inf = std::numeric_limits<double>::infinity();
-  const PackPlan mean_only = e.plan(0, inf), tight = e.plan(0, 0.001), loose = e.plan(0);
   const double l2 = e.result.measures.l2_mean, linf = e.result.measures.linf_max;
-  for (const PackPlan* p : {&mean_only, &tight, &loose}) {
-    EXPECT_TRUE(p->within_budget);
-    EXPECT_LE(p->measures.l2_mean, 1.01 * l2);
+  struct Case {
+    double linf_budget;
+    PackPlan plan;
+  };
+  std::vector<Case> cases;
+  for (const double budget : {inf, 0.02, 0.001}) cases.push_back({budget, e.plan(0, budget)});
+  for (const Case& c : cases) {
+    SCOPED_TRACE("Linf budget " + std::to_string(c.linf_budget));
+    const auto within = [&](const SequenceMeasures& q) {
+      return q.l2_mean <= 1.01 * l2 && q.linf_max <= (1.0 + c.linf_budget) * linf;
+    };
+    EXPECT_TRUE(c.plan.within_budget);
+    EXPECT_TRUE(within(c.plan.measures));
+    EXPECT_EQ(c.plan.encode_linf_max, linf);
+    EXPECT_EQ(c.plan.budget.max_linf_increase, c.linf_budget);
+    // The fewest bits: with one bit less (all its levels) a budget is missed.
+    const int b = c.plan.options.bits;
+    if (b > 6) {
+      EXPECT_FALSE(within(e.quantised(c.plan, b - 1, 0)));
+    }
   }
-  // The mean alone: one bit less misses the mean's budget (the old search).
-  const int b = mean_only.options.bits;
-  if (b > 6) {
-    EXPECT_GT(e.quantised(mean_only, b - 1, 0).l2_mean, 1.01 * l2);
+  // A tighter budget never keeps fewer levels (bits, then levels within
+  // them) under the same quantisation policy: the search on a stricter rule
+  // only ever moves up.
+  const auto levels = [](const PackPlan& p) {
+    return p.options.levels > 0 ? p.options.levels : (std::int64_t{1} << p.options.bits) - 1;
+  };
+  for (std::size_t i = 0; i + 1 < cases.size(); ++i) {
+    const PackPlan &looser = cases[i].plan, &tighter = cases[i + 1].plan;
+    if ((looser.options.influence.size() > 0) == (tighter.options.influence.size() > 0)) {
+      EXPECT_GE(levels(tighter), levels(looser));
+    }
   }
-  EXPECT_LE(tight.measures.linf_max, 1.001 * linf);
-  EXPECT_LE(loose.measures.linf_max, 1.02 * linf);
-  // A tighter budget never takes fewer bits, nor a smaller file.
-  EXPECT_GE(tight.options.bits, loose.options.bits);
-  EXPECT_GE(loose.options.bits, mean_only.options.bits);
-  EXPECT_GE(tight.bytes.size(), mean_only.bytes.size());
-  // Where the mean's budget holds and the Linf's does not, the Linf decides.
-  EXPECT_GT(tight.options.bits, mean_only.options.bits);
+  // With no limit on the mean, 6 bits (the first tried) would do; the Linf's
+  // budget alone takes more where 6 bits miss it.
+  const PackPlan mean_free = plan_pack(e.result, e.mesh.F, e.cage, e.frames, {}, e.reference,
+                                       {.max_l2_increase = inf, .max_linf_increase = 0.02});
+  const PackPlan nothing = plan_pack(e.result, e.mesh.F, e.cage, e.frames, {}, e.reference,
+                                     {.max_l2_increase = inf, .max_linf_increase = inf});
+  EXPECT_EQ(nothing.options.bits, 6);
+  ASSERT_GT(e.quantised(mean_free, 6, 0).linf_max, 1.02 * linf);
+  EXPECT_GT(mean_free.options.bits, 6);
+  EXPECT_LE(mean_free.measures.linf_max, 1.02 * linf);
   EXPECT_THROW(plan_pack(e.result, e.mesh.F, e.cage, e.frames, {}, e.reference, {.max_linf_increase = -1}),
+               InvalidInputError);
+  EXPECT_THROW(plan_pack(e.result, e.mesh.F, e.cage, e.frames, {}, e.reference, {.max_l2_increase = -0.5}),
                InvalidInputError);
 }
 
