@@ -54,7 +54,7 @@ std::vector<double> values(const Eigen::ArrayXd& a) { return {a.data(), a.data()
 
 /// A table cell: "-" when not finite.
 std::string cell(double x, const char* format = "{:.3g}") {
-  return format_cell(std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(), format);
+  return format_cell(finite(x), format);
 }
 
 /// Decades a log axis needs to show every positive finite value of the series.
@@ -163,7 +163,6 @@ SystemSpectra study_system(CoordsChoice& c, const SpectraInputs& in, const Spect
                         cell(residual), cell(k.cond_W), cell(k.cond_WtW), cell(k.cond_WH), cell(k.cond_gain),
                         cell(k.cond_gain_normal), cell(sW(m - 1)), cell(sH(sH.size() - 1)), mv.iterations,
                         cell(coordinates_ms, "{:.0f}"), cell(maxvol_ms, "{:.0f}"), cell(svd_ms, "{:.0f}"));
-  auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); };
   out.json = {{"coords", spec},
               {"hc_resolution", c.options.harmonic.resolution},
               {"points", W.rows()},

@@ -1,5 +1,7 @@
 #include "quality.hpp"
 
+#include "report.hpp"
+
 #include <cager/errors.hpp>
 
 #include <fmt/core.h>
@@ -8,19 +10,13 @@
 
 namespace cager::cli {
 
-namespace {
-
-nlohmann::json number(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
-
-}  // namespace
-
 nlohmann::json enclosure_json(const EnclosureResult& e) {
   return {{"points", e.winding.size()},
           {"points_outside", e.outside},
           {"worst_point", e.worst_point},
           {"worst_distance", e.worst_distance},
           {"worst_distance_fraction", e.worst_distance_fraction},
-          {"winding_min", e.winding.size() ? number(e.winding.minCoeff()) : nlohmann::json()}};
+          {"winding_min", e.winding.size() ? finite(e.winding.minCoeff()) : nlohmann::json()}};
 }
 
 std::string enclosure_summary(const EnclosureResult& e) {
@@ -64,8 +60,8 @@ void add_encode_quality(nlohmann::json& report, const EncodeResult& result) {
   report["enclosure"] = enclosure_json(result.enclosure);
   if (result.green_vertex_only) {
     const SequenceMeasures& g = *result.green_vertex_only;
-    report["green_vertex_only"] = {{"l2_mean", number(g.l2_mean)}, {"l2_max", number(g.l2_max)},
-                                   {"linf_mean", number(g.linf_mean)}, {"linf_max", number(g.linf_max)}};
+    report["green_vertex_only"] = {{"l2_mean", finite(g.l2_mean)}, {"l2_max", finite(g.l2_max)},
+                                   {"linf_mean", finite(g.linf_mean)}, {"linf_max", finite(g.linf_max)}};
   }
   const QualityThresholds t;
   report["quality_thresholds"] = {{"points_outside", t.points_outside},

@@ -10,12 +10,13 @@ namespace cager::cli {
 
 nlohmann::json to_json(const Eigen::VectorXd& v) {
   nlohmann::json a = nlohmann::json::array();
-  for (Index i = 0; i < v.size(); ++i) a.push_back(std::isfinite(v(i)) ? nlohmann::json(v(i)) : nlohmann::json());
+  for (Index i = 0; i < v.size(); ++i) a.push_back(finite(v(i)));
   return a;
 }
 
-namespace {
 nlohmann::json finite(double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(); }
+
+namespace {
 
 nlohmann::json to_json_int(const Eigen::VectorXi& v) {
   nlohmann::json a = nlohmann::json::array();

@@ -33,5 +33,7 @@ std::string encode_table_row(const std::string& name, const std::string& config,
 
 /// Vector as a JSON array.
 nlohmann::json to_json(const Eigen::VectorXd& v);
+/// x, or null when it is not finite (JSON has no infinity).
+nlohmann::json finite(double x);
 
 }  // namespace cager::cli
