@@ -52,7 +52,7 @@ CageSizeChoice choose_cage_size(const EncodeCommandOptions& o, const CageSizeOpt
     t.l2_mean = r.measures.l2_mean;
     t.linf_max = r.measures.linf_max;
     if (goal.goal == CageSizeGoal::bytes)
-      t.bytes = plan_pack(r, mesh.F, cage, frames, e.coordinates, o.reference, o.pack_plan()).bytes.size();
+      t.bytes = plan_pack(r, mesh.F, cage, frames, e.coordinates, o.reference, o.pack_plan).bytes.size();
     const double ms = ms_since(start);
     trials.push_back({{"target_vertices", n}, {"vertices", t.vertices}, {"l2_mean", t.l2_mean},
                       {"linf_max", t.linf_max}, {"bytes", t.bytes}, {"ms", ms}});

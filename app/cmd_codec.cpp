@@ -3,6 +3,7 @@
 #include "commands.hpp"
 #include "inputs.hpp"
 #include "quality.hpp"
+#include "report.hpp"
 #include "stream_decode.hpp"
 
 #include <cager/codec/decoder.hpp>
@@ -33,7 +34,6 @@ nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const S
   const SequenceMeasures& m = plan.measures;
   const int bits = plan.options.bits;
   const std::int64_t levels = plan.options.levels;
-  const double l2 = plan.encode_l2_mean;
   const double raw = static_cast<double>(frames.X.size()) * 4.0;  // float32 x, y, z
   return {{"path", path},
           {"bits", bits},
@@ -44,10 +44,10 @@ nlohmann::json write_pack(const std::string& path, const PackPlan& plan, const S
           {"ratio", raw / static_cast<double>(plan.bytes.size())},
           {"l2_mean_quantised", m.l2_mean},
           {"linf_max_quantised", m.linf_max},
-          {"l2_mean_increase", l2 > 0 ? m.l2_mean / l2 - 1.0 : 0.0},
-          {"linf_max_increase", plan.encode_linf_max > 0 ? m.linf_max / plan.encode_linf_max - 1.0 : 0.0},
+          {"l2_mean_increase", plan.l2_mean_increase()},
+          {"linf_max_increase", plan.linf_max_increase()},
           {"l2_budget", plan.budget.max_l2_increase},
-          {"linf_budget", std::isfinite(plan.budget.max_linf_increase) ? nlohmann::json(plan.budget.max_linf_increase) : nlohmann::json()},
+          {"linf_budget", finite(plan.budget.max_linf_increase)},
           {"within_budget", plan.within_budget},
           {"pack_ms", plan.pack_ms},
           {"verified", true},

@@ -487,7 +487,7 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   PackPlan pack;
   if (!o.pack.empty()) {
     pack = clock.stage("pack", [&] {
-      return plan_pack(result, in.mesh.F, cage, noisy ? input : seq, options.coordinates, o.reference, o.pack_plan());
+      return plan_pack(result, in.mesh.F, cage, noisy ? input : seq, options.coordinates, o.reference, o.pack_plan);
     });
     if (const std::string w = pack_budget_warning(pack); !w.empty()) warnings.warn(w);
   }
@@ -602,13 +602,13 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
   add_fit_options(*cmd, *o);
   cmd->add_option("--pack", o->pack, "Also write the cage animation as a compressed .cager file (read back from the disk and checked before success)");
   cmd->add_option("--gltf", o->gltf, "Also write the cage animation as a morph-target glTF (.gltf or .glb)");
-  cmd->add_option("--bits", o->bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, within "
+  cmd->add_option("--bits", o->pack_plan.bits, "Quantisation bits of --pack (0: the fewest bits, then the fewest levels, within "
                   "both budgets (--pack-l2-budget, --pack-linf-budget); a warning if 24 bits are not)")
       ->capture_default_str()->check(CLI::Range(0, 24));
   const CLI::Range at_least_zero(0.0, std::numeric_limits<double>::infinity());
-  cmd->add_option("--pack-l2-budget", o->pack_l2_budget, "Bit search of --pack: what quantisation may add to the "
+  cmd->add_option("--pack-l2-budget", o->pack_plan.max_l2_increase, "Bit search of --pack: what quantisation may add to the "
                   "fit's mean L2, a fraction (0.01: 1%)")->capture_default_str()->check(at_least_zero);
-  cmd->add_option("--pack-linf-budget", o->pack_linf_budget, "Bit search of --pack: what quantisation may add to the "
+  cmd->add_option("--pack-linf-budget", o->pack_plan.max_linf_increase, "Bit search of --pack: what quantisation may add to the "
                   "fit's max Linf, a fraction (inf: no limit, the mean L2 alone)")
       ->capture_default_str()->check(at_least_zero);
   cmd->add_option("--chunk-frames", o->chunk_frames, "Frames read, encoded and written at a time (0: the whole "

@@ -47,11 +47,8 @@ struct EncodeCommandOptions {
   double target_linf = 0, target_l2 = 0, max_bytes = 0;
   Index min_cage_vertices = 50, max_cage_vertices = 2000;  ///< range of the search
   int size_trials = 8;                                     ///< sizes tried at most
-  /// Quantisation bits of --pack; 0: the fewest that add under 1% to the mean L2.
-  int bits = 0;
-  double pack_l2_budget = PackPlanOptions{}.max_l2_increase;      ///< --pack-l2-budget
-  double pack_linf_budget = PackPlanOptions{}.max_linf_increase;  ///< --pack-linf-budget
-  PackPlanOptions pack_plan() const { return {.bits = bits, .max_l2_increase = pack_l2_budget, .max_linf_increase = pack_linf_budget}; }
+  /// --pack's quantisation: --bits (0: searched), --pack-l2-budget, --pack-linf-budget.
+  PackPlanOptions pack_plan;
   /// Noise study: displace every input point by up to noise x diagonal (0: off).
   double noise = 0.0;
   unsigned seed = 1;  ///< seed of the noise

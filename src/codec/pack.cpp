@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <string>
 
 namespace cager {
 namespace {
@@ -155,8 +156,7 @@ PackPlan plan_pack(const EncodeResult& result, IndexMatrixCRef faces, const Mesh
 
 std::string pack_budget_warning(const PackPlan& plan) {
   if (!plan.searched || plan.within_budget) return {};
-  const double l2 = plan.encode_l2_mean > 0 ? plan.measures.l2_mean / plan.encode_l2_mean - 1.0 : 0.0;
-  const double linf = plan.encode_linf_max > 0 ? plan.measures.linf_max / plan.encode_linf_max - 1.0 : 0.0;
+  const double l2 = plan.l2_mean_increase(), linf = plan.linf_max_increase();
   std::string over;
   if (l2 > plan.budget.max_l2_increase)
     over = format("%.2f%% to the mean L2 of the fit (%.3e of the diagonal, %.3e quantised), over its %.4g%% budget",
@@ -165,7 +165,7 @@ std::string pack_budget_warning(const PackPlan& plan) {
     over += (over.empty() ? "" : ", and ") +
             format("%.2f%% to the max Linf of the fit (%.3e of the diagonal, %.3e quantised), over its %.4g%% budget",
                    100.0 * linf, plan.encode_linf_max, plan.measures.linf_max, 100.0 * plan.budget.max_linf_increase);
-  return format("--pack: quantisation at %.0f bits, the most, adds ", plan.options.bits, 0, 0, 0) + over +
+  return "--pack: quantisation at " + std::to_string(plan.options.bits) + " bits, the most, adds " + over +
          "; the file keeps that error";
 }
 

@@ -55,6 +55,10 @@ struct PackPlan {
   PackPlanOptions budget;       ///< the options it was planned with
   bool searched = false;        ///< bits were chosen against the budget (PackPlanOptions::bits = 0)
   bool within_budget = true;    ///< quantisation adds under both budgets (mean L2, max Linf)
+
+  /// What quantisation adds, as fractions of the fit's (0 for a fit of 0).
+  double l2_mean_increase() const { return encode_l2_mean > 0 ? measures.l2_mean / encode_l2_mean - 1.0 : 0.0; }
+  double linf_max_increase() const { return encode_linf_max > 0 ? measures.linf_max / encode_linf_max - 1.0 : 0.0; }
 };
 
 /// Chooses the quantisation of an encode result and packs it in memory;
