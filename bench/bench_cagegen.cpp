@@ -8,7 +8,8 @@
 #include <cager/errors.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
-#include <cager/process_memory.hpp>
+
+#include "benchmark_main.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -99,13 +100,4 @@ BENCHMARK(BM_CageElephantGallop)
 
 }  // namespace
 
-// Run with the memory settings of the `cager` program (process_memory.hpp),
-// so that the kernels are timed as the program runs them.
-int main(int argc, char** argv) {
-  cager::tune_process_memory(argv);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return cager::bench::run_benchmarks(argc, argv); }

@@ -5,8 +5,8 @@
 #include <cager/io/obj.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/mesh.hpp>
-#include <cager/process_memory.hpp>
 
+#include "benchmark_main.hpp"
 #include "geodesic_sphere.hpp"
 
 #include <benchmark/benchmark.h>
@@ -94,13 +94,4 @@ BENCHMARK(BM_enclosure_horse_gallop)->Unit(benchmark::kMillisecond)->UseRealTime
 
 }  // namespace
 
-// Run with the memory settings of the `cager` program (process_memory.hpp),
-// so that the kernels are timed as the program runs them.
-int main(int argc, char** argv) {
-  cager::tune_process_memory(argv);
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return cager::bench::run_benchmarks(argc, argv); }
