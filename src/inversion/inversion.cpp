@@ -69,7 +69,8 @@ class TallQr {
     Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(k_, c);
     internal::parallel_for(blocks, [&](std::ptrdiff_t b) {
       auto Zb = Z.middleRows(start_[b], start_[b + 1] - start_[b]);
-      Zb.topRows(m_) = blocks > 1 ? Eigen::MatrixXd(tops.middleRows(b * m_, m_)) : Y;
+      if (blocks > 1) Zb.topRows(m_) = tops.middleRows(b * m_, m_);
+      else Zb.topRows(m_) = Y;
       Zb.applyOnTheLeft(blocks_[static_cast<std::size_t>(b)].householderQ());
     });
     return Z;
