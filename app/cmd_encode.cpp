@@ -439,6 +439,11 @@ nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalO
   timing.fps = in.frames->fps();
   timing.start_frame = in.frames->start_frame();
   nlohmann::json report = fit_report(o, result, options, settings, written, timing, in.frames->exact(), warnings);
+  if (result.measures.worst_frame >= 0) {  // its one frame, read again
+    Eigen::MatrixXd worst;
+    in.frames->read(result.measures.worst_frame, 1, worst);
+    report["linf_worst"]["contact"] = worst_contact_json(in.mesh, result.measures, worst);
+  }
   report["frames"] = in.frames->frames();
   report["timings_ms"].update(clock.json());
   write_json(outputs.staged(paths.report), report);
@@ -497,6 +502,9 @@ nlohmann::json run_encode(const EncodeCommandOptions& o, const GlobalOptions& gl
   settings.write_ms = clock.ms("write");
 
   nlohmann::json report = fit_report(o, result, options, settings, written, seq, in.exact_reference, warnings);
+  if (result.measures.worst_frame >= 0)
+    report["linf_worst"]["contact"] =
+        worst_contact_json(in.mesh, result.measures, seq.frame(result.measures.worst_frame));
   if (!in.auto_cage.is_null()) report["auto_cage"] = in.auto_cage;
   if (!in.cage_size.is_null()) report["cage_size"] = in.cage_size;
   if (noisy) report["noise"] = noise_report(result, seq, cage, o.noise, o.seed, o.reference);

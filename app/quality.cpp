@@ -3,6 +3,7 @@
 #include "report.hpp"
 
 #include <cager/errors.hpp>
+#include <cager/measures/contacts.hpp>
 
 #include <fmt/core.h>
 
@@ -78,6 +79,18 @@ std::string encode_quality_summary(const EncodeResult& result) {
                      result.green_vertex_only->l2_mean, result.green_vertex_only->l2_max,
                      result.green_vertex_only->linf_max, result.measures.linf_max);
   return s;
+}
+
+nlohmann::json worst_contact_json(const Mesh& reference, const SequenceMeasures& measures, MatrixCRef frame) {
+  if (measures.worst_point < 0 || reference.V.rows() != frame.rows()) return nullptr;
+  ContactOptions o;
+  o.points = {measures.worst_point};
+  const ContactResult c = find_contacts(reference.V, reference.F, frame, o);
+  const ContactPair p = widest_contact_of(c, measures.worst_point);
+  if (p.i < 0) return nullptr;
+  return {{"point", p.i == measures.worst_point ? p.j : p.i},
+          {"rest", p.rest / c.diagonal},
+          {"apart", p.widest / c.diagonal}};
 }
 
 }  // namespace cager::cli

@@ -6,6 +6,7 @@
 #include "cli_common.hpp"
 
 #include <cager/measures/enclosure.hpp>
+#include <cager/mesh.hpp>
 #include <cager/pipeline.hpp>
 
 #include <nlohmann/json.hpp>
@@ -37,5 +38,12 @@ void add_encode_quality(nlohmann::json& report, const EncodeResult& result);
 
 /// Summary lines of the same.
 std::string encode_quality_summary(const EncodeResult& result);
+
+/// Whether the worst point error lies in a contact (measures/contacts.hpp):
+/// of the points near it at the reference (V, F), with air between, the one
+/// the worst frame `frame` (#P by 3) pulls farthest from it, as report.json's
+/// `linf_worst.contact` {point, rest, apart} (fractions of the diagonal).
+/// Null when it is in none, or nothing was measured.
+nlohmann::json worst_contact_json(const Mesh& reference, const SequenceMeasures& measures, MatrixCRef frame);
 
 }  // namespace cager::cli

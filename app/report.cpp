@@ -217,6 +217,13 @@ std::string encode_summary(const nlohmann::json& j) {
       s += fmt::format(" (point {}, frame {})", j["linf_worst"]["point"].get<long>(),
                        j["linf_worst"]["frame"].get<long>());
     s += "\n";
+    if (j.contains("linf_worst") && j["linf_worst"].contains("contact") && !j["linf_worst"]["contact"].is_null()) {
+      const auto& c = j["linf_worst"]["contact"];
+      s += fmt::format("  worst point in a contact: {:.2f}% of the diagonal from point {} at the reference, air "
+                       "between, {:.2f}% apart at frame {}: a cage that does not pass between them cannot follow\n",
+                       100.0 * num(c["rest"]), c["point"].get<long>(), 100.0 * num(c["apart"]),
+                       j["linf_worst"]["frame"].get<long>());
+    }
     s += fmt::format("  cage: jitter ratio {:.2f}, edge stretch max {:.3f} (p95 {:.3f}), Laplacian ratio {:.2f}\n",
                      num(j["jitter_ratio"]), num(j["edge_stretch_max"]), num(j["edge_stretch_p95"]),
                      num(j["laplacian_ratio_max"]));

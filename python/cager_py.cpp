@@ -19,6 +19,7 @@
 #include <cager/io/obj_sequence.hpp>
 #include <cager/io/pc2.hpp>
 #include <cager/io/sequence_io.hpp>
+#include <cager/measures/contacts.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
 #include <cager/pipeline.hpp>
@@ -265,6 +266,31 @@ void bind_results(py::module_& m) {
       .def_readonly("sv_W", &Conditioning::sv_W)
       .def_readonly("sv_WH", &Conditioning::sv_WH)
       .def_readonly("cond_gain", &Conditioning::cond_gain);
+  py::class_<ContactOptions>(m, "ContactOptions", "Thresholds of find_contacts, fractions of the diagonal.")
+      .def(py::init<>())
+      .def_readwrite("near", &ContactOptions::near, "close at the reference: nearer than near x diagonal")
+      .def_readwrite("apart", &ContactOptions::apart, "apart: the distance grows by more than apart x diagonal")
+      .def_readwrite("air", &ContactOptions::air, "air between: the mesh's winding number at the midpoint <= air")
+      .def_readwrite("region", &ContactOptions::region, "points in contact this near join one region")
+      .def_readwrite("points", &ContactOptions::points, "only the pairs with one of these points (empty: all)");
+  py::class_<ContactPair>(m, "ContactPair", "Two points in contact; distances in model units.")
+      .def_readonly("i", &ContactPair::i)
+      .def_readonly("j", &ContactPair::j)
+      .def_readonly("rest", &ContactPair::rest, "distance at the reference")
+      .def_readonly("widest", &ContactPair::widest, "largest distance over the frames")
+      .def_readonly("frame", &ContactPair::frame, "the first frame where it is widest");
+  py::class_<ContactRegion>(m, "ContactRegion", "One place where the shape touches itself.")
+      .def_readonly("pairs", &ContactRegion::pairs)
+      .def_readonly("points", &ContactRegion::points)
+      .def_readonly("widest", &ContactRegion::widest)
+      .def_readonly("closest", &ContactRegion::closest);
+  py::class_<ContactResult>(m, "ContactResult")
+      .def_readonly("pairs", &ContactResult::pairs, "widest first")
+      .def_readonly("regions", &ContactResult::regions)
+      .def_readonly("region_of_pair", &ContactResult::region_of_pair)
+      .def_readonly("close_pairs", &ContactResult::close_pairs)
+      .def_readonly("moving_apart", &ContactResult::moving_apart)
+      .def_readonly("diagonal", &ContactResult::diagonal);
   py::class_<StageTimings>(m, "StageTimings", "Milliseconds per stage.")
       .def_readonly("coordinates", &StageTimings::coordinates)
       .def_readonly("selection", &StageTimings::selection)
@@ -372,6 +398,11 @@ void bind_pipeline(py::module_& m) {
         "The m rows of W (#P by m) of (locally) maximal volume.");
   m.def("measure_sequence", &measure_sequence, py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("C_R"),
         py::arg("CF"), py::arg("P_R"), Release(), "Errors of W * cages against the frames X.");
+  m.def("find_contacts", &find_contacts, py::arg("V"), py::arg("F"), py::arg("X"),
+        py::arg("options") = ContactOptions{}, Release(),
+        "Pairs of points close at the reference (V, F) with air between, that the frames X pull apart.");
+  m.def("widest_contact_of", &widest_contact_of, py::arg("contacts"), py::arg("point"),
+        "The contact pair of `point` that moves apart most (i = -1: none).");
   m.def("conditioning", py::overload_cast<MatrixCRef, IndexVectorCRef>(&conditioning), py::arg("W"),
         py::arg("rows"), Release(), "Singular values and condition numbers of W and of W[rows, :].");
 }

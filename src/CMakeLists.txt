@@ -44,6 +44,7 @@ add_library(cager
   inversion/terms.cpp
   inversion/local_rigid.cpp
   # measures
+  measures/contacts.cpp
   measures/enclosure.cpp
   measures/fast_winding.cpp
   measures/measures.cpp

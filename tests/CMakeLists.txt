@@ -36,6 +36,7 @@ add_executable(cager_tests
   inversion/test_inversion.cpp
   inversion/test_lawson.cpp
   inversion/test_local_rigid.cpp
+  measures/test_contacts.cpp
   measures/test_enclosure.cpp
   measures/test_fast_winding.cpp
   measures/test_measures.cpp

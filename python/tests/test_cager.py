@@ -302,3 +302,30 @@ def test_progress_callback_and_cancel(demo_dir):
         cager.encode(seq, cage.V, cage.F, o)
     o.progress = None
     assert not o.progress
+
+
+def test_contacts_of_two_cubes_that_part():
+    """Two unit cubes 0.01 apart: their facing corners are in contact once the
+    frames pull them apart, and not under a rigid motion of both."""
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int32)
+    a = corners - [1.005, 0, 0]
+    b = corners + [0.005, 0, 0]
+    V = np.vstack([a, b])
+    F = np.vstack([faces, faces + 8])
+    parted = V.copy()
+    parted[8:, 0] += 0.5
+    r = cager.find_contacts(V, F, np.hstack([V, parted]))
+    assert len(r.pairs) == 4 and len(r.region_of_pair) == 4
+    for p in r.pairs:
+        assert p.i < 8 <= p.j
+        assert p.rest == pytest.approx(0.01)
+        assert p.widest == pytest.approx(0.51)
+        assert p.frame == 1
+    assert cager.widest_contact_of(r, r.pairs[0].j).i == r.pairs[0].i
+    assert cager.widest_contact_of(r, 0).i == -1  # a corner away from the gap
+    moved = np.hstack([V, V + [3.0, 1.0, -2.0]])
+    assert cager.find_contacts(V, F, moved).pairs == []
+    with pytest.raises(cager.InvalidInputError):
+        cager.find_contacts(V, F, np.hstack([V, parted])[:5])

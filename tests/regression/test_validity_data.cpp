@@ -5,6 +5,7 @@
 
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
+#include <cager/measures/contacts.hpp>
 #include <cager/measures/enclosure.hpp>
 #include <cager/measures/validity.hpp>
 #include <cager/pipeline.hpp>
@@ -99,6 +100,44 @@ TEST(RotatedTermData, HorseGallopCageTanglesFarLess) {
   EXPECT_LT(2 * rot.measures.edge_stretch_p95, lap.measures.edge_stretch_p95);
   EXPECT_LT(rot.measures.jitter_ratio, lap.measures.jitter_ratio);
   EXPECT_LT(rot.measures.l2_mean, 1.5 * lap.measures.l2_mean);
+}
+
+// The worst point error of horse-gallop, with the provided cage and with the
+// default encode, lies in a contact: the chest and the inner foreleg, close at
+// the reference with air between, pulled apart by the gallop (the armpit of
+// docs/benchmarks.md); and the contacts of the whole sequence hold it.
+TEST(DatasetContacts, HorseGallopsWorstPointIsInTheArmpitsContact) {
+  const std::string dir = cager::test::shared_dataset("horse-gallop");
+  if (dir.empty()) GTEST_SKIP() << "dataset horse-gallop not present";
+  const cager::Mesh ref = cager::read_obj(dir + "/reference.obj");
+  const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
+  const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
+  const cager::EncodeResult e = cager::encode(seq, cage.V, cage.F);
+  const cager::Index worst = e.measures.worst_point;
+  ASSERT_GE(worst, 0);
+  const cager::ContactResult all = cager::find_contacts(ref.V, ref.F, seq.X);
+  std::cout << "horse-gallop: " << all.close_pairs << " close pairs, " << all.moving_apart << " moving apart, "
+            << all.pairs.size() << " contacts in " << all.regions.size() << " regions; worst point " << worst
+            << " at frame " << e.measures.worst_frame << "\n";
+  ASSERT_FALSE(all.regions.empty());
+  // The worst point is in the first region, the one that moves apart most.
+  std::size_t k = 0;
+  while (k < all.pairs.size() && all.pairs[k].i != worst && all.pairs[k].j != worst) ++k;
+  ASSERT_LT(k, all.pairs.size()) << "the worst point is in no contact";
+  EXPECT_EQ(all.region_of_pair[k], 0);
+  // Asked about the worst point at its frame alone, as encode's report does.
+  cager::ContactOptions o;
+  o.points = {worst};
+  const cager::ContactResult at = cager::find_contacts(ref.V, ref.F, seq.frame(e.measures.worst_frame), o);
+  const cager::ContactPair p = cager::widest_contact_of(at, worst);
+  ASSERT_GE(p.i, 0);
+  EXPECT_LT(p.rest, 0.03 * at.diagonal);
+  EXPECT_GT(p.widest - p.rest, 0.05 * at.diagonal);
+  const cager::Index other = p.i == worst ? p.j : p.i;
+  bool among_all = false;
+  for (const cager::ContactPair& q : all.pairs)
+    among_all = among_all || ((q.i == worst && q.j == other) || (q.j == worst && q.i == other));
+  EXPECT_TRUE(among_all);
 }
 
 }  // namespace
