@@ -7,6 +7,8 @@
 
 #include <cager/errors.hpp>
 #include <cager/io/obj.hpp>
+#include <cager/measures/contacts.hpp>
+#include <cager/measures/enclosure.hpp>
 
 #include <fmt/core.h>
 
@@ -165,6 +167,57 @@ std::string cage_time_tail(const nlohmann::json& t) {
 
 }  // namespace
 
+namespace {
+
+/// report.json's "contacts" of `cager cage --frames`: where the shape touches
+/// itself and the frames pull it apart (measures/contacts.hpp), per region,
+/// with how many of its pairs the cage (C, CF) fails to pass between (their
+/// midpoint inside it). Distances are fractions of the diagonal.
+nlohmann::json contacts_json(const ContactResult& c, const ContactOptions& o, MatrixCRef P, MatrixCRef C,
+                             IndexMatrixCRef CF) {
+  Eigen::MatrixXd mid(static_cast<Index>(c.pairs.size()), 3);
+  for (std::size_t k = 0; k < c.pairs.size(); ++k)
+    mid.row(static_cast<Index>(k)) = 0.5 * (P.row(c.pairs[k].i) + P.row(c.pairs[k].j));
+  const Eigen::VectorXd w = winding_numbers(C, CF, mid);
+  std::vector<Index> bridged(c.regions.size(), 0);
+  for (std::size_t k = 0; k < c.pairs.size(); ++k)
+    if (w(static_cast<Index>(k)) > 0.5) ++bridged[static_cast<std::size_t>(c.region_of_pair[k])];
+  const double d = c.diagonal > 0 ? c.diagonal : 1.0;
+  nlohmann::json regions = nlohmann::json::array();
+  for (std::size_t r = 0; r < c.regions.size(); ++r) {
+    const ContactRegion& g = c.regions[r];
+    regions.push_back({{"pairs", g.pairs},
+                       {"points", g.points},
+                       {"closest", g.closest / d},
+                       {"widest", {{"i", g.widest.i}, {"j", g.widest.j}, {"rest", g.widest.rest / d},
+                                   {"apart", g.widest.widest / d}, {"frame", g.widest.frame}}},
+                       {"inside_cage", bridged[r]}});
+  }
+  Index inside = 0;
+  for (const Index b : bridged) inside += b;
+  return {{"near", o.near}, {"apart", o.apart}, {"air", o.air}, {"region", o.region},
+          {"close_pairs", c.close_pairs}, {"moving_apart", c.moving_apart},
+          {"pairs", c.pairs.size()}, {"inside_cage", inside}, {"regions", regions}};
+}
+
+std::string contacts_summary(const nlohmann::json& c) {
+  if (c.is_null()) return "";
+  if (c["regions"].empty())
+    return fmt::format("  contacts: none (no points within {:.3g}% of the diagonal, with air between, that the "
+                       "frames pull {:.3g}% farther apart)\n",
+                       100.0 * c["near"].get<double>(), 100.0 * c["apart"].get<double>());
+  const auto& w = c["regions"][0]["widest"];
+  return fmt::format("  contacts: {} place(s) where the shape touches itself and the frames pull it apart ({} pairs, "
+                     "the cage passes between {} of them); widest: points {} and {}, {:.2f}% of the diagonal apart "
+                     "at the reference, {:.2f}% at frame {}: expect the largest errors there\n",
+                     c["regions"].size(), c["pairs"].get<Index>(),
+                     c["pairs"].get<Index>() - c["inside_cage"].get<Index>(), w["i"].get<Index>(),
+                     w["j"].get<Index>(), 100.0 * w["rest"].get<double>(), 100.0 * w["apart"].get<double>(),
+                     w["frame"].get<Index>());
+}
+
+}  // namespace
+
 std::string cage_summary(const nlohmann::json& j) {
   return fmt::format(
       "  cage: {} vertices, {} faces, {} component(s), genus {}\n"
@@ -220,6 +273,13 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   if (!o.frames.empty()) report["frames"] = o.frames;
   report["reference"] = o.reference;
   report["cage"] = o.out;
+  if (seq.frames() > 0) {
+    const ContactOptions co;
+    const Eigen::MatrixXd P = seq.frame(o.reference);
+    report["contacts"] = clock.stage("contacts", [&] {
+      return contacts_json(find_contacts(P, mesh.F, seq.X, co), co, P, result.C, result.CF);
+    });
+  }
   if (!o.compare.empty()) {
     // Both cages measured the same way, against the same points.
     const Mesh other = clock.stage("read", [&] { return read_obj(o.compare); });
@@ -241,7 +301,8 @@ nlohmann::json run_cage(const CageCommandOptions& o, const GlobalOptions& global
   report["timings_ms"].update(clock.json());
   write_json(report_out, report);
   outputs.commit();
-  std::string text = "cager cage\n" + cage_summary(report) + example_summary(example);
+  std::string text = "cager cage\n" + cage_summary(report) + example_summary(example) +
+                     contacts_summary(report.contains("contacts") ? report["contacts"] : nlohmann::json());
   if (report.contains("compare")) {
     const auto line = [](const std::string& name, const nlohmann::json& c) {
       return fmt::format("  {:<40} {:>5} vertices, {} component(s), genus {}, volume ratio {:.4g}, "

@@ -20,6 +20,9 @@
 #include <cager/io/pc2.hpp>
 #include <cager/io/sequence_io.hpp>
 #include <cager/measures/contacts.hpp>
+#include <cager/measures/enclosure.hpp>
+#include <cager/measures/fast_winding.hpp>
+#include <cager/measures/validity.hpp>
 #include <cager/measures/measures.hpp>
 #include <cager/mesh.hpp>
 #include <cager/pipeline.hpp>
@@ -266,6 +269,22 @@ void bind_results(py::module_& m) {
       .def_readonly("sv_W", &Conditioning::sv_W)
       .def_readonly("sv_WH", &Conditioning::sv_WH)
       .def_readonly("cond_gain", &Conditioning::cond_gain);
+  py::class_<ValidityResult>(m, "ValidityResult", "Per frame of a cage animation: points outside, folds, crossings.")
+      .def_readonly("outside", &ValidityResult::outside, "per frame: points with w <= 1/2")
+      .def_readonly("folded", &ValidityResult::folded, "per frame: points with w >= 3/2 or w <= -1/2")
+      .def_readonly("covered_twice", &ValidityResult::covered_twice)
+      .def_readonly("inverted", &ValidityResult::inverted)
+      .def_readonly("winding_min", &ValidityResult::winding_min)
+      .def_readonly("winding_max", &ValidityResult::winding_max)
+      .def_readonly("self_intersections", &ValidityResult::self_intersections, "per frame: crossing face pairs")
+      .def_readonly("error_max", &ValidityResult::error_max)
+      .def_readonly("outside_max", &ValidityResult::outside_max)
+      .def_readonly("folded_max", &ValidityResult::folded_max)
+      .def_readonly("self_intersections_max", &ValidityResult::self_intersections_max)
+      .def_readonly("frames_invalid", &ValidityResult::frames_invalid)
+      .def_readonly("worst_error_point", &ValidityResult::worst_error_point)
+      .def_readonly("worst_error_frame", &ValidityResult::worst_error_frame)
+      .def("valid", &ValidityResult::valid);
   py::class_<ContactOptions>(m, "ContactOptions", "Thresholds of find_contacts, fractions of the diagonal.")
       .def(py::init<>())
       .def_readwrite("near", &ContactOptions::near, "close at the reference: nearer than near x diagonal")
@@ -398,6 +417,16 @@ void bind_pipeline(py::module_& m) {
         "The m rows of W (#P by m) of (locally) maximal volume.");
   m.def("measure_sequence", &measure_sequence, py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("C_R"),
         py::arg("CF"), py::arg("P_R"), Release(), "Errors of W * cages against the frames X.");
+  m.def("winding_numbers", &winding_numbers, py::arg("C"), py::arg("CF"), py::arg("P"), Release(),
+        "Generalized winding numbers of the points P against the triangle mesh (C, CF): the exact solid-angle sum.");
+  m.def("fast_winding_numbers",
+        [](MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P) { return fast_winding_numbers(C, CF, P).winding; },
+        py::arg("C"), py::arg("CF"), py::arg("P"), Release(),
+        "The same numbers by certified ray crossings (exact classification; far faster on a closed mesh).");
+  m.def("cage_validity",
+        [](MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q) { return cage_validity(cages, CF, Q); },
+        py::arg("cages"), py::arg("CF"), py::arg("Q"), Release(),
+        "Validity of every frame of the cage animation (cages #V by 3T) against the points Q (#P by 3T).");
   m.def("find_contacts", &find_contacts, py::arg("V"), py::arg("F"), py::arg("X"),
         py::arg("options") = ContactOptions{}, Release(),
         "Pairs of points close at the reference (V, F) with air between, that the frames X pull apart.");

@@ -329,3 +329,25 @@ def test_contacts_of_two_cubes_that_part():
     assert cager.find_contacts(V, F, moved).pairs == []
     with pytest.raises(cager.InvalidInputError):
         cager.find_contacts(V, F, np.hstack([V, parted])[:5])
+
+
+def test_winding_numbers_and_cage_validity_of_a_moving_cube():
+    """The fast winding numbers classify points as the exact sum does, and
+    cage_validity counts per frame the points a rigidly moving cube leaves out."""
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int32)
+    P = np.random.default_rng(3).uniform(-0.5, 1.5, size=(200, 3))
+    exact = cager.winding_numbers(corners, faces, P)
+    fast = cager.fast_winding_numbers(corners, faces, P)
+    inside = np.all((P > 0) & (P < 1), axis=1)
+    assert np.array_equal(exact > 0.5, inside)
+    assert np.array_equal(fast > 0.5, inside)
+    # frame 0 as is; frame 1 the cube moved by 0.25 along x, the points not
+    cages = np.hstack([corners, corners + [0.25, 0, 0]])
+    Q = np.hstack([P, P])
+    v = cager.cage_validity(cages, faces, Q)
+    moved_inside = np.all((P - [0.25, 0, 0] > 0) & (P - [0.25, 0, 0] < 1), axis=1)
+    assert list(v.outside) == [int((~inside).sum()), int((~moved_inside).sum())]
+    assert list(v.self_intersections) == [0, 0] and list(v.folded) == [0, 0]
+    assert v.frames_invalid == 2 and not v.valid()

@@ -181,6 +181,17 @@ if(EXISTS ${COW}/reference.obj)
     --cage-no-example -o ${WORK}/cow_auto -q)
   run_ok(cage_example cage --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2
     --example-iterations 1 -o ${WORK}/cow_example.obj -q)
+  # Where the cow touches itself and the frames pull it apart (docs/benchmarks.md,
+  # "Contacts"): 129 pairs in 5 places, none of which the cage passes between.
+  json_number(contact_pairs ${WORK}/cow_example.json contacts pairs)
+  json_number(contact_regions_0 ${WORK}/cow_example.json contacts regions 0 pairs)
+  json_number(contact_inside ${WORK}/cow_example.json contacts inside_cage)
+  if(NOT contact_pairs EQUAL 129 OR NOT contact_regions_0 EQUAL 118 OR contact_inside GREATER contact_pairs)
+    message(SEND_ERROR "[cage_example_contacts] ${contact_pairs} pairs (118 of them in the first of 5 regions "
+      "expected: ${contact_regions_0}), ${contact_inside} inside the cage")
+  else()
+    message(STATUS "[cage_example_contacts] ${contact_pairs} pairs, ${contact_inside} inside the cage")
+  endif()
   run_ok(encode_auto_example encode --mesh ${COW}/reference.obj --frames ${COW}/animation.pc2 --cage auto
     --cage-example-iterations 1 -o ${WORK}/cow_auto_example -q)
   foreach(pair "cow_cage.obj;cow_auto/cage.obj" "cow_example.obj;cow_auto_example/cage.obj")
