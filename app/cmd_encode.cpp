@@ -272,11 +272,10 @@ std::string encode_terminal_summary(const EncodeCommandOptions& o, const EncodeR
 }
 
 /// Whether this run reads, encodes and writes its frames a chunk at a time.
-/// The automatic cage, the noise study, --pack, --gltf and --report work on
+/// The automatic cage, the noise study, --pack and --report work on
 /// the whole sequence in memory, and so does --chunk-frames 0.
 bool streams(const EncodeCommandOptions& o) {
-  return o.chunk_frames > 0 && o.cage != "auto" && !(o.noise > 0.0) && o.pack.empty() && o.gltf.empty() &&
-         !o.report;
+  return o.chunk_frames > 0 && o.cage != "auto" && !(o.noise > 0.0) && o.pack.empty() && !o.report;
 }
 
 /// The frames of `base` with the reference frame replaced by the mesh's
@@ -350,6 +349,9 @@ EncodeResult encode_into_files(const EncodeCommandOptions& o, const EncodeOption
   std::unique_ptr<FrameSink> cages = open_frame_sink(outputs.staged(paths.cages), info, in.cage.F);
   std::unique_ptr<NpyColumnWriter> unknowns;
   if (paths.with_unknowns) unknowns = std::make_unique<NpyColumnWriter>(outputs.staged(paths.unknowns), m, 3 * T);
+  // --gltf: the cage vertices again, as the whole path's write_gltf has them.
+  std::unique_ptr<FrameSink> gltf;
+  if (!o.gltf.empty()) gltf = open_frame_sink(outputs.staged(o.gltf), info, in.cage.F);
   bool finite = true;
   const EncodeResult result = clock.stage("encode", [&] {
     try {
@@ -357,6 +359,7 @@ EncodeResult encode_into_files(const EncodeCommandOptions& o, const EncodeOption
         finite = finite && U.allFinite();
         cages->write(U.topRows(nv));
         if (unknowns) unknowns->write(U);
+        if (gltf) gltf->write(U.topRows(nv));
       });
     } catch (const SolverError& e) {
       throw SolverError(in.mesh_path + " in " + o.cage + " (" + o.coords + " coordinates): " + e.what());
@@ -367,6 +370,7 @@ EncodeResult encode_into_files(const EncodeCommandOptions& o, const EncodeOption
                       "or infinite values; nothing was written");
   cages->commit();
   if (unknowns) unknowns->commit();
+  if (gltf) gltf->commit();
   return result;
 }
 
@@ -620,7 +624,7 @@ void add_encode_command(CLI::App& app, GlobalOptions& global) {
                   "fit's max Linf, a fraction (inf: no limit, the mean L2 alone)")
       ->capture_default_str()->check(at_least_zero);
   cmd->add_option("--chunk-frames", o->chunk_frames, "Frames read, encoded and written at a time (0: the whole "
-                  "sequence in memory; --cage auto, --noise, --pack, --gltf and --report read it whole)")
+                  "sequence in memory; --cage auto, --noise, --pack and --report read it whole)")
       ->capture_default_str();
   cmd->add_option("--measures", o->measures, "What to measure: all; errors (no per-frame cage validity, the "
                   "costliest measure on dense captures); none (the cages alone)")

@@ -18,6 +18,8 @@ class AtomicOutputFile {
   ~AtomicOutputFile();
 
   std::ofstream& stream() { return out_; }
+  /// The temporary file's path (to read back what was written, once flushed).
+  const std::string& temporary_path() const { return tmp_; }
   /// Flushes, closes and renames onto the target (IoError on failure).
   void commit();
 

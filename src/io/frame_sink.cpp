@@ -13,6 +13,7 @@
 #include "internal/atomic_file.hpp"
 #include "internal/parallel.hpp"
 #include "io/file_util.hpp"
+#include "io/gltf_stream.hpp"
 #include "io/point_cache.hpp"
 
 #include <unistd.h>
@@ -205,27 +206,23 @@ class ObjFramesSink final : public CountingSink {
   bool committed_ = false;
 };
 
-/// glTF and GLB: the frames are gathered and write_gltf writes them at commit.
+/// glTF and GLB: the frames' targets go to a temporary file as they come;
+/// the file is written at commit (gltf_stream.hpp).
 class GltfSink final : public CountingSink {
  public:
-  GltfSink(const std::string& path, const FrameSinkInfo& info, IndexMatrixCRef F) : CountingSink(path, info), F_(F) {
-    seq_.X.resize(info.points, 3 * info.frames);
-    seq_.fps = info.fps;
-    seq_.start_frame = info.start_frame;
-  }
+  GltfSink(const std::string& path, const FrameSinkInfo& info, IndexMatrixCRef F)
+      : CountingSink(path, info), writer_(path, info.points, info.frames, info.fps, info.start_frame, F, {}) {}
   void write(MatrixCRef frames) override {
-    const Index first = written();
-    const Index k = accept(frames);
-    seq_.X.middleCols(3 * first, 3 * k) = frames;
+    accept(frames);
+    writer_.write(frames);
   }
   void commit() override {
     check_complete();
-    write_gltf(path_, seq_, F_);
+    writer_.commit();
   }
 
  private:
-  Eigen::MatrixXi F_;
-  Sequence seq_;
+  internal::GltfFrameWriter writer_;
 };
 
 }  // namespace

@@ -1,6 +1,6 @@
 # CLI tests of the streaming encode: --chunk-frames 1, 7 and 0 (the whole
-# sequence in memory) give byte-identical cages.pc2, unknowns.npy and
-# report.json (but for its timings and peak memory), for several solvers,
+# sequence in memory) give byte-identical cages.pc2, unknowns.npy, the --gltf
+# cage animation and report.json (but for its timings and peak memory), for several solvers,
 # coordinates and the temporal term.
 file(REMOVE_RECURSE "${WORK}")
 file(MAKE_DIRECTORY "${WORK}")
@@ -29,7 +29,7 @@ function(chunked_encode name)
     file(COPY ${files} DESTINATION ${WORK}/${name}_${chunk})
   endforeach()
   foreach(chunk 7 1)
-    foreach(f cages.pc2 unknowns.npy cage.obj)
+    foreach(f cages.pc2 unknowns.npy cage.obj cages.glb cages.gltf)
       if(EXISTS ${WORK}/${name}_0/${f} OR EXISTS ${WORK}/${name}_${chunk}/${f})
         execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/${name}_0/${f} ${WORK}/${name}_${chunk}/${f}
                         RESULT_VARIABLE differ)
@@ -53,6 +53,14 @@ chunked_encode(maxvol)
 chunked_encode(green --coords green --solver lsq)
 chunked_encode(lawson --solver lawson --reference 3)
 chunked_encode(temporal --term previous --reg global --solver rectmaxvol)
+# --gltf streams too: its frames go to the glTF sink chunk by chunk
+chunked_encode(gltf_glb --gltf ${WORK}/gltf_glb/cages.glb)
+chunked_encode(gltf_text --coords green --gltf ${WORK}/gltf_text/cages.gltf)
+foreach(f gltf_glb_1/cages.glb gltf_text_1/cages.gltf)
+  if(NOT EXISTS ${WORK}/${f})
+    message(SEND_ERROR "[gltf_stream] ${f} was not written")
+  endif()
+endforeach()
 
 run_fail(negative_chunk "--chunk-frames -1: must be >= 0" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2
          --cage ${IN}/cage.obj -o ${WORK}/negative --chunk-frames -1 -q)

@@ -190,6 +190,35 @@ TEST(FrameSink, ChunkedWritesAreByteIdenticalToWriteSequence) {
     EXPECT_EQ(entry.path().filename().string().find(".staging."), std::string::npos) << entry.path();
 }
 
+// A glTF sink holds no frame: its targets go to a temporary file, copied
+// into the GLB's buffer or base64-encoded into the .gltf's at commit. Here
+// the buffer is over a MiB, so the encoding runs in several pieces, and the
+// frames read back are the float32 ones in both containers.
+TEST(FrameSink, GltfWrittenFrameByFrameReadsBackThroughEveryBufferPiece) {
+  ScratchDir dir;
+  const Mesh sphere = test::icosphere(3);
+  const Index T = 150;
+  Sequence seq;
+  seq.X.resize(sphere.V.rows(), 3 * T);
+  for (Index t = 0; t < T; ++t)
+    seq.X.middleCols(3 * t, 3) = sphere.V * (1.0 + 0.2 * std::sin(0.1 * static_cast<double>(t)));
+  seq.fps = 25.0;
+  const Eigen::MatrixXd rounded = seq.X.cast<float>().cast<double>();
+  for (const std::string name : {"big.gltf", "big.glb"}) {
+    SCOPED_TRACE(name);
+    write_by_chunks(dir.file(name), seq, sphere.F, 11);
+    EXPECT_GT(fs::file_size(dir.file(name)), std::uintmax_t{1} << 20);
+    const Sequence back = read_sequence(dir.file(name), {.gltf_fps = 25.0});  // baked at the written rate
+    ASSERT_EQ(back.X.rows(), seq.X.rows());
+    ASSERT_EQ(back.X.cols(), seq.X.cols());
+    // frame t is frame 0 plus its target, both float32
+    EXPECT_LT((back.X - rounded).cwiseAbs().maxCoeff(), 1e-6);
+    EXPECT_EQ(back.fps, 25.0);
+  }
+  for (const auto& entry : fs::directory_iterator(dir.path()))
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+}
+
 TEST(FrameSink, MddWithGivenFrameTimesIsWriteMddWithTimes) {
   ScratchDir dir;
   const Sequence seq = wobbling(9);
