@@ -217,6 +217,14 @@ TEST(FrameSink, GltfWrittenFrameByFrameReadsBackThroughEveryBufferPiece) {
   }
   for (const auto& entry : fs::directory_iterator(dir.path()))
     EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
+  // A GLB's 32-bit lengths: 100,000 points and 1,000 frames (1.2 GB of
+  // targets) fit, 10,000 frames do not, refused at open with nothing written.
+  const Eigen::MatrixXi none(0, 3);
+  EXPECT_NO_THROW(open_frame_sink(dir.file("fits.glb"), {.points = 100000, .frames = 1000, .fps = 24.0}, none));
+  EXPECT_THROW(open_frame_sink(dir.file("huge.glb"), {.points = 100000, .frames = 10000, .fps = 24.0}, none),
+               InvalidInputError);
+  EXPECT_NO_THROW(open_frame_sink(dir.file("huge.gltf"), {.points = 100000, .frames = 10000, .fps = 24.0}, none));
+  EXPECT_FALSE(fs::exists(dir.file("huge.glb")));
 }
 
 TEST(FrameSink, MddWithGivenFrameTimesIsWriteMddWithTimes) {
