@@ -4,7 +4,7 @@
 
 #include <cager/errors.hpp>
 #include <cager/measures/contacts.hpp>
-#include <cager/measures/enclosure.hpp>
+#include <cager/measures/fast_winding.hpp>
 #include <cager/mesh.hpp>
 
 #include "internal/parallel.hpp"
@@ -205,7 +205,7 @@ ContactResult find_contacts(MatrixCRef V, IndexMatrixCRef F, MatrixCRef X, const
     Eigen::MatrixXd mid(static_cast<Index>(apart_list.size()), 3);
     for (std::size_t k = 0; k < apart_list.size(); ++k)
       mid.row(static_cast<Index>(k)) = 0.5 * (V.row(apart_list[k].i) + V.row(apart_list[k].j));
-    const Eigen::VectorXd w = winding_numbers(V, F, mid);
+    const Eigen::VectorXd w = fast_winding_numbers(V, F, mid).winding;
     for (std::size_t k = 0; k < apart_list.size(); ++k)
       if (w(static_cast<Index>(k)) <= o.air) r.pairs.push_back(apart_list[k]);
   } else {

@@ -16,8 +16,9 @@
 ///
 /// Cost: the close pairs come from a uniform grid of cell `near` over the
 /// reference points, O(#P k) for k points per cell; each close pair's distance
-/// is taken in every frame, O(pairs T); the air test costs a generalized
-/// winding number of the mesh, O(#F), per pair that moves apart. In parallel,
+/// is taken in every frame, O(pairs T); the air test costs a winding number
+/// of the mesh per pair that moves apart (fast_winding_numbers: by ray
+/// crossings on a closed mesh, the exact sum on an open one). In parallel,
 /// deterministic whatever the thread count.
 
 #include <cager/types.hpp>
