@@ -21,10 +21,25 @@
 #include "internal/solid_angle.hpp"
 
 #include <algorithm>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <utility>
 #include <vector>
+
+// The face blocks pass GCC/clang vectors (VecD, VecL) between functions of
+// this file only, so the ABI change the compilers note for them without AVX
+// is moot.
+#if defined(__clang__)
+#if __has_warning("-Wpsabi")
+#pragma clang diagnostic ignored "-Wpsabi"
+#endif
+#elif defined(__GNUC__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
 
 namespace cager {
 
@@ -34,6 +49,45 @@ struct GridFace {
   double ax, ay, az, bx, by, bz, cx, cy, cz;
   double ymin, ymax, zmin, zmax, xmax;
 };
+
+// Four faces at a time: GCC/clang vectors, whose compares give lane masks
+// (-1 or 0) and whose arithmetic is the scalar one lane by lane.
+constexpr int kLanes = 4;
+using VecD = double __attribute__((vector_size(sizeof(double) * kLanes)));
+using VecL = long long __attribute__((vector_size(sizeof(long long) * kLanes)));
+
+bool any(VecL m) {
+#if defined(__AVX__)
+  return _mm256_testz_si256(reinterpret_cast<__m256i>(m), reinterpret_cast<__m256i>(m)) == 0;  // one vptest
+#else
+  return (m[0] | m[1] | m[2] | m[3]) != 0;
+#endif
+}
+VecD abs4(VecD v) { return v < 0 ? -v : v; }
+VecD max4(VecD a, VecD b) { return a > b ? a : b; }
+VecD broadcast(double v) { return VecD{v, v, v, v}; }
+
+/// Up to four faces of one cell, lane by lane; a lane without a face has an
+/// empty box (min +inf, max -inf), which no point is in.
+struct FaceBlock {
+  VecD ax, ay, az, bx, by, bz, cx, cy, cz;
+  VecD ymin, ymax, zmin, zmax, xmax;
+};
+
+FaceBlock empty_block() {
+  const double inf = std::numeric_limits<double>::infinity();
+  FaceBlock b{};
+  b.ymin = b.zmin = broadcast(inf);
+  b.ymax = b.zmax = b.xmax = broadcast(-inf);
+  return b;
+}
+
+void set_lane(FaceBlock& b, int l, const GridFace& g) {
+  b.ax[l] = g.ax, b.ay[l] = g.ay, b.az[l] = g.az;
+  b.bx[l] = g.bx, b.by[l] = g.by, b.bz[l] = g.bz;
+  b.cx[l] = g.cx, b.cy[l] = g.cy, b.cz[l] = g.cz;
+  b.ymin[l] = g.ymin, b.ymax[l] = g.ymax, b.zmin[l] = g.zmin, b.zmax[l] = g.zmax, b.xmax[l] = g.xmax;
+}
 
 class CrossingGrid {
  public:
@@ -57,46 +111,80 @@ class CrossingGrid {
     n_ = std::max<Index>(1, static_cast<Index>(std::ceil(std::sqrt(static_cast<double>(nf)))));
     inv_y_ = y1 > y0_ ? static_cast<double>(n_) / (y1 - y0_) : 0.0;
     inv_z_ = z1 > z0_ ? static_cast<double>(n_) / (z1 - z0_) : 0.0;
-    // Counting sort of (cell, face) into one array of face copies per cell.
-    std::vector<Index> count(static_cast<std::size_t>(n_ * n_ + 1), 0);
+    // The faces by decreasing largest x (a face with a NaN corner first), so
+    // that each cell's faces come in that order too: a point's scan stops at
+    // the first block whose faces all lie behind it.
+    std::vector<double> key(faces.size());
+    for (std::size_t f = 0; f < faces.size(); ++f)
+      key[f] = std::isnan(faces[f].xmax) ? std::numeric_limits<double>::infinity() : faces[f].xmax;
+    std::vector<std::size_t> by_x(faces.size());
+    std::iota(by_x.begin(), by_x.end(), std::size_t{0});
+    std::sort(by_x.begin(), by_x.end(), [&](std::size_t a, std::size_t b) { return key[a] > key[b] || (key[a] == key[b] && a < b); });
+    std::vector<GridFace> sorted(faces.size());
+    for (std::size_t k = 0; k < faces.size(); ++k) sorted[k] = faces[by_x[k]];
+    faces = std::move(sorted);
+    // Counting sort of (cell, face) into blocks of four faces per cell.
+    const std::size_t cells = static_cast<std::size_t>(n_ * n_);
+    std::vector<Index> count(cells, 0);
     auto for_cells = [&](const GridFace& g, auto&& body) {
       const Index i0 = cell(g.ymin, y0_, inv_y_), i1 = cell(g.ymax, y0_, inv_y_);
       const Index j0 = cell(g.zmin, z0_, inv_z_), j1 = cell(g.zmax, z0_, inv_z_);
       for (Index i = i0; i <= i1; ++i)
-        for (Index j = j0; j <= j1; ++j) body(i * n_ + j);
+        for (Index j = j0; j <= j1; ++j) body(static_cast<std::size_t>(i * n_ + j));
     };
-    for (const GridFace& g : faces) for_cells(g, [&](Index c) { ++count[static_cast<std::size_t>(c + 1)]; });
-    for (std::size_t c = 1; c < count.size(); ++c) count[c] += count[c - 1];
-    start_ = count;
-    cells_.resize(static_cast<std::size_t>(count.back()));
+    for (const GridFace& g : faces) for_cells(g, [&](std::size_t c) { ++count[c]; });
+    start_.assign(cells + 1, 0);
+    for (std::size_t c = 0; c < cells; ++c) start_[c + 1] = start_[c] + (count[c] + kLanes - 1) / kLanes;
+    blocks_.assign(static_cast<std::size_t>(start_.back()), empty_block());
+    std::fill(count.begin(), count.end(), 0);  // now the faces placed in each cell
     for (const GridFace& g : faces)
-      for_cells(g, [&](Index c) { cells_[static_cast<std::size_t>(count[static_cast<std::size_t>(c)]++)] = g; });
+      for_cells(g, [&](std::size_t c) {
+        const Index k = count[c]++;
+        set_lane(blocks_[static_cast<std::size_t>(start_[c] + k / kLanes)], static_cast<int>(k % kLanes), g);
+      });
   }
 
-  /// The winding number of p by crossings, or NaN when it is not certified.
+  /// The cells, and the cell of a point's projection (-1 when it is outside
+  /// every face's box, or not a number).
+  Index cells() const { return n_ * n_; }
+  Index cell_of(double py, double pz) const {
+    if (blocks_.empty() || !(py >= y0_ && py <= y1_ && pz >= z0_ && pz <= z1_)) return -1;
+    return cell(py, y0_, inv_y_) * n_ + cell(pz, z0_, inv_z_);
+  }
+
+  /// The winding number of p by crossings, or NaN when it is not certified
+  /// (whatever the order of the faces: NaN if any face of the cell asks for
+  /// it, the signed count otherwise).
   double winding(double px, double py, double pz) const {
     if (std::isnan(px) || std::isnan(py) || std::isnan(pz)) return std::numeric_limits<double>::quiet_NaN();
-    if (cells_.empty() || py < y0_ || py > y1_ || pz < z0_ || pz > z1_) return 0.0;
-    const Index c = cell(py, y0_, inv_y_) * n_ + cell(pz, z0_, inv_z_);
+    const Index ci = cell_of(py, pz);
+    if (ci < 0) return 0.0;
+    const std::size_t c = static_cast<std::size_t>(ci);
+    const VecD vx = broadcast(px), vy = broadcast(py), vz = broadcast(pz);
+    const VecD filter = broadcast(1e-12), near = broadcast(1e-9), zero = broadcast(0.0);
     int w = 0;
-    for (Index k = start_[static_cast<std::size_t>(c)]; k < start_[static_cast<std::size_t>(c + 1)]; ++k) {
-      const GridFace& g = cells_[static_cast<std::size_t>(k)];
-      if (py < g.ymin || py > g.ymax || pz < g.zmin || pz > g.zmax || g.xmax < px) continue;
-      const double ay = g.ay - py, az = g.az - pz, by = g.by - py, bz = g.bz - pz;
-      const double cy = g.cy - py, cz = g.cz - pz;
-      const double e_ab = ay * bz - az * by, e_bc = by * cz - bz * cy, e_ca = cy * az - cz * ay;
-      constexpr double kFilter = 1e-12;
-      if (std::abs(e_ab) <= kFilter * (std::abs(ay * bz) + std::abs(az * by)) ||
-          std::abs(e_bc) <= kFilter * (std::abs(by * cz) + std::abs(bz * cy)) ||
-          std::abs(e_ca) <= kFilter * (std::abs(cy * az) + std::abs(cz * ay)))
-        return std::numeric_limits<double>::quiet_NaN();  // the ray grazes an edge or a vertex
-      const bool positive = e_ab > 0;
-      if ((e_bc > 0) != positive || (e_ca > 0) != positive) continue;  // misses the face
-      const double ax = g.ax - px, bx = g.bx - px, cx = g.cx - px;
-      const double x = (e_bc * ax + e_ca * bx + e_ab * cx) / (e_ab + e_bc + e_ca);
-      if (std::abs(x) <= 1e-9 * std::max({std::abs(ax), std::abs(bx), std::abs(cx)}))
-        return std::numeric_limits<double>::quiet_NaN();  // on or next to the face
-      if (x > 0) w += positive ? 1 : -1;
+    for (Index k = start_[c]; k < start_[c + 1]; ++k) {
+      const FaceBlock& b = blocks_[static_cast<std::size_t>(k)];
+      if (b.xmax[0] < px) break;  // this block's faces and the next ones are all behind p
+      const VecL in = ~((vy < b.ymin) | (vy > b.ymax) | (vz < b.zmin) | (vz > b.zmax) | (b.xmax < vx));
+      if (!any(in)) continue;
+      const VecD ay = b.ay - vy, az = b.az - vz, by = b.by - vy, bz = b.bz - vz;
+      const VecD cy = b.cy - vy, cz = b.cz - vz;
+      const VecD e_ab = ay * bz - az * by, e_bc = by * cz - bz * cy, e_ca = cy * az - cz * ay;
+      const VecL grazes = (abs4(e_ab) <= filter * (abs4(ay * bz) + abs4(az * by))) |
+                          (abs4(e_bc) <= filter * (abs4(by * cz) + abs4(bz * cy))) |
+                          (abs4(e_ca) <= filter * (abs4(cy * az) + abs4(cz * ay)));
+      if (any(in & grazes)) return std::numeric_limits<double>::quiet_NaN();  // the ray grazes an edge or a vertex
+      const VecL positive = e_ab > zero;
+      const VecL hit = in & ((e_bc > zero) == positive) & ((e_ca > zero) == positive);
+      if (!any(hit)) continue;  // misses the four faces
+      const VecD ax = b.ax - vx, bx = b.bx - vx, cx = b.cx - vx;
+      const VecD x = (e_bc * ax + e_ca * bx + e_ab * cx) / (e_ab + e_bc + e_ca);
+      if (any(hit & (abs4(x) <= near * max4(max4(abs4(ax), abs4(bx)), abs4(cx)))))
+        return std::numeric_limits<double>::quiet_NaN();  // on or next to a face
+      const VecL ahead = hit & (x > zero);
+      for (int l = 0; l < kLanes; ++l)
+        if (ahead[l]) w += positive[l] ? 1 : -1;
     }
     return static_cast<double>(w);
   }
@@ -109,8 +197,8 @@ class CrossingGrid {
 
   double y0_ = 0, y1_ = 0, z0_ = 0, z1_ = 0, inv_y_ = 0, inv_z_ = 0;
   Index n_ = 1;
-  std::vector<Index> start_;
-  std::vector<GridFace> cells_;
+  std::vector<Index> start_;      // cell c's blocks are [start_[c], start_[c + 1])
+  std::vector<FaceBlock> blocks_;
 };
 
 }  // namespace
@@ -144,8 +232,22 @@ FastWindingResult fast_winding_numbers(MatrixCRef C, IndexMatrixCRef CF, MatrixC
     return r;
   }
   const CrossingGrid grid(C, CF);
+  // The points in the order of their cells, so that one cell's faces stay
+  // in the caches for all its points (in a tangle a cell holds most of the
+  // faces, and visiting the cells in the points' own order streamed them
+  // from memory once per point). Each point's value does not depend on it.
+  std::vector<Index> start(static_cast<std::size_t>(grid.cells() + 2), 0), order(static_cast<std::size_t>(P.rows()));
+  std::vector<Index> cell(static_cast<std::size_t>(P.rows()));
+  for (Index i = 0; i < P.rows(); ++i) {
+    cell[static_cast<std::size_t>(i)] = grid.cell_of(P(i, 1), P(i, 2)) + 1;  // 0: no cell
+    ++start[static_cast<std::size_t>(cell[static_cast<std::size_t>(i)] + 1)];
+  }
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  for (Index i = 0; i < P.rows(); ++i) order[static_cast<std::size_t>(start[static_cast<std::size_t>(cell[static_cast<std::size_t>(i)])]++)] = i;
   std::vector<char> was_exact(static_cast<std::size_t>(P.rows()), 0);
-  internal::parallel_for(P.rows(), [&](std::ptrdiff_t i) {
+  // Dynamic chunks: the cells' costs differ (a tangle's crowded cells).
+  internal::parallel_for_dynamic(P.rows(), 256, [&](std::ptrdiff_t k) {
+    const Index i = order[static_cast<std::size_t>(k)];
     const double w = grid.winding(P(i, 0), P(i, 1), P(i, 2));
     if (!std::isnan(w)) {
       r.winding(i) = w;

@@ -53,6 +53,28 @@ TEST(FastWinding, EqualsExactOnRandomFoldedCages) {
   }
 }
 
+// A tangle: every vertex of a closed sphere thrown anywhere in a box, so that
+// most faces cross most others and each grid cell holds most of the faces
+// (the case of a blown-up cage animation). The crossing count must still be
+// the exact winding number, whatever the order of the points.
+TEST(FastWinding, EqualsExactOnATangleInAnyPointOrder) {
+  for (unsigned seed = 1; seed <= 3; ++seed) {
+    Mesh cage = test::icosphere(2);
+    cage.V = test::random_points(cage.V.rows(), -1.0, 1.0, 100 + seed);
+    const Eigen::MatrixXd points = test::random_points(4000, -1.2, 1.2, seed);
+    const FastWindingResult fast = fast_winding_numbers(cage.V, cage.F, points);
+    const Eigen::VectorXd exact = winding_numbers(cage.V, cage.F, points);
+    ASSERT_TRUE(fast.closed);
+    EXPECT_LT((fast.winding - exact).cwiseAbs().maxCoeff(), 1e-9) << "seed " << seed;
+    EXPECT_GE(fast.winding.maxCoeff() - fast.winding.minCoeff(), 4.0) << "seed " << seed << ": not a tangle";
+    // The same values, bit for bit, for the points reversed.
+    const Eigen::MatrixXd reversed = points.colwise().reverse();
+    const FastWindingResult back = fast_winding_numbers(cage.V, cage.F, reversed);
+    for (Index i = 0; i < points.rows(); ++i)
+      ASSERT_EQ(back.winding(points.rows() - 1 - i), fast.winding(i)) << "seed " << seed << ", point " << i;
+  }
+}
+
 TEST(FastWinding, RaysThroughVerticesAndEdgesAreEvaluatedExactly) {
   const Mesh cage = test::box(1.0, 0.6, 0.8, 3, 2, 2);
   // Points sharing (y, z) with a vertex or an edge midpoint: their +x ray

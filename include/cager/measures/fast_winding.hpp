@@ -29,8 +29,11 @@
 /// every point.
 ///
 /// Cost: O(#F) to build the grid, then per point the faces of one cell
-/// (a few dozen on a cage of ~700 faces), in parallel over points;
-/// deterministic whatever the thread count.
+/// (a few dozen on a cage of ~700 faces), four at a time, in parallel over
+/// points taken cell by cell; a cell's faces are in decreasing order of
+/// their largest x, so a point's scan stops at the first face wholly behind
+/// it. A tangled cage (faces across the whole box) costs O(#P #F) in the
+/// worst case. Deterministic whatever the thread count.
 ///
 /// The hierarchical approximation of Barill et al. 2018 ("Fast winding numbers
 /// for soups and clouds") also covers open meshes, but needs an error bound
