@@ -26,7 +26,6 @@
 #endif
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <utility>
 #include <vector>
 
@@ -114,15 +113,11 @@ class CrossingGrid {
     // The faces by decreasing largest x (a face with a NaN corner first), so
     // that each cell's faces come in that order too: a point's scan stops at
     // the first block whose faces all lie behind it.
-    std::vector<double> key(faces.size());
-    for (std::size_t f = 0; f < faces.size(); ++f)
-      key[f] = std::isnan(faces[f].xmax) ? std::numeric_limits<double>::infinity() : faces[f].xmax;
-    std::vector<std::size_t> by_x(faces.size());
-    std::iota(by_x.begin(), by_x.end(), std::size_t{0});
-    std::sort(by_x.begin(), by_x.end(), [&](std::size_t a, std::size_t b) { return key[a] > key[b] || (key[a] == key[b] && a < b); });
-    std::vector<GridFace> sorted(faces.size());
-    for (std::size_t k = 0; k < faces.size(); ++k) sorted[k] = faces[by_x[k]];
-    faces = std::move(sorted);
+    const auto x_key = [](const GridFace& g) {
+      return std::isnan(g.xmax) ? std::numeric_limits<double>::infinity() : g.xmax;
+    };
+    std::stable_sort(faces.begin(), faces.end(),
+                     [&](const GridFace& a, const GridFace& b) { return x_key(a) > x_key(b); });
     // Counting sort of (cell, face) into blocks of four faces per cell.
     const std::size_t cells = static_cast<std::size_t>(n_ * n_);
     std::vector<Index> count(cells, 0);
