@@ -43,6 +43,9 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.compute_measures = o.measures != "none";
   e.compute_validity = o.measures == "all";
   e.lawson.iterations = o.lawson_iterations;
+  e.enclose.enabled = o.enclose;
+  e.enclose.margin = o.enclose_margin;
+  e.enclose.rounds = o.enclose_rounds;
   e.lawson.exponent = o.lawson_exponent;
   e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
   e.lawson.rms_budget = o.lawson_budget;
@@ -559,6 +562,14 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
                  "rotated / rigid terms: points per cage vertex whose rigid motion carries it")
       ->capture_default_str()->check(CLI::Range(Index{3}, Index{1} << 30));
   cmd.add_option("--target", o.target, "Target d.npy of a user term (default 0)");
+  cmd.add_flag("--enclose", o.enclose, "After the fit, move each frame's cage (as little as its reconstruction "
+               "allows) until it encloses that frame's input points");
+  cmd.add_option("--enclose-margin", o.enclose_margin, "--enclose: how far inside the cage a point outside is "
+                 "brought, fraction of the diagonal")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd.add_option("--enclose-rounds", o.enclose_rounds, "--enclose: rounds of (find the points outside, move) per "
+                 "frame, at most")
+      ->capture_default_str()->check(CLI::Range(0, 1000));
   cmd.add_option("--noise", o.noise,
                  "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();

@@ -34,6 +34,9 @@ struct EncodeCommandOptions {
   double lawson_exponent = LawsonOptions{}.exponent;
   std::string lawson_norm = to_string(LawsonOptions{}.frame_norm);
   double lawson_budget = LawsonOptions{}.rms_budget;
+  bool enclose = false;                            ///< move each frame's cage to enclose its points
+  double enclose_margin = EncloseOptions{}.margin;  ///< fraction of the diagonal
+  int enclose_rounds = EncloseOptions{}.rounds;
   std::string pack;  ///< also write a .cager file here
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames

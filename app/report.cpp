@@ -24,6 +24,21 @@ nlohmann::json to_json_int(const Eigen::VectorXi& v) {
   return a;
 }
 
+nlohmann::json enclose_json(const EncloseResult& e, const EncloseOptions& o) {
+  auto frames_with = [](const Eigen::VectorXi& v) { return static_cast<long>((v.array() > 0).count()); };
+  return {{"margin", o.margin},
+          {"rounds", o.rounds},
+          {"outside_before_max", e.outside_before.maxCoeff()},
+          {"outside_after_max", e.outside_after.maxCoeff()},
+          {"frames_outside_before", frames_with(e.outside_before)},
+          {"frames_outside_after", frames_with(e.outside_after)},
+          {"frames_reverted", frames_with(e.reverted)},
+          {"per_frame",
+           {{"outside_before", to_json_int(e.outside_before)},
+            {"outside_after", to_json_int(e.outside_after)},
+            {"rounds", to_json_int(e.rounds)}}}};
+}
+
 nlohmann::json validity_json(const ValidityResult& v) {
   return {{"points", "input frames"},
           {"frames_invalid", v.frames_invalid},
@@ -141,12 +156,14 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                      {"measures", r.timings.measures},
                      {"validity", r.timings.validity},
                      {"conditioning", r.timings.conditioning},
+                     {"enclose", r.timings.enclose},
                      {"encode", r.timings.total},
                      {"write", s.write_ms},
                      {"total", s.read_ms + r.timings.total + s.write_ms}};
   j["peak_rss_mb"] = peak_rss_mb();
   j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}, {"linf_point", to_json_int(m.linf_point)}};
   if (r.validity.outside.size() > 0) j["validity"] = validity_json(r.validity);
+  if (r.enclose.outside_before.size() > 0) j["enclose"] = enclose_json(r.enclose, o.enclose);
   return j;
 }
 
@@ -235,6 +252,14 @@ std::string encode_summary(const nlohmann::json& j) {
                        num(j["cond_gain_normal"]));
     s += "\n";
   }
+  if (j.contains("enclose")) {
+    const auto& e = j["enclose"];
+    s += fmt::format("  enclose: points outside the fitted cages max {} in {} frames -> max {} in {} frames "
+                     "(margin {:.3g} of the diagonal; {} frames kept as fitted)\n",
+                     e["outside_before_max"].get<long>(), e["frames_outside_before"].get<long>(),
+                     e["outside_after_max"].get<long>(), e["frames_outside_after"].get<long>(), num(e["margin"]),
+                     e["frames_reverted"].get<long>());
+  }
   if (j.contains("validity")) {
     const auto& v = j["validity"];
     s += fmt::format("  validity (input frames): {} of {} frames invalid; points outside max {} (mean {:.1f}), "
@@ -255,6 +280,7 @@ std::string encode_summary(const nlohmann::json& j) {
                         num(t["encode"]), num(t["coordinates"]), num(t["selection"]),
                         num(t["factorisation"]), num(t["inversion"]),
                         num(t["measures"]) + num(t["conditioning"]), num(t["validity"]));
+  if (t.contains("enclose") && num(t["enclose"]) > 0) stages += fmt::format(" + enclose {:.0f}", num(t["enclose"]));
   stages += fmt::format(", write {:.0f}", num(t["write"]));
   if (t.contains("pack")) stages += fmt::format(", pack {:.0f}", num(t["pack"]));
   if (t.contains("other")) stages += fmt::format(", other {:.0f}", num(t["other"]));

@@ -213,6 +213,15 @@ void bind_options(py::module_& m) {
              return t;
            }),
            py::arg("D"), py::arg("d") = Eigen::MatrixXd(), py::arg("name") = "user");
+  py::class_<EncloseOptions>(m, "EncloseOptions",
+                             "Moving each frame's fitted cage until it encloses its points (enclose.hpp).")
+      .def(py::init<>())
+      .def_readwrite("enabled", &EncloseOptions::enabled)
+      .def_readwrite("margin", &EncloseOptions::margin, "fraction of the diagonal")
+      .def_readwrite("stiffness", &EncloseOptions::stiffness)
+      .def_readwrite("softness", &EncloseOptions::softness)
+      .def_readwrite("rounds", &EncloseOptions::rounds)
+      .def_readwrite("max_constraints", &EncloseOptions::max_constraints);
   py::class_<EncodeOptions>(m, "EncodeOptions",
                             "Every setting of encode; the defaults are those of `cager encode`.")
       .def(py::init<>())
@@ -227,6 +236,8 @@ void bind_options(py::module_& m) {
       .def_readwrite("lawson", &EncodeOptions::lawson)
       .def_readwrite("user_term", &EncodeOptions::user_term)
       .def_readwrite("compute_measures", &EncodeOptions::compute_measures)
+      .def_readwrite("compute_validity", &EncodeOptions::compute_validity)
+      .def_readwrite("enclose", &EncodeOptions::enclose)
       .def_property(
           "progress", [](const EncodeOptions& o) { return static_cast<bool>(o.progress); },
           [](EncodeOptions& o, py::object f) { o.progress = python_progress(std::move(f)); },
@@ -316,7 +327,14 @@ void bind_results(py::module_& m) {
       .def_readonly("factorisation", &StageTimings::factorisation)
       .def_readonly("inversion", &StageTimings::inversion)
       .def_readonly("measures", &StageTimings::measures)
+      .def_readonly("validity", &StageTimings::validity)
+      .def_readonly("enclose", &StageTimings::enclose)
       .def_readonly("total", &StageTimings::total);
+  py::class_<EncloseResult>(m, "EncloseResult", "Per frame: points outside the fitted and the moved cage.")
+      .def_readonly("outside_before", &EncloseResult::outside_before)
+      .def_readonly("outside_after", &EncloseResult::outside_after)
+      .def_readonly("rounds", &EncloseResult::rounds)
+      .def_readonly("reverted", &EncloseResult::reverted, "1 where the fitted cage was kept");
   py::class_<EncodeResult>(m, "EncodeResult")
       .def_readonly("cages", &EncodeResult::cages, "m by 3T unknowns of every frame (cage vertices first)")
       .def_readonly("reference_unknowns", &EncodeResult::reference_unknowns)
@@ -327,7 +345,9 @@ void bind_results(py::module_& m) {
       .def_readonly("measures", &EncodeResult::measures)
       .def_readonly("timings", &EncodeResult::timings)
       .def_readonly("reference_residual", &EncodeResult::reference_residual)
-      .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only);
+      .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only)
+      .def_readonly("validity", &EncodeResult::validity, "the cage animation against the input frames")
+      .def_readonly("enclose", &EncodeResult::enclose, "with options.enclose.enabled (else empty)");
 }
 
 void bind_mesh(py::module_& m) {
@@ -427,6 +447,19 @@ void bind_pipeline(py::module_& m) {
         [](MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q) { return cage_validity(cages, CF, Q); },
         py::arg("cages"), py::arg("CF"), py::arg("Q"), Release(),
         "Validity of every frame of the cage animation (cages #V by 3T) against the points Q (#P by 3T).");
+  m.def(
+      "enclose_frames",
+      [](MatrixCRef W, double diagonal, IndexMatrixCRef CF, const Eigen::MatrixXd& cages, MatrixCRef Q,
+         const EncloseOptions& options) {
+        Eigen::MatrixXd moved = cages;
+        const EnclosePrecomputation pre = precompute_enclose(W, diagonal, options);
+        EncloseResult r = enclose_frames(pre, CF, moved, Q);
+        return std::pair<Eigen::MatrixXd, EncloseResult>(std::move(moved), std::move(r));  // cast with the GIL held
+      },
+      py::arg("W"), py::arg("diagonal"), py::arg("CF"), py::arg("cages"), py::arg("Q"),
+      py::arg("options") = EncloseOptions{}, Release(),
+      "(moved cages, EncloseResult): the cages (#V by 3T) moved until they enclose the points Q (#P by 3T); "
+      "W the #P by #V vertex coordinates, diagonal the reference's bounding-box diagonal.");
   m.def("find_contacts", &find_contacts, py::arg("V"), py::arg("F"), py::arg("X"),
         py::arg("options") = ContactOptions{}, Release(),
         "Pairs of points close at the reference (V, F) with air between, that the frames X pull apart.");

@@ -237,6 +237,12 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
   }
   if (!sink) r.cages.resize(m, 3 * T);
   const bool all_rows = uses_all_rows(options.solver);
+  std::optional<EnclosePrecomputation> enclose;
+  if (options.enclose.enabled) {
+    const auto t1 = Clock::now();
+    enclose.emplace(precompute_enclose(r.W.leftCols(C.rows()), bounding_box_diagonal(P_R), options.enclose));
+    r.timings.enclose += ms_since(t1);
+  }
   Eigen::MatrixXd X, previous = r.reference_unknowns;
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index c = std::min(chunk, T - t0);
@@ -245,8 +251,15 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     const auto t1 = Clock::now();
     Eigen::MatrixXd U = all_rows ? apply_inverse(r.inverse, X, previous, t0)
                                  : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
-    previous = U.rightCols(3);
+    previous = U.rightCols(3);  // the fit, not the moved cage: a temporal map chains the fits
     r.timings.inversion += ms_since(t1);
+    if (enclose) {
+      const auto t2 = Clock::now();
+      EncloseResult e = enclose_frames(*enclose, CF, U.topRows(C.rows()), X);
+      if (t0 == 0) r.enclose = std::move(e);
+      else append_enclose(r.enclose, e);
+      r.timings.enclose += ms_since(t2);
+    }
     if (acc) add_chunk_measures(*acc, U, X, C, CF, options.compute_validity);
     if (sink) sink(t0, U);
     else r.cages.middleCols(3 * t0, 3 * c) = U;

@@ -99,6 +99,10 @@ void expect_same_encoding(const cager::EncodeResult& a, const cager::EncodeResul
   EXPECT_TRUE(same_bits(Eigen::MatrixXd(u.winding_max), Eigen::MatrixXd(v.winding_max)));
   EXPECT_EQ(u.frames_invalid, v.frames_invalid);
   EXPECT_TRUE(same_bits(u.outside_mean, v.outside_mean));
+  EXPECT_EQ(a.enclose.outside_before, b.enclose.outside_before);
+  EXPECT_EQ(a.enclose.outside_after, b.enclose.outside_after);
+  EXPECT_EQ(a.enclose.rounds, b.enclose.rounds);
+  EXPECT_EQ(a.enclose.reverted, b.enclose.reverted);
 }
 
 using Case = std::tuple<cager::Solver, cager::Regularization, cager::TermKind, cager::CoordinateSystem>;
@@ -182,6 +186,42 @@ TEST(StreamEncode, TemporalTermChainsAcrossChunks) {
   EXPECT_GT((other.cages.middleCols(24, 3) - whole.cages.middleCols(24, 3)).norm(), 0.0);
   o.chunk_frames = 2;
   EXPECT_TRUE(same_bits(cager::encode(g.seq, g.cage.V, g.cage.F, o).cages, whole.cages));
+}
+
+TEST(StreamEncode, EnclosedCagesAreTheSameBitsWhateverTheChunkAndTheTemporalTermChainsTheFits) {
+  // The frames' enclosure moves each fitted cage on its own; the temporal
+  // term chains the fits, not the moved cages, so that a chunk boundary
+  // cannot tell.
+  const Noisy g(16);
+  cager::EncodeOptions o;
+  o.term = cager::TermKind::previous;
+  o.inversion.regularization = cager::Regularization::global;
+  o.inversion.mu = 1.0;
+  o.reference_frame = 4;
+  o.enclose.enabled = true;
+  o.chunk_frames = 0;
+  const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  ASSERT_EQ(whole.enclose.outside_before.size(), 16);
+  ASSERT_GT(whole.enclose.outside_before.sum(), 0) << "nothing to enclose: the test would not test";
+  EXPECT_LT(whole.enclose.outside_after.sum(), whole.enclose.outside_before.sum());
+  EXPECT_EQ(whole.validity.outside, whole.enclose.outside_after);  // the measures are the moved cages'
+  for (Index chunk : {Index{1}, Index{7}, Index{16}}) {
+    SCOPED_TRACE("chunk " + std::to_string(chunk));
+    o.chunk_frames = chunk;
+    expect_same_encoding(whole, cager::encode(g.seq, g.cage.V, g.cage.F, o));
+  }
+  o.enclose.enabled = false;
+  o.chunk_frames = 0;
+  const cager::EncodeResult fitted = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  EXPECT_EQ(fitted.enclose.outside_before.size(), 0);
+  EXPECT_EQ(fitted.validity.outside, whole.enclose.outside_before);
+  // Frames with no point outside keep their fitted cage, bit for bit.
+  const Index V = g.cage.V.rows();
+  for (Index t = 0; t < 16; ++t) {
+    if (whole.enclose.outside_before(t) != 0) continue;
+    EXPECT_TRUE(same_bits(Eigen::MatrixXd(whole.cages.block(0, 3 * t, V, 3)),
+                          Eigen::MatrixXd(fitted.cages.block(0, 3 * t, V, 3))));
+  }
 }
 
 TEST(StreamEncode, LawsonFromASourceIsTheLawsonOfTheMatrix) {

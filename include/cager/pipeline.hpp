@@ -4,6 +4,7 @@
 /// inversion and measures, and adds no numerics of its own.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/enclose.hpp>
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/lawson.hpp>
 #include <cager/inversion/terms.hpp>
@@ -63,6 +64,11 @@ struct EncodeOptions {
   /// (winding numbers of every point against every deformed cage,
   /// self-intersections), the costliest measure on dense captures.
   bool compute_validity = true;
+  /// After the fit, each frame's cage moved until it encloses that frame's
+  /// input points (enclose.hpp). Off by default: it costs a few percent of
+  /// mean L2 and rounds of winding numbers per frame (docs/benchmarks.md,
+  /// "Points outside the cage animation").
+  EncloseOptions enclose = {};
   /// Frames read, mapped and measured at a time (0: all at once). The
   /// outputs are the same bits whatever the chunk; memory is O(#P m + #P chunk).
   Index chunk_frames = kDefaultChunkFrames;
@@ -76,7 +82,7 @@ using EncodeSink = std::function<void(Index first, MatrixCRef unknowns)>;
 /// Wall-clock time per stage, milliseconds.
 struct StageTimings {
   double coordinates = 0, selection = 0, factorisation = 0, inversion = 0, measures = 0,
-         validity = 0, conditioning = 0, total = 0;
+         validity = 0, conditioning = 0, enclose = 0, total = 0;
 };
 
 struct EncodeResult {
@@ -107,6 +113,10 @@ struct EncodeResult {
   /// rebuilds. Its l2/linf are infinite when a fitted cage has a face of zero
   /// area (the deformation is undefined there).
   std::optional<SequenceMeasures> green_vertex_only;
+  /// When options.enclose.enabled: points outside each frame's cage before
+  /// and after the move (empty otherwise). `validity` and `measures` are
+  /// those of the moved cages, which are the ones returned.
+  EncloseResult enclose;
 };
 
 /// Encodes a sequence (X: #P by 3T) against the reference cage (C #V by 3, CF).

@@ -351,3 +351,29 @@ def test_winding_numbers_and_cage_validity_of_a_moving_cube():
     assert list(v.outside) == [int((~inside).sum()), int((~moved_inside).sum())]
     assert list(v.self_intersections) == [0, 0] and list(v.folded) == [0, 0]
     assert v.frames_invalid == 2 and not v.valid()
+
+
+def test_enclose_frames_brings_points_back_inside_a_cube():
+    """A unit cube cage around points inside it; in frame 1 the points spread
+    by up to 5% past the cube's faces. Moving the cube encloses them again, and
+    encode with options.enclose reports the same counts."""
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int32)
+    P = np.random.default_rng(5).uniform(0.05, 0.95, size=(300, 3))
+    W = cager.compute_coordinates(corners, faces, P)
+    Q = np.hstack([P, 0.5 + 1.12 * (P - 0.5)])  # up to 0.054 past the faces
+    cages = np.hstack([corners, corners])  # the rest cage for both frames
+    diag = float(np.linalg.norm(P.max(0) - P.min(0)))
+    moved, r = cager.enclose_frames(W, diag, faces, cages, Q)
+    assert list(r.outside_before)[0] == 0 and r.outside_before[1] > 0
+    assert list(r.outside_after) == [0, 0]
+    np.testing.assert_array_equal(moved[:, :3], corners)
+    assert cager.cage_validity(moved, faces, Q).outside_max == 0
+    o = cager.EncodeOptions()
+    o.solver = cager.Solver.lsq
+    o.enclose.enabled = True
+    e = cager.encode(cager.Sequence(Q), corners, faces, o)
+    assert list(e.enclose.outside_after) == list(e.validity.outside)
+    with pytest.raises(cager.InvalidInputError):
+        cager.enclose_frames(W, 0.0, faces, cages, Q)

@@ -67,6 +67,24 @@ json_number(dirs ${WORK}/small/report.json regularization regularized_directions
 if(NOT dirs EQUAL 0)
   message(SEND_ERROR "[small_cage] ${dirs} directions of an 8-vertex cage regularized")
 endif()
+# --enclose on the same 8-vertex box: its least-squares cages leave points of
+# the bending bar outside; moved, they leave fewer, and the validity measured
+# is the moved cages' (report.json enclose and validity agree).
+run_ok(enclose encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq --enclose
+  -o ${WORK}/enclose -q)
+json_number(before ${WORK}/enclose/report.json enclose outside_before_max)
+json_number(after ${WORK}/enclose/report.json enclose outside_after_max)
+json_number(measured ${WORK}/enclose/report.json validity outside_max)
+if(before EQUAL 0)
+  message(SEND_ERROR "[enclose] the fitted cages leave no point outside: the test would not test")
+endif()
+expect_less(enclose ${after} ${before})
+if(NOT measured EQUAL after)
+  message(SEND_ERROR "[enclose] validity counts ${measured} points outside, enclose ${after}")
+endif()
+run_fail(enclose_margin "enclose-margin" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj
+  --enclose --enclose-margin -1 -o ${WORK}/enclose_bad -q)
+
 json_number(l2 ${WORK}/small/report.json l2_mean)
 json_number(stretch ${WORK}/small/report.json edge_stretch_max)
 # The bar bends: 8 vertices cannot follow it exactly, but the error is a few
