@@ -168,16 +168,23 @@ INSTANTIATE_TEST_SUITE_P(
       return name;
     });
 
-TEST(StreamEncode, TemporalTermChainsAcrossChunks) {
-  // The temporal term really couples frames: a frame's unknowns depend on
-  // the frame before, so chunk boundaries that broke the chain would show.
-  const Noisy g(9);
+// The temporal term (each frame's cage pulled toward the frame before), the
+// whole sequence at once.
+cager::EncodeOptions temporal_options() {
   cager::EncodeOptions o;
   o.term = cager::TermKind::previous;
   o.inversion.regularization = cager::Regularization::global;
   o.inversion.mu = 1.0;
   o.reference_frame = 4;
   o.chunk_frames = 0;
+  return o;
+}
+
+TEST(StreamEncode, TemporalTermChainsAcrossChunks) {
+  // The temporal term really couples frames: a frame's unknowns depend on
+  // the frame before, so chunk boundaries that broke the chain would show.
+  const Noisy g(9);
+  cager::EncodeOptions o = temporal_options();
   const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
   ASSERT_GT(whole.inverse.previous.norm(), 0.0);
   cager::Sequence changed = g.seq;
@@ -193,13 +200,8 @@ TEST(StreamEncode, EnclosedCagesAreTheSameBitsWhateverTheChunkAndTheTemporalTerm
   // term chains the fits, not the moved cages, so that a chunk boundary
   // cannot tell.
   const Noisy g(16);
-  cager::EncodeOptions o;
-  o.term = cager::TermKind::previous;
-  o.inversion.regularization = cager::Regularization::global;
-  o.inversion.mu = 1.0;
-  o.reference_frame = 4;
+  cager::EncodeOptions o = temporal_options();
   o.enclose.enabled = true;
-  o.chunk_frames = 0;
   const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
   ASSERT_EQ(whole.enclose.outside_before.size(), 16);
   ASSERT_GT(whole.enclose.outside_before.sum(), 0) << "nothing to enclose: the test would not test";

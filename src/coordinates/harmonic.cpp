@@ -24,6 +24,7 @@
 #include <cager/mesh.hpp>
 
 #include "internal/checks.hpp"
+#include "internal/closest_point.hpp"
 #include "internal/parallel.hpp"
 #include "internal/progress.hpp"
 #include <cager/timer.hpp>
@@ -166,87 +167,8 @@ LineCrossings line_crossings(const Grid& grid, const std::vector<Eigen::Vector3d
   return lines;
 }
 
-// Closest point of the cage to p, as (face, barycentric coordinates).
-// Ericson, "Real-Time Collision Detection" (2005), section 5.1.5.
-Eigen::Vector3d closest_on_triangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                                    const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return {1, 0, 0};
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return {0, 1, 0};
-  // The closest point is on an edge when the barycentric coordinate of the
-  // opposite vertex is <= 0 and the projection falls between the edge's
-  // ends; the fraction along the edge is then near / (near - far).
-  double t = 0;
-  auto on_edge = [&t](double opposite, double near, double far) {
-    if (!(opposite <= 0 && near >= 0 && far <= 0)) return false;
-    t = near / (near - far);
-    return true;
-  };
-  const double vc = d1 * d4 - d3 * d2;
-  if (on_edge(vc, d1, d3)) return {1 - t, t, 0};
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return {0, 0, 1};
-  const double vb = d5 * d2 - d1 * d6;
-  if (on_edge(vb, d2, d6)) return {1 - t, 0, t};
-  const double va = d3 * d6 - d5 * d4;
-  if (on_edge(va, d4 - d3, d6 - d5)) return {0, 1 - t, t};
-  const double denom = 1.0 / (va + vb + vc);
-  const double v = vb * denom, w = vc * denom;
-  return {1 - v - w, v, w};
-}
-
 // The hat functions of the cage at its closest point to p: 3 (vertex, weight) pairs.
-struct Hat {
-  std::array<int, 3> vertex{};
-  std::array<double, 3> weight{};
-};
-
-class ClosestPoint {
- public:
-  ClosestPoint(MatrixCRef C, IndexMatrixCRef CF) : C_(C), CF_(CF) {
-    centre_.resize(static_cast<std::size_t>(CF.rows()));
-    radius_.resize(static_cast<std::size_t>(CF.rows()));
-    for (Index f = 0; f < CF.rows(); ++f) {
-      const Eigen::Vector3d a = C.row(CF(f, 0)), b = C.row(CF(f, 1)), c = C.row(CF(f, 2));
-      const Eigen::Vector3d centre = (a + b + c) / 3.0;
-      centre_[static_cast<std::size_t>(f)] = centre;
-      radius_[static_cast<std::size_t>(f)] =
-          std::max({(a - centre).norm(), (b - centre).norm(), (c - centre).norm()});
-    }
-  }
-
-  Hat hat(const Eigen::Vector3d& p) const {
-    double best = std::numeric_limits<double>::infinity();
-    Hat result;
-    for (Index f = 0; f < CF_.rows(); ++f) {
-      // A face whose bounding sphere is farther than the best cannot win.
-      const double lower =
-          (p - centre_[static_cast<std::size_t>(f)]).norm() - radius_[static_cast<std::size_t>(f)];
-      if (lower > 0 && lower * lower >= best) continue;
-      const Eigen::Vector3d a = C_.row(CF_(f, 0)), b = C_.row(CF_(f, 1)), c = C_.row(CF_(f, 2));
-      const Eigen::Vector3d w = closest_on_triangle(p, a, b, c);
-      const double d2 = (w[0] * a + w[1] * b + w[2] * c - p).squaredNorm();
-      if (d2 < best) {
-        best = d2;
-        for (int l = 0; l < 3; ++l) {
-          result.vertex[l] = CF_(f, l);
-          result.weight[l] = w[l];
-        }
-      }
-    }
-    return result;
-  }
-
- private:
-  MatrixCRef C_;
-  IndexMatrixCRef CF_;
-  std::vector<Eigen::Vector3d> centre_;
-  std::vector<double> radius_;
-};
+using Hat = internal::ClosestCagePoint;
 
 // Below this fraction of a cell, a cut edge pins its node to the crossing's
 // value; it only bounds the diagonal (1/theta), the equations stay exact.
@@ -319,7 +241,7 @@ struct Laplacian {
 };
 
 Laplacian assemble(const Grid& grid, const std::array<LineCrossings, 3>& crossings, const InteriorNodes& nodes,
-                   const ClosestPoint& closest, IndexMatrixCRef CF, Index nv) {
+                   const internal::ClosestPoint& closest, IndexMatrixCRef CF, Index nv) {
   std::vector<Eigen::Triplet<double>> a_entries, b_entries;
   a_entries.reserve(static_cast<std::size_t>(7 * nodes.count));
   Laplacian out;
@@ -351,7 +273,7 @@ Laplacian assemble(const Grid& grid, const std::array<LineCrossings, 3>& crossin
               // The inside test and the crossings disagree (a crossing lost to
               // round-off at a grazing edge): the surface is taken at the
               // neighbour, with the hat functions at its closest cage point.
-              const Hat hat = closest.hat(node_position(grid, nb));
+              const Hat hat = closest.of(node_position(grid, nb));
               diagonal += 1.0;
               for (int l = 0; l < 3; ++l)
                 if (hat.weight[l] != 0) b_entries.emplace_back(row, hat.vertex[l], hat.weight[l]);
@@ -451,7 +373,7 @@ double solve_blocks(const Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double
 
 /// Stage 5: the hat functions at the closest cage points of the outside nodes
 /// the points touch, and of the points beyond the grid, as a #P by #V matrix.
-Eigen::SparseMatrix<double> hat_weights(const Grid& grid, const ClosestPoint& closest, const PointWeights& weights,
+Eigen::SparseMatrix<double> hat_weights(const Grid& grid, const internal::ClosestPoint& closest, const PointWeights& weights,
                                         MatrixCRef P, Index nv) {
   std::vector<Index> distinct = weights.outside_nodes;
   std::sort(distinct.begin(), distinct.end());
@@ -463,12 +385,12 @@ Eigen::SparseMatrix<double> hat_weights(const Grid& grid, const ClosestPoint& cl
     node /= grid.n[0];
     const Index j = node % grid.n[1];
     const Index k = node / grid.n[1];
-    node_hat[static_cast<std::size_t>(s)] = closest.hat(node_position(grid, {i, j, k}));
+    node_hat[static_cast<std::size_t>(s)] = closest.of(node_position(grid, {i, j, k}));
   });
   const std::vector<Index>& far_points = weights.far_points;
   std::vector<Hat> far_hat(far_points.size());
   internal::parallel_for(static_cast<std::ptrdiff_t>(far_points.size()), [&](std::ptrdiff_t s) {
-    far_hat[static_cast<std::size_t>(s)] = closest.hat(P.row(far_points[static_cast<std::size_t>(s)]).transpose());
+    far_hat[static_cast<std::size_t>(s)] = closest.of(P.row(far_points[static_cast<std::size_t>(s)]).transpose());
   });
   std::vector<Eigen::Triplet<double>> hat_entries;
   hat_entries.reserve(3 * (weights.e_entries.size() + far_points.size()));
@@ -507,7 +429,7 @@ HarmonicResult compute_harmonic_coordinates(MatrixCRef C, IndexMatrixCRef CF, Ma
   if (nodes.count == 0)
     throw InvalidInputError("harmonic_coordinates: no grid node inside the cage (resolution " +
                             std::to_string(options.resolution) + " is too coarse)");
-  const ClosestPoint closest(C, CF);
+  const internal::ClosestPoint closest(C, CF);
   const Laplacian system = assemble(grid, crossings, nodes, closest, CF, nv);
   result.boundary_crossings = system.cut_edges;
   PointWeights weights = trilinear_weights(grid, nodes, P);

@@ -7,14 +7,13 @@
 
 #include "internal/panel_product.hpp"
 #include "internal/parallel.hpp"
-#include "internal/triangle_distance.hpp"
+#include "internal/closest_point.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 
 #include <array>
 #include <cmath>
-#include <limits>
 #include <string>
 #include <vector>
 
@@ -36,25 +35,19 @@ std::vector<Index> points_outside(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef Q
   return out;
 }
 
-/// The constraint of point q: its closest cage point (lowest face on ties)
-/// and that face's outward normal; false on a face of zero area.
-bool constraint_of(MatrixCRef C, IndexMatrixCRef CF, const Eigen::Vector3d& q, Constraint& k) {
-  double best = std::numeric_limits<double>::infinity();
-  Index face = -1;
-  for (Index f = 0; f < CF.rows(); ++f) {
-    const double d = internal::squared_distance_to_triangle(q, C.row(CF(f, 0)).transpose(),
-                                                            C.row(CF(f, 1)).transpose(),
-                                                            C.row(CF(f, 2)).transpose());
-    if (d < best) best = d, face = f;
-  }
-  if (face < 0) return false;
-  const Eigen::Vector3d a = C.row(CF(face, 0)).transpose(), b = C.row(CF(face, 1)).transpose(),
-                        c = C.row(CF(face, 2)).transpose();
+/// The constraint of point q: its closest cage point and that face's
+/// outward normal; false on a face of zero area.
+bool constraint_of(const internal::ClosestPoint& closest, MatrixCRef C, const Eigen::Vector3d& q,
+                   Constraint& k) {
+  const internal::ClosestCagePoint h = closest.of(q);
+  if (h.face < 0) return false;
+  const Eigen::Vector3d a = C.row(h.vertex[0]).transpose(), b = C.row(h.vertex[1]).transpose(),
+                        c = C.row(h.vertex[2]).transpose();
   const Eigen::Vector3d n = (b - a).cross(c - a);
   const double area2 = n.norm();
   if (!(area2 > 0) || !std::isfinite(area2)) return false;
-  k.v = {CF(face, 0), CF(face, 1), CF(face, 2)};
-  k.beta = internal::closest_barycentric(q, a, b, c);
+  k.v = {h.vertex[0], h.vertex[1], h.vertex[2]};
+  k.beta = {h.weight[0], h.weight[1], h.weight[2]};
   k.n = n / area2;
   k.q = q;
   return true;
@@ -106,9 +99,10 @@ FrameOutcome enclose_frame(const EnclosePrecomputation& pre, IndexMatrixCRef CF,
   std::vector<Constraint> cons;
   while (!out.empty() && o.rounds < pre.options.rounds &&
          static_cast<Index>(cons.size() + out.size()) <= pre.options.max_constraints) {
+    const internal::ClosestPoint closest(C, CF);
     for (const Index i : out) {
       Constraint k;
-      if (constraint_of(C, CF, Q.row(i).transpose(), k)) cons.push_back(k);
+      if (constraint_of(closest, C, Q.row(i).transpose(), k)) cons.push_back(k);
     }
     if (cons.empty()) break;
     move_cage(pre, cons, C);
