@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <numeric>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -45,6 +46,11 @@ struct BenchCommandOptions {
   /// each dataset encoded with `--cage auto --cage-vertices N` (caging by
   /// example) and packed, with the first of --configs (lsq:none by default).
   std::vector<Index> curve;
+  /// With --curve: each size also encoded with `--correct-linf X` for each
+  /// X here (0: without corrections), with the first run's cage (the same
+  /// cage by example, built once per size).
+  std::vector<double> curve_correct = {0.0};
+  Index curve_correct_nonzeros = CorrectionOptions{}.max_nonzeros;  ///< their --correct-nonzeros
   /// Figures of other methods to draw beside the curve (JSON, see
   /// bench/peers/dem_bones.json), or empty.
   std::string peers;
@@ -199,23 +205,29 @@ std::string scaling_table(const BenchCommandOptions& o, const GlobalOptions& glo
 /// cage of `vertices` vertices, packed; a point marked "failed" when the run
 /// failed, so that the table says so rather than leaving it out.
 nlohmann::json curve_point(const BenchCommandOptions& o, const std::string& name, Index vertices,
-                                          const std::string& config, const GlobalOptions& global) {
+                           const std::string& config, double correct, const std::string& cage,
+                           const GlobalOptions& global) {
   const auto colon = config.find(':');
   EncodeCommandOptions e;
   e.mesh = o.data + "/" + name + "/reference.obj";
   e.frames = o.data + "/" + name + "/animation.pc2";
-  e.cage = "auto";
+  e.cage = cage.empty() ? "auto" : cage;
   e.cage_vertices = vertices;
+  e.correct_linf = correct;
+  e.correct_nonzeros = o.curve_correct_nonzeros;
   e.solver = config.substr(0, colon);
   e.reg = colon != std::string::npos ? config.substr(colon + 1) : "none";
-  e.out = fmt::format("{}/{}/curve/v{}", o.out, name, vertices);
+  e.out = correct > 0 ? fmt::format("{}/{}/curve/v{}-c{}", o.out, name, vertices, correct)
+                      : fmt::format("{}/{}/curve/v{}", o.out, name, vertices);
   e.pack = e.out + "/" + name + ".cager";
-  say(global, fmt::format("bench: {} curve, automatic cage of {} vertices, {} ...\n", name, vertices, config));
+  say(global, fmt::format("bench: {} curve, automatic cage of {} vertices, {}{} ...\n", name, vertices, config,
+                          correct > 0 ? fmt::format(", --correct-linf {}", correct) : std::string()));
   GlobalOptions quiet = global;
   quiet.quiet = true;
   if (!in_child([&] { run_encode(e, quiet); })) {
     say(global, fmt::format("bench: {} curve {} vertices FAILED\n", name, vertices));
-    return nlohmann::json{{"dataset", name}, {"config", config}, {"requested_vertices", vertices}, {"failed", true}};
+    return nlohmann::json{{"dataset", name}, {"config", config}, {"requested_vertices", vertices},
+                          {"correct_linf", correct}, {"failed", true}};
   }
   const nlohmann::json r = read_json(e.out + "/report.json");
   const nlohmann::json& p = r["pack"];
@@ -223,7 +235,10 @@ nlohmann::json curve_point(const BenchCommandOptions& o, const std::string& name
                         {"cage_vertices", r["cage_vertices"]}, {"bytes", p["bytes"]},
                         {"l2_mean_decoded", p["l2_mean_decoded"]}, {"linf_max_decoded", p["linf_max_decoded"]},
                         {"l2_mean", r["l2_mean"]}, {"linf_max", r["linf_max"]}, {"bits", p["bits"]},
-                        {"encode_ms", r["timings_ms"]["encode"]}, {"total_ms", r["timings_ms"]["total"]}};
+                        {"encode_ms", r["timings_ms"]["encode"]}, {"total_ms", r["timings_ms"]["total"]},
+                        {"correct_linf", correct},
+                        {"corrected_points", r.contains("corrections") ? r["corrections"]["points"] : nlohmann::json(0)},
+                        {"cage_path", e.out + "/cage.obj"}};
 }
 
 /// The curve of one dataset: a Markdown table (cager's points, then the
@@ -232,27 +247,46 @@ nlohmann::json curve_point(const BenchCommandOptions& o, const std::string& name
 std::string curve_section(const BenchCommandOptions& o, const std::string& name, const nlohmann::json& points,
                           const nlohmann::json& peers, const GlobalOptions& global) {
   std::string md = fmt::format(
-      "\n### {}\n\n| method | cage vertices | bytes | L2 mean % (decoded) | Linf max % (decoded) | total s |\n"
-      "|---|---:|---:|---:|---:|---:|\n",
+      "\n### {}\n\n| method | cage vertices | corrected points | bytes | L2 mean % (decoded) | Linf max % (decoded) "
+      "| total s |\n|---|---:|---:|---:|---:|---:|---:|\n",
       name);
-  svg::Series l2, linf;
-  l2.name = linf.name = "cager";
-  for (const nlohmann::json& p : points) {
-    if (p.value("failed", false)) {
-      md += fmt::format("| cager {} | {} (requested) | failed | | | |\n", p["config"].get<std::string>(),
-                        p["requested_vertices"].get<long>());
-      continue;
+  // One series per --correct-linf value, in the order given.
+  std::vector<svg::Series> l2_series, linf_series;
+  const std::vector<std::string> own_colors = {"#1f77b4", "#17becf", "#8c564b", "#e377c2"};
+  for (std::size_t c = 0; c < o.curve_correct.size(); ++c) {
+    const double correct = o.curve_correct[c];
+    svg::Series l2, linf;
+    l2.name = linf.name = correct > 0 ? fmt::format("cager, --correct-linf {}", correct) : "cager";
+    l2.color = linf.color = own_colors[c % own_colors.size()];
+    for (const nlohmann::json& p : points) {
+      if (p.value("correct_linf", 0.0) != correct) continue;
+      const std::string method = fmt::format("cager {}{}", p["config"].get<std::string>(),
+                                             correct > 0 ? fmt::format(", --correct-linf {}", correct) : "");
+      if (p.value("failed", false)) {
+        md += fmt::format("| {} | {} (requested) | | failed | | | |\n", method, p["requested_vertices"].get<long>());
+        continue;
+      }
+      md += fmt::format("| {} | {} | {} | {} | {:.3f} | {:.2f} | {:.1f} |\n", method, p["cage_vertices"].get<long>(),
+                        p["corrected_points"].get<long>(), p["bytes"].get<long>(),
+                        100.0 * p["l2_mean_decoded"].get<double>(), 100.0 * p["linf_max_decoded"].get<double>(),
+                        p["total_ms"].get<double>() / 1000.0);
+      l2.x.push_back(p["bytes"].get<double>() / 1000.0);
+      l2.y.push_back(100.0 * p["l2_mean_decoded"].get<double>());
+      linf.x.push_back(l2.x.back());
+      linf.y.push_back(100.0 * p["linf_max_decoded"].get<double>());
     }
-    md += fmt::format("| cager {} | {} | {} | {:.3f} | {:.2f} | {:.1f} |\n", p["config"].get<std::string>(),
-                      p["cage_vertices"].get<long>(), p["bytes"].get<long>(),
-                      100.0 * p["l2_mean_decoded"].get<double>(), 100.0 * p["linf_max_decoded"].get<double>(),
-                      p["total_ms"].get<double>() / 1000.0);
-    l2.x.push_back(p["bytes"].get<double>() / 1000.0);
-    l2.y.push_back(100.0 * p["l2_mean_decoded"].get<double>());
-    linf.x.push_back(l2.x.back());
-    linf.y.push_back(100.0 * p["linf_max_decoded"].get<double>());
+    // Each line from the fewest bytes to the most (a larger cage can pack smaller).
+    std::vector<std::size_t> order(l2.x.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return l2.x[a] < l2.x[b]; });
+    for (svg::Series* series : {&l2, &linf}) {
+      svg::Series sorted = *series;
+      for (std::size_t i = 0; i < order.size(); ++i) sorted.x[i] = series->x[order[i]], sorted.y[i] = series->y[order[i]];
+      *series = std::move(sorted);
+    }
+    l2_series.push_back(l2);
+    linf_series.push_back(linf);
   }
-  std::vector<svg::Series> l2_series = {l2}, linf_series = {linf};
   const std::vector<std::string> colors = {"#d62728", "#ff7f0e", "#2ca02c", "#9467bd"};
   std::size_t k = 0;
   if (peers.contains(name))
@@ -312,8 +346,14 @@ nlohmann::json run_curve(const BenchCommandOptions& o, const std::vector<std::st
   md += ".\n";
   for (const std::string& name : names) {
     nlohmann::json points = nlohmann::json::array();
-    for (const Index vertices : o.curve)
-      points.push_back(curve_point(o, name, vertices, config, global));
+    for (const Index vertices : o.curve) {
+      std::string cage;  // the first run builds it; the others reuse it
+      for (const double correct : o.curve_correct) {
+        const nlohmann::json p = curve_point(o, name, vertices, config, correct, cage, global);
+        if (cage.empty() && !p.value("failed", false)) cage = p["cage_path"].get<std::string>();
+        points.push_back(p);
+      }
+    }
     all.insert(all.end(), points.begin(), points.end());
     md += curve_section(o, name, points, peers.value("datasets", nlohmann::json::object()), global);
   }
@@ -367,6 +407,12 @@ void add_bench_command(CLI::App& app, GlobalOptions& global) {
                   "(caging by example) and pack it, with the first of --configs (default lsq:none); "
                   "curve.md, curve.json, curve-DATASET-{l2,linf}.svg. Runs alone: no other table")
       ->delimiter(',');
+  cmd->add_option("--curve-correct", o->curve_correct,
+                  "With --curve: also encode each size with --correct-linf X for each X (0: without), with the cage "
+                  "of its first run")
+      ->delimiter(',')->check(CLI::Range(0.0, 1.0));
+  cmd->add_option("--curve-correct-nonzeros", o->curve_correct_nonzeros, "With --curve-correct: --correct-nonzeros")
+      ->capture_default_str()->check(CLI::Range(Index{5}, Index{1} << 20));
   cmd->add_option("--peers", o->peers, "With --curve: other methods' figures to draw beside it "
                   "(JSON: {\"source\": TEXT, \"datasets\": {NAME: [{\"name\", \"l2_mean\", \"linf_max\", \"bytes\": [...]}]}})")
       ->check(CLI::ExistingFile);

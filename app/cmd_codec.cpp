@@ -107,7 +107,8 @@ void run_unpack(const UnpackCommandOptions& o, const GlobalOptions& global) {
   coords.progress = make_progress(global);
   // The coordinates once, then the frames a chunk at a time, each chunk written as it is decoded.
   const auto t_coords = std::chrono::steady_clock::now();
-  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coords);
+  const FrameDecoder decoder =
+      make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, coords, a.corrections);
   const double coords_ms = ms_since(t_coords);
   const StreamDecodeResult seq = decode_to_file(
       out_path, decoder, frame_unknowns(a.coordinates.system, decoder.unknowns(), a.cage_vertices, a.cage_faces, a.cages),

@@ -112,7 +112,7 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
   const Mesh& cage = in.cage;
   const std::string& coords_spec = in.coords_spec;
   const int hc_resolution = in.hc_resolution;
-  const std::string& note = in.note;
+  std::string& note = in.note;
   const Sequence& cages = in.cages;
   CoordsChoice coords = parse_coords(coords_spec, hc_resolution);
   coords.options.progress = make_progress(global);
@@ -137,9 +137,25 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                   "(face vectors from each deformed cage), not the face vectors encode fitted, so the result "
                   "is not what encode reconstructed (its report's green_vertex_only); decode the encode "
                   "folder's unknowns.npy for that");
-  const FrameDecoder decoder = coords.weights
-                                   ? make_frame_decoder(*coords.weights, cage.V)
-                                   : make_frame_decoder(mesh.V, cage.V, cage.F, coords.options);
+  // The encode's coordinate corrections (corrections.json) change the weights: W + S.
+  const CoordinateCorrections none;
+  const CoordinateCorrections& corrections = folder ? folder->corrections : none;
+  if (coords.weights && coords.weights->rows() != mesh.V.rows())
+    throw InvalidInputError(coords_spec + ": " + std::to_string(coords.weights->rows()) + " rows of weights, but " +
+                            o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
+  if (!corrections.empty() && corrections.points.maxCoeff() >= mesh.V.rows())
+    throw InvalidInputError(dir + "/corrections.json corrects point " + std::to_string(corrections.points.maxCoeff()) +
+                            ", but " + o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
+  FrameDecoder decoder;
+  if (coords.weights) {
+    Eigen::MatrixXd F = *coords.weights;
+    add_corrections(corrections, F);
+    decoder = make_frame_decoder(F, cage.V);
+  } else {
+    decoder = make_frame_decoder(mesh.V, cage.V, cage.F, coords.options, corrections);
+  }
+  if (!corrections.empty())
+    note += fmt::format(" (the coordinates of {} points corrected by {}/corrections.json)", corrections.size(), dir);
   if (decoder.points() != mesh.V.rows())
     throw InvalidInputError(coords_spec + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");

@@ -14,6 +14,7 @@
 
 #include <cager/errors.hpp>
 #include <cager/noise.hpp>
+#include <cager/io/encode_folder.hpp>
 #include <cager/io/frame_stream.hpp>
 #include <cager/io/gltf.hpp>
 #include <cager/io/npy.hpp>
@@ -46,6 +47,10 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.enclose.enabled = o.enclose;
   e.enclose.margin = o.enclose_margin;
   e.enclose.rounds = o.enclose_rounds;
+  e.corrections.linf = o.correct_linf;
+  e.corrections.max_nonzeros = o.correct_nonzeros;
+  e.corrections.max_points = o.correct_points;
+  e.corrections.rounds = o.correct_rounds;
   e.lawson.exponent = o.lawson_exponent;
   e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
   e.lawson.rms_budget = o.lawson_budget;
@@ -209,8 +214,9 @@ void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& op
 
 /// The paths an encode writes in OUT.
 struct EncodePaths {
-  std::string cage, cages, unknowns, report;
+  std::string cage, cages, unknowns, report, corrections;
   bool with_unknowns = false;  // unknowns.npy: Green's face unknowns, not with user weights
+  bool with_corrections = false;  // corrections.json: --correct-linf
 };
 
 /// Every output is checked and staged before the work, and all are moved
@@ -220,18 +226,29 @@ EncodePaths stage_encode_outputs(const EncodeCommandOptions& o, const EncodeOpti
                                  OutputSet& outputs, Warnings& warnings) {
   const Index nv = cage.V.rows();
   EncodePaths paths{.cage = o.out + "/cage.obj", .cages = o.out + "/cages.pc2", .unknowns = o.out + "/unknowns.npy",
-                    .report = o.out + "/report.json",
+                    .report = o.out + "/report.json", .corrections = o.out + "/corrections.json",
                     .with_unknowns = unknown_count(options.coordinates.system, nv, cage.F.rows()) > nv &&
                                      !options.weights};
   outputs.stage(paths.cage);
   outputs.stage(paths.cages);
   if (paths.with_unknowns) outputs.stage(paths.unknowns);
   else outputs.remove_on_commit(paths.unknowns);  // a previous run's would contradict this report
+  paths.with_corrections = options.corrections.enabled();
+  if (paths.with_corrections) outputs.stage(paths.corrections);
+  else outputs.remove_on_commit(paths.corrections);
   outputs.stage(paths.report);
   if (!o.pack.empty()) outputs.stage(o.pack);
   if (!o.gltf.empty()) outputs.stage(o.gltf);
   warn_unremovable(outputs, warnings);
   return paths;
+}
+
+/// corrections.json, with --correct-linf (its rows may be none).
+void add_corrections_file(const EncodeResult& result, const EncodePaths& paths, const OutputSet& outputs,
+                          std::vector<std::pair<std::string, std::string>>& written) {
+  if (!paths.with_corrections) return;
+  write_corrections_json(outputs.staged(paths.corrections), result.corrections, result.W.rows(), result.W.cols());
+  written.emplace_back("corrections.json", outputs.staged(paths.corrections));
 }
 
 /// Writes the cage, the cage animation (and the unknowns, the glTF) into
@@ -252,6 +269,7 @@ std::vector<std::pair<std::string, std::string>> write_encode_files(const Encode
     write_npy(outputs.staged(paths.unknowns), result.cages);
     written.emplace_back("unknowns.npy", outputs.staged(paths.unknowns));
   }
+  add_corrections_file(result, paths, outputs, written);
   if (!o.gltf.empty()) {
     // The cage vertices as a morph-target animation (Green face vectors are
     // not positions: a viewer plays the cage they span).
@@ -271,6 +289,7 @@ std::string encode_terminal_summary(const EncodeCommandOptions& o, const EncodeR
                               report["noise"]["linf_max_clean_input"].get<double>())
                 : std::string()) +
          "  wrote " + o.out + "/{cage.obj, cages.pc2, " + (paths.with_unknowns ? "unknowns.npy, " : "") +
+         (paths.with_corrections ? "corrections.json, " : "") +
          "report.json}\n";
 }
 
@@ -441,6 +460,7 @@ nlohmann::json run_streaming_encode(const EncodeCommandOptions& o, const GlobalO
   std::vector<std::pair<std::string, std::string>> written = {{"cage.obj", outputs.staged(paths.cage)},
                                                               {"cages.pc2", outputs.staged(paths.cages)}};
   if (paths.with_unknowns) written.emplace_back("unknowns.npy", outputs.staged(paths.unknowns));
+  add_corrections_file(result, paths, outputs, written);
 
   Sequence timing;
   timing.fps = in.frames->fps();
@@ -570,6 +590,18 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
   cmd.add_option("--enclose-rounds", o.enclose_rounds, "--enclose: rounds of (find the points outside, move) per "
                  "frame, at most")
       ->capture_default_str()->check(CLI::Range(0, 1000));
+  cmd.add_option("--correct-linf", o.correct_linf, "After the fit, correct the coordinates of the points whose worst "
+                 "error exceeds this fraction of the diagonal (sparse changes, kept affine invariant; "
+                 "written to corrections.json and the .cager; 0: off)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  cmd.add_option("--correct-nonzeros", o.correct_nonzeros, "--correct-linf: unknowns of one point's correction, at most")
+      ->capture_default_str()->check(CLI::Range(Index{5}, Index{1} << 20));
+  cmd.add_option("--correct-points", o.correct_points, "--correct-linf: points corrected, at most, the worst first "
+                 "(0: every point above the threshold)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd.add_option("--correct-rounds", o.correct_rounds, "--correct-linf: rounds of (fit the corrections to the cages, "
+                 "fit the cages again to the corrected coordinates); 1: the cages as fitted")
+      ->capture_default_str()->check(CLI::Range(1, 16));
   cmd.add_option("--noise", o.noise,
                  "Noise study: displace every input point randomly by up to SIGMA x diagonal before encoding")
       ->capture_default_str();

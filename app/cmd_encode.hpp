@@ -37,6 +37,10 @@ struct EncodeCommandOptions {
   bool enclose = false;                            ///< move each frame's cage to enclose its points
   double enclose_margin = EncloseOptions{}.margin;  ///< fraction of the diagonal
   int enclose_rounds = EncloseOptions{}.rounds;
+  double correct_linf = 0;  ///< correct the coordinates of points above this worst error (0: off)
+  Index correct_nonzeros = CorrectionOptions{}.max_nonzeros;
+  Index correct_points = CorrectionOptions{}.max_points;
+  int correct_rounds = CorrectionOptions{}.rounds;
   std::string pack;  ///< also write a .cager file here
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames

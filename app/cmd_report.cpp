@@ -81,9 +81,11 @@ ReportScene encode_folder_scene(const ReportCommandOptions& o, Warnings& warning
   if (f.user_weights) {
     const CoordsChoice c = parse_coords(f.coords, f.coordinates.harmonic.resolution);
     check_weights_shape(c, seq.points(), frames_path, f.cage.V.rows(), o.input + "/cage.obj");
-    decoder = make_frame_decoder(*c.weights, f.cage.V);
+    Eigen::MatrixXd F = *c.weights;
+    add_corrections(f.corrections, F);
+    decoder = make_frame_decoder(F, f.cage.V);
   } else {
-    decoder = make_frame_decoder(P_R, f.cage.V, f.cage.F, f.coordinates);
+    decoder = make_frame_decoder(P_R, f.cage.V, f.cage.F, f.coordinates, f.corrections);
   }
   if (decoder->points() != seq.points())
     throw InvalidInputError(fmt::format("{}: {} points, but {} has {}", o.input, decoder->points(), mesh_path,
@@ -119,7 +121,8 @@ ReportScene cager_file_scene(const ReportCommandOptions& o, nlohmann::json& timi
   }
   timings["read_ms"] = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const FrameDecoder decoder = make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, a.coordinates);
+  const FrameDecoder decoder =
+      make_frame_decoder(a.reference_points, a.cage_vertices, a.cage_faces, a.coordinates, a.corrections);
   s.decoded = decode_frames(decoder, a.cages);
   timings["decode_ms"] = ms_since(t0);
   s.faces = a.reference_faces;

@@ -157,6 +157,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                      {"validity", r.timings.validity},
                      {"conditioning", r.timings.conditioning},
                      {"enclose", r.timings.enclose},
+                     {"corrections", r.timings.corrections},
                      {"encode", r.timings.total},
                      {"write", s.write_ms},
                      {"total", s.read_ms + r.timings.total + s.write_ms}};
@@ -164,6 +165,13 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}, {"linf_point", to_json_int(m.linf_point)}};
   if (r.validity.outside.size() > 0) j["validity"] = validity_json(r.validity);
   if (r.enclose.outside_before.size() > 0) j["enclose"] = enclose_json(r.enclose, o.enclose);
+  if (o.corrections.enabled())
+    j["corrections"] = {{"linf", o.corrections.linf},
+                        {"max_nonzeros", o.corrections.max_nonzeros},
+                        {"max_points", o.corrections.max_points},
+                        {"rounds", o.corrections.rounds},
+                        {"points", r.corrections.size()},
+                        {"nonzeros", r.corrections.nonzeros()}};
   return j;
 }
 
@@ -260,6 +268,12 @@ std::string encode_summary(const nlohmann::json& j) {
                      e["outside_after_max"].get<long>(), e["frames_outside_after"].get<long>(), num(e["margin"]),
                      e["frames_reverted"].get<long>());
   }
+  if (j.contains("corrections")) {
+    const auto& c = j["corrections"];
+    s += fmt::format("  corrections: the coordinates of {} points corrected ({} nonzeros; points whose worst error "
+                     "exceeded {:.3g} of the diagonal); the errors above are of W + S\n",
+                     c["points"].get<long>(), c["nonzeros"].get<long>(), num(c["linf"]));
+  }
   if (j.contains("validity")) {
     const auto& v = j["validity"];
     s += fmt::format("  validity (input frames): {} of {} frames invalid; points outside max {} (mean {:.1f}), "
@@ -281,6 +295,8 @@ std::string encode_summary(const nlohmann::json& j) {
                         num(t["factorisation"]), num(t["inversion"]),
                         num(t["measures"]) + num(t["conditioning"]), num(t["validity"]));
   if (t.contains("enclose") && num(t["enclose"]) > 0) stages += fmt::format(" + enclose {:.0f}", num(t["enclose"]));
+  if (t.contains("corrections") && num(t["corrections"]) > 0)
+    stages += fmt::format(" + corrections {:.0f}", num(t["corrections"]));
   stages += fmt::format(", write {:.0f}", num(t["write"]));
   if (t.contains("pack")) stages += fmt::format(", pack {:.0f}", num(t["pack"]));
   if (t.contains("other")) stages += fmt::format(", other {:.0f}", num(t["other"]));

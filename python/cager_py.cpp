@@ -222,6 +222,25 @@ void bind_options(py::module_& m) {
       .def_readwrite("softness", &EncloseOptions::softness)
       .def_readwrite("rounds", &EncloseOptions::rounds)
       .def_readwrite("max_constraints", &EncloseOptions::max_constraints);
+  py::class_<CorrectionOptions>(m, "CorrectionOptions",
+                                "Sparse corrections of the coordinates of the worst points (corrections.hpp).")
+      .def(py::init<>())
+      .def_readwrite("linf", &CorrectionOptions::linf, "fraction of the diagonal; 0: off")
+      .def_readwrite("max_nonzeros", &CorrectionOptions::max_nonzeros)
+      .def_readwrite("max_points", &CorrectionOptions::max_points, "0: every point above linf")
+      .def_readwrite("goal", &CorrectionOptions::goal)
+      .def_readwrite("ridge", &CorrectionOptions::ridge)
+      .def_readwrite("rounds", &CorrectionOptions::rounds, "encode: rounds of (fit S, fit the cages to W + S)");
+  py::class_<CoordinateCorrections>(m, "CoordinateCorrections",
+                                    "S, sparse #P by m by rows: point points[k] gets values[offsets[k]:offsets[k+1]] "
+                                    "at the unknowns columns[...]; decoders multiply by W + S.")
+      .def(py::init<>())
+      .def_readwrite("points", &CoordinateCorrections::points)
+      .def_readwrite("offsets", &CoordinateCorrections::offsets)
+      .def_readwrite("columns", &CoordinateCorrections::columns)
+      .def_readwrite("values", &CoordinateCorrections::values)
+      .def_property_readonly("nonzeros", &CoordinateCorrections::nonzeros)
+      .def("__len__", &CoordinateCorrections::size);
   py::class_<EncodeOptions>(m, "EncodeOptions",
                             "Every setting of encode; the defaults are those of `cager encode`.")
       .def(py::init<>())
@@ -238,6 +257,7 @@ void bind_options(py::module_& m) {
       .def_readwrite("compute_measures", &EncodeOptions::compute_measures)
       .def_readwrite("compute_validity", &EncodeOptions::compute_validity)
       .def_readwrite("enclose", &EncodeOptions::enclose)
+      .def_readwrite("corrections", &EncodeOptions::corrections)
       .def_property(
           "progress", [](const EncodeOptions& o) { return static_cast<bool>(o.progress); },
           [](EncodeOptions& o, py::object f) { o.progress = python_progress(std::move(f)); },
@@ -329,6 +349,7 @@ void bind_results(py::module_& m) {
       .def_readonly("measures", &StageTimings::measures)
       .def_readonly("validity", &StageTimings::validity)
       .def_readonly("enclose", &StageTimings::enclose)
+      .def_readonly("corrections", &StageTimings::corrections)
       .def_readonly("total", &StageTimings::total);
   py::class_<EncloseResult>(m, "EncloseResult", "Per frame: points outside the fitted and the moved cage.")
       .def_readonly("outside_before", &EncloseResult::outside_before)
@@ -347,7 +368,8 @@ void bind_results(py::module_& m) {
       .def_readonly("reference_residual", &EncodeResult::reference_residual)
       .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only)
       .def_readonly("validity", &EncodeResult::validity, "the cage animation against the input frames")
-      .def_readonly("enclose", &EncodeResult::enclose, "with options.enclose.enabled (else empty)");
+      .def_readonly("enclose", &EncodeResult::enclose, "with options.enclose.enabled (else empty)")
+      .def_readonly("corrections", &EncodeResult::corrections, "with options.corrections.linf > 0 (else empty)");
 }
 
 void bind_mesh(py::module_& m) {
@@ -406,8 +428,10 @@ void bind_pipeline(py::module_& m) {
         py::arg("X"), py::arg("C"), py::arg("CF"), py::arg("options") = EncodeOptions{}, Release(),
         "Fit a cage animation to the frames X (#P by 3T) in the reference cage (C, CF).");
   m.def("decode", &decode, py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("cages"),
-        py::arg("coordinates") = CoordinatesOptions{}, py::arg("weights") = std::nullopt, Release(),
-        "Rebuild every frame (#P by 3T) from the cages (m by 3T) and the reference points P_R.");
+        py::arg("coordinates") = CoordinatesOptions{}, py::arg("weights") = std::nullopt,
+        py::arg("corrections") = CoordinateCorrections{}, Release(),
+        "Rebuild every frame (#P by 3T) from the cages (m by 3T) and the reference points P_R "
+        "(with an encode's corrections: W + S).");
   py::class_<FrameDecoder>(m, "FrameDecoder", "The float32 coordinates `cager decode` multiplies every cage by.")
       .def_readonly("F", &FrameDecoder::F)
       .def_readonly("F64", &FrameDecoder::F64)
@@ -416,9 +440,18 @@ void bind_pipeline(py::module_& m) {
       .def_property_readonly("points", &FrameDecoder::points)
       .def_property_readonly("unknowns", &FrameDecoder::unknowns);
   m.def("make_frame_decoder",
-        py::overload_cast<MatrixCRef, MatrixCRef, IndexMatrixCRef, const CoordinatesOptions&>(&make_frame_decoder),
-        py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("coordinates") = CoordinatesOptions{}, Release(),
-        "The decoder of the points P_R in the cage (C, CF).");
+        py::overload_cast<MatrixCRef, MatrixCRef, IndexMatrixCRef, const CoordinatesOptions&,
+                          const CoordinateCorrections&>(&make_frame_decoder),
+        py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("coordinates") = CoordinatesOptions{},
+        py::arg("corrections") = CoordinateCorrections{}, Release(),
+        "The decoder of the points P_R in the cage (C, CF) (with an encode's corrections: W + S).");
+  m.def("fit_corrections",
+        py::overload_cast<MatrixCRef, MatrixCRef, MatrixCRef, MatrixCRef, Index, double, const CorrectionOptions&>(
+            &fit_corrections),
+        py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("reference_unknowns"), py::arg("vertex_columns"),
+        py::arg("diagonal"), py::arg("options"), Release(),
+        "Sparse corrections S of the coordinates W (#P by m) of the points whose worst error over the frames X "
+        "(#P by 3T) against the cages (m by 3T) exceeds options.linf x diagonal.");
   m.def("make_frame_decoder_from_weights", py::overload_cast<MatrixCRef, MatrixCRef>(&make_frame_decoder),
         py::arg("W"), py::arg("C"), Release(), "The decoder of user weights W (#P by #V) of the cage C.");
   m.def("decode_frames", py::overload_cast<const FrameDecoder&, MatrixCRef>(&decode_frames), py::arg("decoder"), py::arg("cages"), Release(),
@@ -479,6 +512,7 @@ void bind_codec(py::module_& m) {
       .def_readwrite("coordinates", &CagerArchive::coordinates)
       .def_readwrite("reference_frame", &CagerArchive::reference_frame)
       .def_readwrite("cages", &CagerArchive::cages)
+      .def_readwrite("corrections", &CagerArchive::corrections)
       .def_readwrite("fps", &CagerArchive::fps)
       .def_readwrite("start_frame", &CagerArchive::start_frame);
   py::class_<PackOptions>(m, "PackOptions")

@@ -40,6 +40,7 @@ add_library(cager
   selection/rect_maxvol.cpp
   # inversion
   inversion/inversion.cpp
+  inversion/corrections.cpp
   inversion/enclose.cpp
   inversion/lawson.cpp
   inversion/terms.cpp

@@ -5,6 +5,7 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/enum_names.hpp"
+#include "internal/frame_product.hpp"
 #include "internal/matrix_source.hpp"
 #include "internal/panel_product.hpp"
 #include "internal/progress.hpp"
@@ -127,14 +128,15 @@ void select_rows(EncodeResult& r, const EncodeOptions& options) {
 bool uses_all_rows(Solver solver) { return solver == Solver::lsq || solver == Solver::lawson; }
 
 /// Stage 3, the whole map b_t -> C_t, once (Lawson's reweighted solves too).
-void factorise(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+/// `W` is r.W, or W + S when the cages are fitted again to corrected coordinates.
+void factorise(EncodeResult& r, MatrixCRef W, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
                const EncodeOptions& options) {
   internal::report_progress(options.progress, "factorisation", 0.0);
   const RegularizationTerm term =
       options.user_term ? *options.user_term
                         : make_sequence_term(options.term, C, CF, r.W.cols(), P_R, frames,
                                              options.chunk_frames, options.local_rigid);
-  const Eigen::MatrixXd A = uses_all_rows(options.solver) ? r.W : internal::gather_rows(r.W, r.rows);
+  const Eigen::MatrixXd A = uses_all_rows(options.solver) ? Eigen::MatrixXd(W) : internal::gather_rows(W, r.rows);
   if (options.solver == Solver::lawson) {
     LawsonOptions lo = options.lawson;
     lo.inversion = options.inversion;
@@ -212,7 +214,7 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
   // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
   // computed B = W W_H^{-1}: conditioning() reuses both.
   KnownSelection known;
-  if (options.solver == Solver::maxvol) {
+  if (options.solver == Solver::maxvol && !r.refit) {  // a refit's inverse is of W + S
     known.sv_WH = r.inverse.singular_values;
     known.B = std::move(r.selection.coefficients);
   }
@@ -221,28 +223,18 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
   internal::report_progress(options.progress, "measures", 1.0);
 }
 
-/// Stages 4 and 5 in one pass over the frames: each chunk is mapped (a
-/// temporal map chains from the previous chunk's last frame), measured and
-/// handed to the sink (or kept in r.cages).
-void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                CoordinateSystem system, const EncodeOptions& options, const EncodeSink& sink) {
-  const Index T = frames.frames(), m = r.W.cols();
+/// Stage 4 over every chunk, in frame order: each chunk is read and mapped
+/// (a temporal map chains from the previous chunk's last fit), its cages
+/// moved when enclose is on (recorded in r.enclose when `record` is set),
+/// and handed to visit(t0, U, X). Deterministic: a second pass over the
+/// frames gives the same unknowns bit for bit.
+template <typename Visit>
+void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF,
+                    const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options,
+                    bool record, Visit&& visit) {
+  const Index T = frames.frames();
   const Index chunk = options.chunk_frames > 0 ? std::min(options.chunk_frames, T) : T;
-  std::optional<StreamMeasures> acc;
-  if (options.compute_measures) {
-    internal::report_progress(options.progress, "measures", 0.0);
-    acc.emplace(r.W, C, CF, P_R, T);
-    if (system == CoordinateSystem::green && m == C.rows() + CF.rows())
-      acc->green.emplace(r.W, C, CF, P_R, T);
-  }
-  if (!sink) r.cages.resize(m, 3 * T);
   const bool all_rows = uses_all_rows(options.solver);
-  std::optional<EnclosePrecomputation> enclose;
-  if (options.enclose.enabled) {
-    const auto t1 = Clock::now();
-    enclose.emplace(precompute_enclose(r.W.leftCols(C.rows()), bounding_box_diagonal(P_R), options.enclose));
-    r.timings.enclose += ms_since(t1);
-  }
   Eigen::MatrixXd X, previous = r.reference_unknowns;
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index c = std::min(chunk, T - t0);
@@ -256,14 +248,96 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     if (enclose) {
       const auto t2 = Clock::now();
       EncloseResult e = enclose_frames(*enclose, CF, U.topRows(C.rows()), X);
-      if (t0 == 0) r.enclose = std::move(e);
-      else append_enclose(r.enclose, e);
+      if (record && t0 == 0) r.enclose = std::move(e);
+      else if (record) append_enclose(r.enclose, e);
       r.timings.enclose += ms_since(t2);
     }
+    visit(t0, U, X);
+  }
+}
+
+/// The coordinate corrections (corrections.hpp), two passes over the
+/// frames before the one that writes them: the worst error of every point,
+/// then the sums of the points above the threshold.
+void correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                         const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options) {
+  const auto start = Clock::now();
+  const double inversion_ms = r.timings.inversion, enclose_ms = r.timings.enclose;
+  internal::report_progress(options.progress, "corrections", 0.0);
+  Eigen::VectorXd worst = Eigen::VectorXd::Zero(r.W.rows());
+  for_each_chunk(r, frames, C, CF, enclose, options, false, [&](Index, MatrixCRef U, MatrixCRef X) {
+    const Eigen::MatrixXd R = X - internal::frame_products(r.W, U);
+    for (Index t = 0; t < U.cols() / 3; ++t) worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
+  });
+  internal::report_progress(options.progress, "corrections", 0.4);
+  const double diag = bounding_box_diagonal(P_R);
+  const CorrectionOptions& o = options.corrections;
+  CorrectionSums sums = start_correction_sums(points_to_correct(worst, o.linf * diag, o.max_points), r.W.cols());
+  r.corrections = CoordinateCorrections{};  // a round's S replaces the last one's (none when no point is above)
+  if (sums.points.size() > 0) {
+    for_each_chunk(r, frames, C, CF, enclose, options, false,
+                   [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(sums, r.W, U, X); });
+    r.corrections = fit_corrections(sums, r.reference_unknowns, C.rows(), diag, o);
+  }
+  // Their passes' mapping is the corrections' time, not the inversion's.
+  r.timings.inversion = inversion_ms;
+  r.timings.enclose = enclose_ms;
+  r.timings.corrections += ms_since(start);
+  internal::report_progress(options.progress, "corrections", 1.0);
+}
+
+/// The corrections' rounds: fit S to the cages, then (rounds > 1) fit the
+/// cages again to W + S, which no longer bend toward the points S follows,
+/// and S again to them, from scratch.
+void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                       const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options) {
+  for (int round = 0; round < options.corrections.rounds; ++round) {
+    if (round > 0) {
+      if (r.corrections.empty()) break;
+      const auto start = Clock::now();
+      Eigen::MatrixXd F = r.W;
+      add_corrections(r.corrections, F);
+      factorise(r, F, frames, C, CF, P_R, options);
+      r.timings.corrections += ms_since(start);
+      r.refit = true;
+    }
+    correct_coordinates(r, frames, C, CF, P_R, enclose, options);
+  }
+}
+
+/// Stages 4 and 5 in one pass over the frames: each chunk is mapped,
+/// measured and handed to the sink (or kept in r.cages). With corrections,
+/// two passes before it fit them, and this one measures W + S.
+void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
+                CoordinateSystem system, const EncodeOptions& options, const EncodeSink& sink) {
+  const Index T = frames.frames(), m = r.W.cols();
+  std::optional<EnclosePrecomputation> enclose;
+  if (options.enclose.enabled) {
+    const auto t1 = Clock::now();
+    enclose.emplace(precompute_enclose(r.W.leftCols(C.rows()), bounding_box_diagonal(P_R), options.enclose));
+    r.timings.enclose += ms_since(t1);
+  }
+  Eigen::MatrixXd corrected;  // W + S, what the decoders rebuild (outlives the measures)
+  if (options.corrections.enabled()) {
+    correct_in_rounds(r, frames, C, CF, P_R, enclose, options);
+    if (!r.corrections.empty()) {
+      corrected = r.W;
+      add_corrections(r.corrections, corrected);
+    }
+  }
+  const Eigen::MatrixXd& F = r.corrections.empty() ? r.W : corrected;
+  std::optional<StreamMeasures> acc;
+  if (options.compute_measures) {
+    internal::report_progress(options.progress, "measures", 0.0);
+    acc.emplace(F, C, CF, P_R, T);
+    if (system == CoordinateSystem::green && m == C.rows() + CF.rows()) acc->green.emplace(F, C, CF, P_R, T);
+  }
+  if (!sink) r.cages.resize(m, 3 * T);
+  for_each_chunk(r, frames, C, CF, enclose, options, true, [&](Index t0, MatrixCRef U, MatrixCRef X) {
     if (acc) add_chunk_measures(*acc, U, X, C, CF, options.compute_validity);
     if (sink) sink(t0, U);
-    else r.cages.middleCols(3 * t0, 3 * c) = U;
-  }
+    else r.cages.middleCols(t0 * 3, U.cols()) = U;
+  });
   if (acc) finish_measures(r, *acc, C, CF, P_R, options);
 }
 
@@ -276,6 +350,7 @@ void check_stream_inputs(Index n, Index T, MatrixCRef C, IndexMatrixCRef CF, con
     throw InvalidInputError("encode: chunk frames must be >= 0 (0: all at once), got " +
                             std::to_string(options.chunk_frames));
   require_valid_cage(C, CF, "encode: reference cage");
+  if (options.corrections.enabled()) check_correction_options(options.corrections);
 }
 
 }  // namespace
@@ -315,7 +390,7 @@ EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const
 
   // 3. Factorisation (Lawson's passes over the frames included).
   t0 = Clock::now();
-  factorise(r, frames, C, CF, P_R, options);
+  factorise(r, r.W, frames, C, CF, P_R, options);
   r.timings.factorisation = ms_since(t0);
 
   // 4 and 5. Inversion and measures, chunk by chunk.
@@ -333,9 +408,10 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
 
 Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef cages,
                        const CoordinatesOptions& coordinates,
-                       const std::optional<Eigen::MatrixXd>& weights) {
+                       const std::optional<Eigen::MatrixXd>& weights, const CoordinateCorrections& corrections) {
   require_valid_cage(C, CF, "decode: reference cage");
-  const Eigen::MatrixXd W = fitting_matrix(P_R, C, CF, coordinates, weights);
+  Eigen::MatrixXd W = fitting_matrix(P_R, C, CF, coordinates, weights);
+  add_corrections(corrections, W);
   // Green coordinates from vertex positions alone: the standard Green
   // deformation (frame_unknowns, the rule every decoder shares).
   const Eigen::MatrixXd U = frame_unknowns(coordinates.system, W.cols(), C, CF, cages);

@@ -33,6 +33,7 @@ add_executable(cager_tests
   coordinates/test_mvc.cpp
   selection/test_maxvol.cpp
   selection/test_rect_maxvol.cpp
+  inversion/test_corrections.cpp
   inversion/test_enclose.cpp
   inversion/test_inversion.cpp
   inversion/test_lawson.cpp

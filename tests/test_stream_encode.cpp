@@ -103,6 +103,15 @@ void expect_same_encoding(const cager::EncodeResult& a, const cager::EncodeResul
   EXPECT_EQ(a.enclose.outside_after, b.enclose.outside_after);
   EXPECT_EQ(a.enclose.rounds, b.enclose.rounds);
   EXPECT_EQ(a.enclose.reverted, b.enclose.reverted);
+  EXPECT_EQ(a.corrections.points, b.corrections.points);
+  EXPECT_EQ(a.corrections.offsets, b.corrections.offsets);
+  EXPECT_EQ(a.corrections.columns, b.corrections.columns);
+  EXPECT_EQ(a.corrections.values.size(), b.corrections.values.size());
+  if (a.corrections.values.size() == b.corrections.values.size()) {
+    EXPECT_EQ(std::memcmp(a.corrections.values.data(), b.corrections.values.data(),
+                          sizeof(float) * static_cast<std::size_t>(a.corrections.values.size())),
+              0);
+  }
 }
 
 using Case = std::tuple<cager::Solver, cager::Regularization, cager::TermKind, cager::CoordinateSystem>;
@@ -224,6 +233,46 @@ TEST(StreamEncode, EnclosedCagesAreTheSameBitsWhateverTheChunkAndTheTemporalTerm
     EXPECT_TRUE(same_bits(Eigen::MatrixXd(whole.cages.block(0, 3 * t, V, 3)),
                           Eigen::MatrixXd(fitted.cages.block(0, 3 * t, V, 3))));
   }
+}
+
+TEST(StreamEncode, CorrectedCoordinatesAreTheSameBitsWhateverTheChunkAndDecodeAsMeasured) {
+  // Two passes over the frames fit the corrections before the one that maps
+  // and measures: every chunk size gives the same corrections, cages and
+  // measures, and the decoders' W + S rebuilds what the measures measured.
+  const Noisy g(16);
+  cager::EncodeOptions o = temporal_options();
+  o.corrections.linf = 0.01;
+  const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  ASSERT_GT(whole.corrections.size(), 0) << "nothing corrected: the test would not test";
+  for (Index chunk : {Index{1}, Index{7}, Index{16}}) {
+    SCOPED_TRACE("chunk " + std::to_string(chunk));
+    o.chunk_frames = chunk;
+    CountingSource source(g.seq.X);
+    expect_same_encoding(whole, cager::encode(source, g.cage.V, g.cage.F, o, cager::EncodeSink()));
+    EXPECT_LE(source.largest_read, chunk);
+  }
+  EXPECT_TRUE(whole.refit);
+  o.chunk_frames = 0;
+  o.corrections.rounds = 1;
+  const cager::EncodeResult once = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  o.corrections.linf = 0;
+  const cager::EncodeResult plain = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  EXPECT_EQ(plain.corrections.size(), 0);
+  // One round changes the coordinates, not the cages; the second fits the
+  // cages again to W + S, which lowers the error further.
+  EXPECT_FALSE(once.refit);
+  EXPECT_TRUE(same_bits(plain.cages, once.cages));
+  EXPECT_FALSE(same_bits(plain.cages, whole.cages));
+  EXPECT_LT(whole.measures.l2_mean, once.measures.l2_mean);
+  EXPECT_LT(whole.measures.linf_max, plain.measures.linf_max);
+  EXPECT_LT(whole.measures.l2_mean, plain.measures.l2_mean);
+  const Eigen::MatrixXd P_R = g.seq.frame(o.reference_frame);
+  const Eigen::MatrixXd decoded = cager::decode(P_R, g.cage.V, g.cage.F, whole.cages, {}, std::nullopt, whole.corrections);
+  const double diag = (P_R.colwise().maxCoeff() - P_R.colwise().minCoeff()).norm();
+  double linf = 0;
+  for (Index t = 0; t < 16; ++t)
+    linf = std::max(linf, (decoded.middleCols(3 * t, 3) - g.seq.X.middleCols(3 * t, 3)).rowwise().norm().maxCoeff());
+  EXPECT_NEAR(linf / diag, whole.measures.linf_max, 1e-9);
 }
 
 TEST(StreamEncode, LawsonFromASourceIsTheLawsonOfTheMatrix) {

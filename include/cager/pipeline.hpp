@@ -4,6 +4,7 @@
 /// inversion and measures, and adds no numerics of its own.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/corrections.hpp>
 #include <cager/inversion/enclose.hpp>
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/lawson.hpp>
@@ -69,6 +70,11 @@ struct EncodeOptions {
   /// mean L2 and rounds of winding numbers per frame (docs/benchmarks.md,
   /// "Points outside the cage animation").
   EncloseOptions enclose = {};
+  /// After the fit (and the enclosure), sparse corrections of the
+  /// coordinates of the points whose worst error exceeds `corrections.linf`
+  /// (corrections.hpp): two more passes over the frames. Off by default
+  /// (linf = 0); the measures are then those of W + S.
+  CorrectionOptions corrections = {};
   /// Frames read, mapped and measured at a time (0: all at once). The
   /// outputs are the same bits whatever the chunk; memory is O(#P m + #P chunk).
   Index chunk_frames = kDefaultChunkFrames;
@@ -82,7 +88,7 @@ using EncodeSink = std::function<void(Index first, MatrixCRef unknowns)>;
 /// Wall-clock time per stage, milliseconds.
 struct StageTimings {
   double coordinates = 0, selection = 0, factorisation = 0, inversion = 0, measures = 0,
-         validity = 0, conditioning = 0, enclose = 0, total = 0;
+         validity = 0, conditioning = 0, enclose = 0, corrections = 0, total = 0;
 };
 
 struct EncodeResult {
@@ -117,6 +123,13 @@ struct EncodeResult {
   /// and after the move (empty otherwise). `validity` and `measures` are
   /// those of the moved cages, which are the ones returned.
   EncloseResult enclose;
+  /// When options.corrections is on: the sparse changes S of the
+  /// coordinates; every decoder rebuilds (W + S) C_t, and `measures` are of
+  /// that. Empty otherwise.
+  CoordinateCorrections corrections;
+  /// True when the cages were fitted again to W + S (corrections.rounds >
+  /// 1): `inverse` is then the map of W + S.
+  bool refit = false;
 };
 
 /// Encodes a sequence (X: #P by 3T) against the reference cage (C #V by 3, CF).
@@ -127,8 +140,10 @@ EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
 
 /// Encodes the frames of `frames`, read `options.chunk_frames` at a time:
 /// the reference frame first (coordinates, selection, factorisation need
-/// only it), then one pass per Lawson solve (Solver::lawson), then one pass
-/// that maps every chunk (a temporal term chains across chunks), hands its
+/// only it), then one pass per Lawson solve (Solver::lawson), with
+/// corrections two passes a round (each point's worst error, then the sums
+/// of the points to correct; the cages fitted again to W + S between rounds),
+/// then one pass that maps every chunk (a temporal term chains across chunks), hands its
 /// unknowns to `sink` and accumulates the measures. With a sink, `cages` is
 /// left empty; without one (an empty function) it holds every frame. Every
 /// output is the same bits whatever the chunk size. Throws as the overload
@@ -181,8 +196,11 @@ std::vector<QualityWarning> quality_warnings(const EncodeResult& result,
 /// are each deformed face's unit normal times its stretch factor
 /// (green_unknowns; exact for similarity transforms of the cage, but not the
 /// free face vectors an encode fitted, so not what encode reconstructs).
+/// With `corrections` (an encode's EncodeResult::corrections), the weights
+/// are W + S.
 Eigen::MatrixXd decode(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef cages,
                        const CoordinatesOptions& coordinates = {},
-                       const std::optional<Eigen::MatrixXd>& weights = std::nullopt);
+                       const std::optional<Eigen::MatrixXd>& weights = std::nullopt,
+                       const CoordinateCorrections& corrections = {});
 
 }  // namespace cager

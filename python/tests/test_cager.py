@@ -377,3 +377,48 @@ def test_enclose_frames_brings_points_back_inside_a_cube():
     assert list(e.enclose.outside_after) == list(e.validity.outside)
     with pytest.raises(cager.InvalidInputError):
         cager.enclose_frames(W, 0.0, faces, cages, Q)
+
+
+def test_corrected_coordinates_follow_points_the_cage_cannot_and_decode_as_encoded():
+    """A cube cage twisting over 8 frames; ten points move with the far corners
+    instead of following their coordinates. encode with options.corrections
+    corrects them; decode and a packed archive rebuild what it measured, and
+    the corrected rows still sum to one and reproduce the reference points."""
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int32)
+    P = np.random.default_rng(7).uniform(0.1, 0.9, size=(200, 3))
+    W = cager.compute_coordinates(corners, faces, P)
+    frames = []
+    for t in range(8):
+        a = 0.1 * t
+        c = corners.copy()
+        c[:, 0] = np.cos(a * corners[:, 2]) * corners[:, 0] - np.sin(a * corners[:, 2]) * corners[:, 1]
+        c[:, 1] = np.sin(a * corners[:, 2]) * corners[:, 0] + np.cos(a * corners[:, 2]) * corners[:, 1]
+        frames.append(c)
+    cages = np.hstack(frames)
+    X = W @ cages
+    X[:10] += 0.3 * (np.hstack([f[7] - corners[7] for f in frames]) - np.hstack([f[0] - corners[0] for f in frames]))
+    o = cager.EncodeOptions()
+    o.solver = cager.Solver.lsq
+    o.compute_validity = False
+    plain = cager.encode(cager.Sequence(X), corners, faces, o)
+    o.corrections.linf = 0.01
+    e = cager.encode(cager.Sequence(X), corners, faces, o)
+    assert len(e.corrections) > 0 and e.corrections.nonzeros > 0
+    assert e.measures.linf_max < 0.5 * plain.measures.linf_max
+    decoded = cager.decode(X[:, :3], corners, faces, e.cages, corrections=e.corrections)
+    diag = float(np.linalg.norm(X[:, :3].max(0) - X[:, :3].min(0)))
+    err = np.linalg.norm((decoded - X).reshape(len(P), -1, 3), axis=2).max()
+    assert abs(err / diag - e.measures.linf_max) < 1e-9
+    F = cager.make_frame_decoder(X[:, :3], corners, faces, corrections=e.corrections).F64
+    np.testing.assert_allclose(F.sum(1), 1.0, atol=1e-12)
+    # linear precision to the rounding of the values to multiples of 2^-16
+    np.testing.assert_allclose(F @ corners, X[:, :3], atol=e.corrections.nonzeros * 2.0**-17 * 1.5)
+    a = cager.CagerArchive()
+    a.reference_points, a.reference_faces = X[:, :3], np.zeros((0, 3), dtype=np.int32)
+    a.cage_vertices, a.cage_faces, a.cages = corners, faces, e.cages
+    a.corrections = e.corrections
+    back = cager.unpack(cager.pack(a))
+    np.testing.assert_array_equal(back.corrections.values, e.corrections.values)
+    np.testing.assert_array_equal(back.corrections.columns, e.corrections.columns)

@@ -10,12 +10,14 @@
 #include "internal/atomic_file.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <optional>
 #include <utility>
+#include <vector>
 
 // The container alone: header, section table and the small sections (META,
 // COOR); the blocks inside PNTS, FACE, CAGE and FRAM belong to the point,
@@ -34,6 +36,11 @@ using internal::DecodeBudget;
 constexpr std::array<char, 8> kMagic = {'\x89', 'C', 'A', 'G', 'E', 'R', '\r', '\n'};
 constexpr std::uint16_t kVersionMajor = 1;
 constexpr std::uint16_t kVersionMinor = 1;  // 1.1: FRAM row steps, PNTS decimal ranks
+// 2.0: CORR, the coordinate corrections. It changes the decoded points, so a
+// file that has it is 2.0 and a 1.x reader (which skips unknown sections)
+// refuses it; a file without it stays 1.1.
+constexpr std::uint16_t kVersionMajorCorrections = 2;
+constexpr std::uint16_t kVersionMinorCorrections = 0;
 constexpr std::size_t kHeaderSize = 32;
 constexpr std::size_t kTableEntrySize = 24;
 constexpr std::uint32_t kMaxSections = 64;
@@ -45,6 +52,7 @@ constexpr Tag kPoints = {'P', 'N', 'T', 'S'};
 constexpr Tag kFaces = {'F', 'A', 'C', 'E'};
 constexpr Tag kCage = {'C', 'A', 'G', 'E'};
 constexpr Tag kFrames = {'F', 'R', 'A', 'M'};
+constexpr Tag kCorrections = {'C', 'O', 'R', 'R'};
 
 std::string tag_string(const Tag& tag) { return std::string(tag.data(), tag.size()); }
 
@@ -132,6 +140,7 @@ void check_archive(const CagerArchive& a, const PackOptions& options) {
     throw InvalidInputError("influence: one finite, non-negative value per row of the cages expected");
   if (options.zstd_level < 1 || options.zstd_level > 22)
     throw InvalidInputError("zstd level must be in [1, 22]");
+  check_corrections(a.corrections, a.reference_points.rows(), m, "corrections");
 }
 
 // ---------------------------------------------------------------------------
@@ -159,6 +168,12 @@ class Sections {
     if (!found) throw FormatError(name_, "missing section " + tag_string(tag));
     return *found;
   }
+  /// The same for an optional section: nullopt when absent.
+  std::optional<std::string_view> find_optional(const Tag& tag) const {
+    for (const TableEntry& e : entries_)
+      if (e.tag == tag) return find(tag);
+    return std::nullopt;
+  }
 
  private:
   std::string_view bytes_;
@@ -176,10 +191,10 @@ Sections parse_layout(std::string_view bytes, const std::string& name, const Unp
   header.bytes(kMagic.size());
   info.version_major = header.u16();
   info.version_minor = header.u16();
-  if (info.version_major != kVersionMajor)
+  if (info.version_major != kVersionMajor && info.version_major != kVersionMajorCorrections)
     header.fail("unsupported version " + std::to_string(info.version_major) + "." +
                 std::to_string(info.version_minor) + " (this decoder reads " + std::to_string(kVersionMajor) +
-                ".x)");
+                ".x and " + std::to_string(kVersionMajorCorrections) + ".x)");
   const std::uint32_t count = header.u32();
   info.file_size = header.u64();
   const std::uint32_t reserved = header.u32();
@@ -335,6 +350,98 @@ void describe(const CagerArchive& a, const internal::DecodedPoints& points,
   info.raw_frame_bytes = static_cast<std::uint64_t>(info.points) * static_cast<std::uint64_t>(info.frames) * 12;
 }
 
+/// CORR: the coordinate corrections. u32 K (points), u32 nnz, then one zstd
+/// frame of four arrays of u32, each stored as its four byte planes (byte b of
+/// value i at b * count + i): K point gaps (point - previous point - 1, the
+/// first from -1), K nonzero counts, nnz column codes (a point's first column,
+/// then each column minus the one before minus one) and nnz values, zigzag
+/// codes of the integers q of value = q 2^-16 (kCorrectionStep). The planes
+/// put the high bytes, mostly zero, in long runs for zstd.
+std::vector<std::uint32_t> read_planes(ByteReader& in, std::size_t count) {
+  const std::string_view bytes = in.bytes(4 * count);
+  std::vector<std::uint32_t> v(count);
+  for (std::size_t i = 0; i < count; ++i) v[i] = static_cast<std::uint32_t>(internal::from_planes(bytes, count, 4, i));
+  return v;
+}
+
+void write_planes(ByteWriter& out, const std::vector<std::uint32_t>& v) {
+  std::string planes(4 * v.size(), '\0');
+  for (int b = 0; b < 4; ++b)
+    for (std::size_t i = 0; i < v.size(); ++i) planes[b * v.size() + i] = static_cast<char>((v[i] >> (8 * b)) & 0xFFu);
+  out.bytes(planes);
+}
+
+void parse_corrections(std::string_view section, const std::string& name, DecodeBudget& budget,
+                       CagerArchive& a) {
+  ByteReader corr(section, name, "section CORR");
+  const std::uint32_t K = corr.u32(), nnz = corr.u32();
+  const Index n = a.reference_points.rows(), m = a.cages.rows();
+  if (K > static_cast<std::uint64_t>(n) || nnz > static_cast<std::uint64_t>(K) * static_cast<std::uint64_t>(m))
+    corr.fail(std::to_string(K) + " points and " + std::to_string(nnz) + " nonzeros for " + std::to_string(n) +
+              " points and " + std::to_string(m) + " unknowns");
+  const std::size_t bytes = budget.take(2ull * K + 2ull * nnz, 4, "section CORR");
+  const std::string raw = internal::zstd_decompress(corr.rest(), bytes, true, corr);
+  ByteReader in(raw, name, "section CORR (payload)");
+  const std::vector<std::uint32_t> gaps = read_planes(in, K), counts = read_planes(in, K);
+  const std::vector<std::uint32_t> codes = read_planes(in, nnz), bits = read_planes(in, nnz);
+  CoordinateCorrections& c = a.corrections;
+  c.points.resize(K);
+  c.offsets.resize(static_cast<Index>(K) + 1);
+  c.columns.resize(nnz);
+  c.values.resize(nnz);
+  std::int64_t point = -1;
+  std::uint64_t total = 0;
+  c.offsets(0) = 0;
+  for (std::uint32_t k = 0; k < K; ++k) {
+    point += static_cast<std::int64_t>(gaps[k]) + 1;
+    if (point >= n) corr.fail("point " + std::to_string(point) + " out of range [0, " + std::to_string(n) + ")");
+    c.points(k) = static_cast<int>(point);
+    total += counts[k];
+    if (total > nnz) corr.fail("the nonzero counts add up to more than " + std::to_string(nnz));
+    c.offsets(k + 1) = static_cast<int>(total);
+  }
+  if (total != nnz) corr.fail("the nonzero counts add up to " + std::to_string(total) + ", not " + std::to_string(nnz));
+  for (std::uint32_t k = 0; k < K; ++k) {
+    std::int64_t column = -1;
+    for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e) {
+      column += static_cast<std::int64_t>(codes[static_cast<std::size_t>(e)]) + 1;
+      if (column >= m) corr.fail("column " + std::to_string(column) + " out of range [0, " + std::to_string(m) + ")");
+      c.columns(e) = static_cast<int>(column);
+      const std::int64_t q = internal::unzigzag(bits[static_cast<std::size_t>(e)]);
+      c.values(e) = static_cast<float>(static_cast<double>(q) * kCorrectionStep);
+    }
+  }
+  try {
+    check_corrections(c, n, m, "section CORR");
+  } catch (const InvalidInputError& e) {
+    throw FormatError(name, e.what());
+  }
+}
+
+std::string encode_corrections(const CoordinateCorrections& c, int level) {
+  std::vector<std::uint32_t> gaps, counts, codes, bits;
+  int previous = -1;
+  for (Index k = 0; k < c.size(); ++k) {
+    gaps.push_back(static_cast<std::uint32_t>(c.points(k) - previous - 1));
+    previous = c.points(k);
+    counts.push_back(static_cast<std::uint32_t>(c.offsets(k + 1) - c.offsets(k)));
+    int column = -1;
+    for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e) {
+      codes.push_back(static_cast<std::uint32_t>(c.columns(e) - column - 1));
+      column = c.columns(e);
+      const auto q = static_cast<std::int64_t>(static_cast<double>(c.values(e)) / kCorrectionStep);
+      bits.push_back(static_cast<std::uint32_t>(internal::zigzag(q)));
+    }
+  }
+  ByteWriter raw;
+  for (const auto* v : {&gaps, &counts, &codes, &bits}) write_planes(raw, *v);
+  ByteWriter corr;
+  corr.u32(static_cast<std::uint32_t>(c.size()));
+  corr.u32(static_cast<std::uint32_t>(c.nonzeros()));
+  corr.bytes(internal::zstd_compress(raw.str(), level));
+  return std::move(corr.str());
+}
+
 struct Parsed {
   CagerArchive archive;
   CagerInfo info;
@@ -351,6 +458,7 @@ Parsed parse(std::string_view bytes, const std::string& name, const UnpackOption
   parse_cage(sections.find(kCage), name, budget, a);
   check_harmonic_grid(a, name, options);
   const internal::DecodedFrames decoded = parse_frames(sections.find(kFrames), name, frames, budget, a);
+  if (const auto corr = sections.find_optional(kCorrections)) parse_corrections(*corr, name, budget, a);
   describe(a, points, decoded, p.info);
   return p;
 }
@@ -376,7 +484,7 @@ std::string pack_cager(const CagerArchive& a, const PackOptions& options) {
   cage.block(internal::encode_point_block(a.cage_vertices, level));
   cage.bytes(internal::encode_face_block(a.cage_faces, level, a.cage_vertices.rows()));
 
-  const std::vector<std::pair<Tag, std::string>> sections = {
+  std::vector<std::pair<Tag, std::string>> sections = {
       {kMeta, std::move(meta.str())},
       {kCoor, std::move(coor.str())},
       {kPoints, internal::encode_point_block(a.reference_points, level, &a.reference_faces)},
@@ -384,6 +492,8 @@ std::string pack_cager(const CagerArchive& a, const PackOptions& options) {
       {kCage, std::move(cage.str())},
       {kFrames, internal::encode_frame_section(a.cages, a.cage_vertices.rows(), a.cage_faces, options)},
   };
+  const bool corrected = !a.corrections.empty();
+  if (corrected) sections.emplace_back(kCorrections, encode_corrections(a.corrections, level));
 
   ByteWriter table;
   std::uint64_t offset = kHeaderSize + sections.size() * kTableEntrySize;
@@ -396,8 +506,8 @@ std::string pack_cager(const CagerArchive& a, const PackOptions& options) {
   }
   ByteWriter file;
   file.bytes(std::string_view(kMagic.data(), kMagic.size()));
-  file.u16(kVersionMajor);
-  file.u16(kVersionMinor);
+  file.u16(corrected ? kVersionMajorCorrections : kVersionMajor);
+  file.u16(corrected ? kVersionMinorCorrections : kVersionMinor);
   file.u32(static_cast<std::uint32_t>(sections.size()));
   file.u64(offset);
   file.u32(0);

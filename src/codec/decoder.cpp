@@ -108,6 +108,14 @@ FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF
   return make_frame_decoder(compute_coordinates(C, CF, P_R, coordinates), C);
 }
 
+FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
+                                const CoordinatesOptions& coordinates, const CoordinateCorrections& corrections) {
+  require_valid_cage(C, CF, "make_frame_decoder: reference cage");
+  Eigen::MatrixXd F = compute_coordinates(C, CF, P_R, coordinates);
+  add_corrections(corrections, F);
+  return make_frame_decoder(F, C);
+}
+
 bool decodes_in_float64(const FrameDecoder& d, MatrixCRef cages) {
   check_cages(d, cages, "decode_frames");
   double reach = 0;  // max |C_j - o| over every frame's unknowns

@@ -30,6 +30,7 @@ CagerArchive make_archive(const EncodeResult& result, IndexMatrixCRef faces, con
   a.coordinates.progress = {};  // the archive keeps what the file stores
   a.reference_frame = reference_frame;
   a.cages = result.cages;
+  a.corrections = result.corrections;
   a.fps = frames.fps;
   a.start_frame = frames.start_frame;
   return a;
@@ -42,7 +43,12 @@ class QuantisationSearch {
   QuantisationSearch(const EncodeResult& result, const Mesh& cage, const Sequence& frames, Index reference_frame,
                      double l2_limit, double linf_limit)
       : result_(result), cage_(cage), frames_(frames), reference_frame_(reference_frame), l2_limit_(l2_limit),
-        linf_limit_(linf_limit) {}
+        linf_limit_(linf_limit) {
+    if (!result.corrections.empty()) {
+      corrected_ = result.W;
+      add_corrections(result.corrections, corrected_);
+    }
+  }
 
   bool within_budget(const SequenceMeasures& q) const { return q.l2_mean <= l2_limit_ && q.linf_max <= linf_limit_; }
 
@@ -74,7 +80,9 @@ class QuantisationSearch {
     options.bits = bits;
     options.levels = levels;
     const Eigen::MatrixXd q = quantised_cages(result_.cages, cage_.V.rows(), options);
-    return measure_sequence(result_.W, q, frames_.X, cage_.V, cage_.F, frames_.frame(reference_frame_));
+    // What a decoder rebuilds: W + S when the encode corrected coordinates.
+    const Eigen::MatrixXd& F = result_.corrections.empty() ? result_.W : corrected_;
+    return measure_sequence(F, q, frames_.X, cage_.V, cage_.F, frames_.frame(reference_frame_));
   }
 
   /// Bisection on [lo, hi]: lo = 2^(b-1) - 1 misses the budget, hi = 2^b - 1
@@ -99,6 +107,7 @@ class QuantisationSearch {
   const Sequence& frames_;
   Index reference_frame_;
   double l2_limit_, linf_limit_;
+  Eigen::MatrixXd corrected_;  // W + S (empty without corrections)
 };
 
 bool bit_equal(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
@@ -118,6 +127,11 @@ std::string archive_difference(const CagerArchive& back, const CagerArchive& a, 
     return "parameters differ";
   if (!bit_equal(back.cages, quantised_cages(a.cages, a.cage_vertices.rows(), options)))
     return "cage frames differ from their quantisation";
+  const CoordinateCorrections &x = back.corrections, &y = a.corrections;
+  if (x.points != y.points || x.offsets != y.offsets || x.columns != y.columns ||
+      !std::equal(x.values.data(), x.values.data() + x.values.size(), y.values.data(), y.values.data() + y.values.size(),
+                  [](float u, float v) { return std::bit_cast<std::uint32_t>(u) == std::bit_cast<std::uint32_t>(v); }))
+    return "coordinate corrections differ";
   return {};
 }
 
@@ -204,7 +218,7 @@ PackVerification write_verified_pack(const std::string& path, const PackPlan& pl
     reject(difference);
   t1 = Clock::now();
   const FrameDecoder decoder =
-      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, back.coordinates);
+      make_frame_decoder(back.reference_points, back.cage_vertices, back.cage_faces, back.coordinates, back.corrections);
   v.decode_coordinates_ms = ms_since(t1);
   const Index T = back.cages.cols() / 3;
   // Frame by frame, a chunk at a time: the precision chosen once over all

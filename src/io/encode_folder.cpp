@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "internal/atomic_file.hpp"
+
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
@@ -54,6 +56,68 @@ std::string file_fnv1a64(const std::string& path) {
   return hex;
 }
 
+void write_corrections_json(const std::string& path, const CoordinateCorrections& c, Index points, Index unknowns) {
+  check_corrections(c, points, unknowns, path);
+  nlohmann::json rows = nlohmann::json::array();
+  for (Index k = 0; k < c.size(); ++k) {
+    nlohmann::json columns = nlohmann::json::array(), values = nlohmann::json::array();
+    for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e) {
+      columns.push_back(c.columns(e));
+      values.push_back(c.values(e));  // a float: printed to read back the same float
+    }
+    rows.push_back({c.points(k), std::move(columns), std::move(values)});
+  }
+  const nlohmann::json j = {{"format", "cager-corrections"}, {"version", 1}, {"points", points},
+                            {"unknowns", unknowns}, {"rows", std::move(rows)}};
+  internal::write_file_atomic(path, j.dump() + "\n");
+}
+
+CoordinateCorrections read_corrections_json(const std::string& path, Index points, Index unknowns) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || j.value("format", "") != "cager-corrections")
+    throw FormatError(path, "not a cager corrections file (JSON with \"format\": \"cager-corrections\")");
+  if (!j.contains("version") || j["version"] != 1) throw FormatError(path, "field `version`: this cager reads version 1");
+  for (const char* key : {"points", "unknowns"})
+    if (!j.contains(key) || !j[key].is_number_integer())
+      throw FormatError(path, std::string("field `") + key + "` must be an integer");
+  if (j["points"].get<Index>() != points || j["unknowns"].get<Index>() != unknowns)
+    throw FormatError(path, cat("corrections of ", j["points"].get<Index>(), " points by ", j["unknowns"].get<Index>(),
+                                " unknowns, but the encode has ", points, " by ", unknowns));
+  if (!j.contains("rows") || !j["rows"].is_array()) throw FormatError(path, "field `rows` must be an array");
+  std::vector<int> pts, offsets{0}, columns;
+  std::vector<float> values;
+  std::size_t row = 0;
+  for (const nlohmann::json& r : j["rows"]) {
+    const std::string where = cat("rows[", row++, "]");
+    if (!r.is_array() || r.size() != 3 || !r[0].is_number_integer() || !r[1].is_array() || !r[2].is_array() ||
+        r[1].size() != r[2].size())
+      throw FormatError(path, where + " must be [point, [columns...], [values...]] with one value per column");
+    pts.push_back(r[0].get<int>());
+    for (const nlohmann::json& c : r[1]) {
+      if (!c.is_number_integer()) throw FormatError(path, where + ": a column is not an integer");
+      columns.push_back(c.get<int>());
+    }
+    for (const nlohmann::json& v : r[2]) {
+      if (!v.is_number()) throw FormatError(path, where + ": a value is not a number");
+      values.push_back(v.get<float>());
+    }
+    offsets.push_back(static_cast<int>(columns.size()));
+  }
+  CoordinateCorrections c;
+  c.points = Eigen::Map<Eigen::VectorXi>(pts.data(), static_cast<Index>(pts.size()));
+  c.offsets = Eigen::Map<Eigen::VectorXi>(offsets.data(), static_cast<Index>(offsets.size()));
+  c.columns = Eigen::Map<Eigen::VectorXi>(columns.data(), static_cast<Index>(columns.size()));
+  c.values = Eigen::Map<Eigen::VectorXf>(values.data(), static_cast<Index>(values.size()));
+  try {
+    check_corrections(c, points, unknowns, path);
+  } catch (const InvalidInputError& e) {
+    throw FormatError(path, e.what());
+  }
+  return c;
+}
+
 bool is_encode_folder(const std::string& dir) {
   std::error_code ec;
   return fs::is_directory(dir, ec) && fs::is_regular_file(fs::path(dir) / "report.json", ec);
@@ -72,7 +136,7 @@ Index report_int(const nlohmann::json& report, const std::string& report_path, c
 /// The manifest: the files the run that wrote report.json wrote (sets f.manifest).
 void check_manifest(const nlohmann::json& r, const std::string& report_path, const std::string& dir,
                     const EncodeFolderOptions& options, EncodeFolder& f) {
-  const char* const known[] = {"cage.obj", "cages.pc2", "unknowns.npy"};
+  const char* const known[] = {"cage.obj", "cages.pc2", "unknowns.npy", "corrections.json"};
   auto path_of = [&](const std::string& name) { return (fs::path(dir) / name).string(); };
   std::error_code ec;
   f.manifest = r.contains("format_version");
@@ -186,6 +250,14 @@ EncodeFolder read_encode_folder(const std::string& dir, const EncodeFolderOption
   if (has_unknowns) f.unknowns = read_npy(path_of("unknowns.npy"));
 
   check_shapes(r, report_path, f);
+  const bool has_corrections =
+      f.manifest ? r["files"].contains("corrections.json") : fs::exists(path_of("corrections.json"), ec);
+  if (has_corrections) {
+    if (!r.contains("points") || !r["points"].is_number_integer())
+      throw FormatError(report_path, "field `points` must be an integer (the folder has corrections.json)");
+    f.corrections = read_corrections_json(path_of("corrections.json"), r["points"].get<Index>(),
+                                          report_int(r, report_path, "unknowns"));
+  }
   return f;
 }
 

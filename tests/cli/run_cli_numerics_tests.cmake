@@ -85,6 +85,39 @@ endif()
 run_fail(enclose_margin "enclose-margin" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj
   --enclose --enclose-margin -1 -o ${WORK}/enclose_bad -q)
 
+# --correct-linf on the same box: the points the 8-vertex cage cannot follow
+# get corrected coordinates; max Linf falls, the corrections travel in
+# corrections.json (listed in the manifest) and in a version 2 .cager, and
+# the decoders apply them (a folder missing the file is refused, never
+# decoded without it).
+run_ok(correct_plain encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
+  -o ${WORK}/correct_plain -q)
+run_ok(correct encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
+  --correct-linf 0.002 --pack ${WORK}/correct.cager -o ${WORK}/correct)
+if(NOT LAST_OUT MATCHES "corrections: the coordinates of [1-9][0-9]* points corrected")
+  message(SEND_ERROR "[correct] no corrections line in the summary:\n${LAST_OUT}")
+endif()
+json_number(plain_linf ${WORK}/correct_plain/report.json linf_max)
+json_number(corrected_linf ${WORK}/correct/report.json linf_max)
+json_number(corrected_points ${WORK}/correct/report.json corrections points)
+json_number(listed ${WORK}/correct/report.json files corrections.json bytes)
+expect_less(correct_linf ${corrected_linf} ${plain_linf})
+expect_less(correct_points 0 ${corrected_points})
+run_ok(correct_info info ${WORK}/correct.cager)
+if(NOT LAST_OUT MATCHES "CORR")
+  message(SEND_ERROR "[correct_info] no CORR section:\n${LAST_OUT}")
+endif()
+run_ok(correct_decode decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2 -o ${WORK}/correct_decoded.pc2)
+if(NOT LAST_OUT MATCHES "corrected by")
+  message(SEND_ERROR "[correct_decode] the decode does not say it applied the corrections:\n${LAST_OUT}")
+endif()
+run_ok(correct_unpack unpack ${WORK}/correct.cager -o ${WORK}/correct_unpacked.pc2)
+file(REMOVE ${WORK}/correct/corrections.json)
+run_fail(correct_missing "corrections.json: missing" decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2
+  -o ${WORK}/correct_missing.pc2)
+run_fail(correct_bad "correct-linf" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj
+  --correct-linf -0.5 -o ${WORK}/correct_bad -q)
+
 json_number(l2 ${WORK}/small/report.json l2_mean)
 json_number(stretch ${WORK}/small/report.json edge_stretch_max)
 # The bar bends: 8 vertices cannot follow it exactly, but the error is a few

@@ -141,9 +141,27 @@ endif()
 run_fail(bench_curve_failed "1 of 2 runs failed" bench --data ${WORK}/data --datasets bar --curve 24,1
          -o ${WORK}/curve_failed --quiet)
 file(READ ${WORK}/curve_failed/curve.md failed_md)
-if(NOT failed_md MATCHES "\\| cager lsq:none \\| 1 \\(requested\\) \\| failed \\|" OR
-   NOT failed_md MATCHES "\\| cager lsq:none \\| [0-9]+ \\| [0-9]+ \\|")
+if(NOT failed_md MATCHES "\\| cager lsq:none \\| 1 \\(requested\\) \\| \\| failed \\|" OR
+   NOT failed_md MATCHES "\\| cager lsq:none \\| [0-9]+ \\| 0 \\| [0-9]+ \\|")
   message(SEND_ERROR "[bench_curve_failed] curve.md lacks the failed row or the one that ran:\n${failed_md}")
+endif()
+# --curve-correct: each size again with corrected coordinates, on the same
+# cage (built once): a row and a series of their own, fewer bytes spent on
+# nothing, a lower max Linf.
+run_ok(bench_curve_correct bench --data ${WORK}/data --datasets bar --curve 24 --curve-correct 0,0.005
+       -o ${WORK}/curve_correct --quiet)
+file(READ ${WORK}/curve_correct/curve.md correct_md)
+string(REGEX MATCH "\\| cager lsq:none \\| [0-9]+ \\| 0 \\| [0-9]+ \\| [0-9.]+ \\| ([0-9.]+) \\|" plain_row "${correct_md}")
+set(plain_linf "${CMAKE_MATCH_1}")
+string(REGEX MATCH "\\| cager lsq:none, --correct-linf 0.005 \\| [0-9]+ \\| [1-9][0-9]* \\| [0-9]+ \\| [0-9.]+ \\| ([0-9.]+) \\|"
+       corrected_row "${correct_md}")
+set(corrected_linf "${CMAKE_MATCH_1}")
+if(plain_row STREQUAL "" OR corrected_row STREQUAL "" OR NOT corrected_linf LESS plain_linf)
+  message(SEND_ERROR "[bench_curve_correct] curve.md lacks the corrected row, or it is no better:\n${correct_md}")
+endif()
+file(READ ${WORK}/curve_correct/curve-bar-linf.svg correct_svg)
+if(NOT correct_svg MATCHES "--correct-linf 0.005")
+  message(SEND_ERROR "[bench_curve_correct] the Linf chart has no corrected series")
 endif()
 run_fail(bench_curve_alone "--curve runs alone" bench --data ${WORK}/data --curve 24 --compression -o ${WORK}/curve2)
 run_ok(compare compare --mesh ${D}/input/bar.obj --frames ${D}/input/bar.pc2 --cage ${D}/input/cage.obj

@@ -517,8 +517,8 @@ TEST(CagerFile, ErrorsNameTheFileAndTheProblem) {
   EXPECT_NE(message("hello").find("x.cager"), std::string::npos);
   EXPECT_NE(message("hello").find("magic"), std::string::npos);
   std::string future = bytes;
-  future[8] = 2;  // major version 2
-  EXPECT_NE(message(future).find("unsupported version 2"), std::string::npos);
+  future[8] = 3;  // major version 3
+  EXPECT_NE(message(future).find("unsupported version 3"), std::string::npos);
   EXPECT_NE(message(bytes.substr(0, bytes.size() - 1)).find("truncated"), std::string::npos);
   std::string flipped = bytes;
   flipped[bytes.size() - 3] ^= 0x10;
@@ -726,6 +726,68 @@ TEST(CagerFile, TheSambaMeshRoundTripsBitExactly) {
   // reference.obj prints float32 values with %.9g
   EXPECT_EQ(describe_cager(bytes, "samba.cager").point_precision_bytes, 4);
   EXPECT_EQ(describe_cager(bytes, "samba.cager").point_decimal_digits, 9);
+}
+
+}  // namespace
+}  // namespace cager
+
+namespace cager {
+namespace {
+
+/// make_archive with coordinate corrections on three points.
+CagerArchive make_corrected_archive() {
+  CagerArchive a = make_archive(4);
+  a.corrections.points = (Eigen::VectorXi(3) << 2, 9, 40).finished();
+  a.corrections.offsets = (Eigen::VectorXi(4) << 0, 2, 5, 6).finished();
+  a.corrections.columns = (Eigen::VectorXi(6) << 0, 7, 1, 2, 11, 3).finished();
+  a.corrections.values = (Eigen::VectorXf(6) << 0.25f, -0.25f, 1.0f / 65536, -3.5f, 3.5f, 0.0f).finished();
+  return a;
+}
+
+TEST(CagerFile, CoordinateCorrectionsRoundTripExactlyInAVersionTwoFile) {
+  const CagerArchive a = make_corrected_archive();
+  const std::string bytes = pack_cager(a);
+  const CagerArchive b = unpack_cager(bytes, "corrected.cager");
+  expect_same_mesh_and_metadata(a, b);
+  EXPECT_EQ(b.corrections.points, a.corrections.points);
+  EXPECT_EQ(b.corrections.offsets, a.corrections.offsets);
+  EXPECT_EQ(b.corrections.columns, a.corrections.columns);
+  EXPECT_EQ(std::memcmp(b.corrections.values.data(), a.corrections.values.data(), 6 * sizeof(float)), 0);
+  // A file with corrections is 2.0 (a 1.x reader refuses it instead of
+  // decoding without them); one without stays 1.1 and has no CORR.
+  const CagerInfo info = describe_cager(bytes, "corrected.cager");
+  EXPECT_EQ(info.version_major, 2);
+  EXPECT_EQ(info.sections.back().tag, "CORR");
+  const CagerInfo plain = describe_cager(pack_cager(make_archive(4)), "plain.cager");
+  EXPECT_EQ(plain.version_major, 1);
+  EXPECT_EQ(plain.version_minor, 1);
+  EXPECT_EQ(unpack_cager(pack_cager(make_archive(4)), "plain.cager").corrections.size(), 0);
+}
+
+TEST(CagerFile, CorruptedCorrectionsAreFormatErrors) {
+  const std::string good = pack_cager(make_corrected_archive());
+  for (std::size_t i = section_offset(good, "CORR"); i < good.size(); ++i) {
+    std::string bad = good;
+    bad[i] = static_cast<char>(bad[i] ^ 0x5A);
+    EXPECT_THROW(unpack_cager(bad, "bad.cager"), FormatError) << "byte " << i;
+  }
+  // Counts beyond the mesh and the unknowns, resealed so the checksums pass.
+  for (std::uint32_t value : {0xFFFFFFFFu, 0x01000000u, 100000u}) {
+    for (std::size_t at : {std::size_t{0}, std::size_t{4}}) {
+      std::string bytes = good;
+      write_le(bytes, section_offset(bytes, "CORR") + at, value, 4);
+      reseal(bytes);
+      std::string why;
+      EXPECT_NO_THROW(why = rejection(bytes)) << at << " " << value;
+      EXPECT_NE(why.find("crafted.cager"), std::string::npos) << at << " = " << value;
+    }
+  }
+  CagerArchive a = make_corrected_archive();
+  a.corrections.columns(0) = static_cast<int>(a.cages.rows());  // out of range
+  EXPECT_THROW(pack_cager(a), InvalidInputError);
+  a = make_corrected_archive();
+  a.corrections.values(2) = 1e-7f;  // not on the 2^-16 grid the file stores exactly
+  EXPECT_THROW(pack_cager(a), InvalidInputError);
 }
 
 }  // namespace

@@ -141,3 +141,31 @@ TEST(DatasetContacts, HorseGallopsWorstPointIsInTheArmpitsContact) {
 }
 
 }  // namespace
+
+// Corrected coordinates free the armpit: with the provided cage and full
+// least squares, max Linf 5.2% of the diagonal (the chest point 2397 that
+// the foreleg drags), and under 1% once the points above 0.45% get their
+// coordinates corrected (measured 0.46%, mean L2 0.28 -> 0.10%;
+// docs/benchmarks.md, "Corrected coordinates").
+TEST(DatasetCorrections, HorseGallopsArmpitFollowsOnceItsCoordinatesAreCorrected) {
+  const std::string dir = cager::test::shared_dataset("horse-gallop");
+  if (dir.empty()) GTEST_SKIP() << "dataset horse-gallop not present";
+  const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
+  const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
+  cager::EncodeOptions o;
+  o.solver = cager::Solver::lsq;
+  o.inversion.regularization = cager::Regularization::none;
+  o.compute_validity = false;
+  const cager::EncodeResult plain = cager::encode(seq, cage.V, cage.F, o);
+  o.corrections.linf = 0.0045;
+  const cager::EncodeResult corrected = cager::encode(seq, cage.V, cage.F, o);
+  std::cout << "horse-gallop, provided cage, lsq: Linf max " << plain.measures.linf_max << " -> "
+            << corrected.measures.linf_max << ", L2 mean " << plain.measures.l2_mean << " -> "
+            << corrected.measures.l2_mean << "; " << corrected.corrections.size() << " points corrected, "
+            << corrected.corrections.nonzeros() << " nonzeros\n";
+  ASSERT_GT(plain.measures.linf_max, 0.04) << "the armpit already follows: the test would not test";
+  EXPECT_LT(corrected.measures.linf_max, 0.01);
+  EXPECT_LT(corrected.measures.l2_mean, 0.5 * plain.measures.l2_mean);
+  EXPECT_GT(corrected.corrections.size(), 0);
+  EXPECT_LT(corrected.corrections.size(), seq.points() / 4) << "a sparse change, not new weights for every point";
+}

@@ -18,6 +18,7 @@
 /// allocated, so a truncated or corrupted file never crashes.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/corrections.hpp>
 #include <cager/types.hpp>
 
 #include <Eigen/Core>
@@ -54,6 +55,11 @@ struct CagerArchive {
   /// m = #V, or for Green coordinates #V + #T (face vectors after the vertices)
   /// or #V (the decoder then recomputes the face normals).
   Eigen::MatrixXd cages;
+  /// Sparse changes of the decoder's coordinates (corrections.hpp): the
+  /// points are (W + S) C_t. Stored exactly (float32 values), in section
+  /// CORR; a file with corrections is version 2.0, so that a reader of 1.x
+  /// refuses it rather than decode without them.
+  CoordinateCorrections corrections = {};
   double fps = 24.0;         ///< frames per second of the sequence
   double start_frame = 0.0;  ///< first frame number
 };

@@ -25,6 +25,7 @@
 /// count.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/corrections.hpp>
 #include <cager/types.hpp>
 
 #include <Eigen/Core>
@@ -49,6 +50,11 @@ struct FrameDecoder {
 /// (C #V by 3, CF #T by 3) with `coordinates` (as `compute_coordinates`).
 FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
                                 const CoordinatesOptions& coordinates = {});
+
+/// The same with an encode's coordinate corrections S (corrections.hpp): the
+/// decoder's coordinates are W + S.
+FrameDecoder make_frame_decoder(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF,
+                                const CoordinatesOptions& coordinates, const CoordinateCorrections& corrections);
 
 /// From a given fitting matrix F (#P by m) whose first `cage_vertices` columns
 /// weight the vertex positions of the cage C (#V by 3, `cage_vertices` = #V).

@@ -12,6 +12,7 @@
 /// its shapes only.
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/corrections.hpp>
 #include <cager/mesh.hpp>
 #include <cager/types.hpp>
 
@@ -41,6 +42,9 @@ struct EncodeFolder {
   /// unknowns.npy (m by 3T; Green: the vertices then the fitted face vectors),
   /// when the run that wrote report.json wrote it.
   std::optional<Eigen::MatrixXd> unknowns;
+  /// corrections.json, when the run wrote it (encode --correct-linf): the
+  /// decoders' coordinates are W + S (empty otherwise).
+  CoordinateCorrections corrections;
   bool manifest = false;  ///< report.json has the file manifest (format_version >= 1)
   /// report.json `frame_times`: the input MDD's frame times when uneven (else empty).
   std::vector<double> frame_times;
@@ -54,6 +58,17 @@ struct EncodeFolderOptions {
   /// Empty: warnings are dropped.
   std::function<void(const std::string&)> warning;
 };
+
+/// Writes coordinate corrections as JSON (what encode puts in corrections.json):
+/// {"format": "cager-corrections", "version": 1, "points": #P, "unknowns": m,
+///  "rows": [[point, [columns...], [values...]], ...]}, the values float32
+/// printed so that they read back to the same float. Atomic (temporary name, then renamed).
+void write_corrections_json(const std::string& path, const CoordinateCorrections& corrections, Index points,
+                            Index unknowns);
+
+/// Reads what write_corrections_json writes, checked against `points` and
+/// `unknowns` (FormatError naming the file and what is wrong).
+CoordinateCorrections read_corrections_json(const std::string& path, Index points, Index unknowns);
 
 /// True when `dir` is a folder holding a report.json (an encode output folder).
 bool is_encode_folder(const std::string& dir);

@@ -1,0 +1,287 @@
+// Coordinate corrections: the sums, the greedy constrained fit of each
+// point's sparse row, and the matrix they change (corrections.hpp).
+//
+// The sums are added frame by frame, every coefficient one chain of
+// additions in frame order, so a chunked pass gives the bits of a whole one.
+
+#include <cager/errors.hpp>
+#include <cager/inversion/corrections.hpp>
+
+#include "internal/frame_product.hpp"
+#include "internal/parallel.hpp"
+#include "internal/rows.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace cager {
+
+namespace {
+
+/// The m by 4 constraint matrix E of s E = 0: the vertex columns' indicator
+/// (partition of unity) and the reference unknowns, their vertex rows
+/// centred (s sums to zero over them, so the centre changes nothing) and all
+/// scaled by the diagonal, so that the rank test compares like with like.
+Eigen::MatrixXd constraint_matrix(MatrixCRef U_R, Index vertex_columns, double diagonal) {
+  const Index m = U_R.rows();
+  Eigen::MatrixXd E(m, 4);
+  E.col(0).setZero();
+  E.col(0).head(vertex_columns).setOnes();
+  const Eigen::RowVector3d centre =
+      vertex_columns > 0 ? Eigen::RowVector3d(U_R.topRows(vertex_columns).colwise().mean()) : Eigen::RowVector3d::Zero();
+  E.rightCols(3) = U_R;
+  E.topRows(vertex_columns).rightCols(3).rowwise() -= centre;
+  E.rightCols(3) /= diagonal > 0 ? diagonal : 1.0;
+  return E;
+}
+
+struct PointFit {
+  std::vector<int> columns;
+  std::vector<double> values;
+};
+
+/// One point: support grown greedily, the constrained ridge least squares
+/// solved on it after each step; the best support seen is kept.
+PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::VectorXd>& b, double rho,
+                   const Eigen::MatrixXd& E, double lambda, double target_sq, Index max_nonzeros) {
+  const Index m = G.rows();
+  std::vector<int> J;
+  std::vector<char> used(static_cast<std::size_t>(m), 0);
+  Eigen::VectorXd g = b;  // b - G s: what is left to explain
+  PointFit best;
+  double best_f = rho;
+  const Index limit = std::min(max_nonzeros, m);
+  while (static_cast<Index>(J.size()) < limit && best_f > target_sq) {
+    Index next = -1;
+    double score = -1;
+    for (Index j = 0; j < m; ++j) {
+      if (used[static_cast<std::size_t>(j)] || !(G(j, j) > 0)) continue;
+      const double s = g(j) * g(j) / G(j, j);
+      if (s > score) score = s, next = j;
+    }
+    if (next < 0) break;
+    J.push_back(static_cast<int>(next));
+    used[static_cast<std::size_t>(next)] = 1;
+    const Index p = static_cast<Index>(J.size());
+    Eigen::MatrixXd EJ(p, 4), GJ(p, p);
+    Eigen::VectorXd bJ(p);
+    for (Index a = 0; a < p; ++a) {
+      EJ.row(a) = E.row(J[static_cast<std::size_t>(a)]);
+      bJ(a) = b(J[static_cast<std::size_t>(a)]);
+      for (Index c = 0; c < p; ++c) GJ(a, c) = G(J[static_cast<std::size_t>(a)], J[static_cast<std::size_t>(c)]);
+    }
+    // s_J = N z with N an orthonormal basis of {s : s E_J = 0}.
+    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(EJ);
+    const Index rank = qr.rank();
+    if (p - rank <= 0) continue;  // no freedom yet: keep picking
+    const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(p, p);
+    const Eigen::MatrixXd N = Q.rightCols(p - rank);
+    Eigen::MatrixXd M = N.transpose() * GJ * N;
+    M.diagonal().array() += lambda;
+    const Eigen::VectorXd z = M.ldlt().solve(N.transpose() * bJ);
+    const Eigen::VectorXd sJ = N * z;
+    const double f = rho - 2.0 * sJ.dot(bJ) + sJ.dot(GJ * sJ);
+    g = b;
+    for (Index a = 0; a < p; ++a) g -= G.col(J[static_cast<std::size_t>(a)]) * sJ(a);
+    if (f < best_f && std::isfinite(f)) {
+      best_f = f;
+      best.columns = J;
+      best.values.assign(sJ.data(), sJ.data() + p);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+void check_correction_options(const CorrectionOptions& o) {
+  if (!(o.linf > 0) || !std::isfinite(o.linf) || o.max_nonzeros < 5 || o.max_points < 0 || !(o.goal >= 0) ||
+      !std::isfinite(o.goal) || !(o.ridge >= 0) || !std::isfinite(o.ridge) || o.rounds < 1)
+    throw InvalidInputError("corrections: linf must be > 0 and finite, max_nonzeros >= 5, max_points >= 0, goal and "
+                            "ridge >= 0 and finite, rounds >= 1");
+}
+
+CorrectionSums start_correction_sums(IndexVectorCRef points, Index unknowns) {
+  CorrectionSums s;
+  s.points = points;
+  s.G = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  s.B = Eigen::MatrixXd::Zero(unknowns, points.size());
+  s.rho = Eigen::VectorXd::Zero(points.size());
+  return s;
+}
+
+void add_correction_sums(CorrectionSums& s, MatrixCRef W, MatrixCRef cages, MatrixCRef X) {
+  const Index m = s.G.rows(), K = s.points.size(), c = cages.cols() / 3;
+  if (W.cols() != m || cages.rows() != m || cages.cols() % 3 != 0 || X.rows() != W.rows() ||
+      X.cols() != cages.cols())
+    throw InvalidInputError("add_correction_sums: W (#P by m), cages (m by 3c) and X (#P by 3c) do not agree");
+  if (K > 0 && (s.points.minCoeff() < 0 || s.points.maxCoeff() >= W.rows()))
+    throw InvalidInputError("add_correction_sums: a point index is out of range");
+  // Each coefficient of G and B: one chain of additions, frame by frame.
+  internal::parallel_for(m, [&](std::ptrdiff_t j) {
+    for (Index t = 0; t < c; ++t) {
+      const double u0 = cages(j, 3 * t), u1 = cages(j, 3 * t + 1), u2 = cages(j, 3 * t + 2);
+      const double* a0 = cages.col(3 * t).data();
+      const double* a1 = cages.col(3 * t + 1).data();
+      const double* a2 = cages.col(3 * t + 2).data();
+      double* g = s.G.col(j).data();
+      for (Index i = 0; i < m; ++i) {
+        double v = g[i];
+        v += a0[i] * u0;
+        v += a1[i] * u1;
+        v += a2[i] * u2;
+        g[i] = v;
+      }
+    }
+  });
+  if (K == 0) {
+    s.frames += c;
+    return;
+  }
+  const Eigen::MatrixXd Wk = internal::gather_rows(W, s.points);
+  Eigen::MatrixXd R = internal::gather_rows(X, s.points);
+  R -= internal::frame_products(Wk, cages);
+  internal::parallel_for(K, [&](std::ptrdiff_t k) {
+    double* bk = s.B.col(k).data();
+    double rho = s.rho(k);
+    for (Index t = 0; t < c; ++t) {
+      const double r0 = R(k, 3 * t), r1 = R(k, 3 * t + 1), r2 = R(k, 3 * t + 2);
+      const double* a0 = cages.col(3 * t).data();
+      const double* a1 = cages.col(3 * t + 1).data();
+      const double* a2 = cages.col(3 * t + 2).data();
+      for (Index j = 0; j < m; ++j) {
+        double v = bk[j];
+        v += a0[j] * r0;
+        v += a1[j] * r1;
+        v += a2[j] * r2;
+        bk[j] = v;
+      }
+      rho += r0 * r0;
+      rho += r1 * r1;
+      rho += r2 * r2;
+    }
+    s.rho(k) = rho;
+  });
+  s.frames += c;
+}
+
+Eigen::VectorXi points_to_correct(const Eigen::VectorXd& worst, double threshold, Index max_points) {
+  std::vector<int> above;
+  for (Index i = 0; i < worst.size(); ++i)
+    if (worst(i) > threshold) above.push_back(static_cast<int>(i));
+  if (max_points > 0 && static_cast<Index>(above.size()) > max_points) {
+    // The worst first, ties by index; then back in increasing order.
+    std::stable_sort(above.begin(), above.end(), [&](int a, int b) { return worst(a) > worst(b); });
+    above.resize(static_cast<std::size_t>(max_points));
+    std::sort(above.begin(), above.end());
+  }
+  return Eigen::Map<Eigen::VectorXi>(above.data(), static_cast<Index>(above.size()));
+}
+
+CoordinateCorrections fit_corrections(const CorrectionSums& s, MatrixCRef U_R, Index vertex_columns,
+                                      double diagonal, const CorrectionOptions& o) {
+  const Index m = s.G.rows(), K = s.points.size();
+  if (s.G.cols() != m || s.B.rows() != m || s.B.cols() != K || s.rho.size() != K)
+    throw InvalidInputError("fit_corrections: the sums do not agree in size");
+  if (U_R.rows() != m || U_R.cols() != 3 || vertex_columns < 1 || vertex_columns > m)
+    throw InvalidInputError("fit_corrections: the reference unknowns must be m by 3 and the vertex columns in [1, m]");
+  check_correction_options(o);
+  const Eigen::MatrixXd E = constraint_matrix(U_R, vertex_columns, diagonal);
+  const double lambda = o.ridge * s.G.trace() / static_cast<double>(std::max<Index>(m, 1));
+  const double target = o.goal * o.linf * diagonal;
+  const double target_sq = target * target * static_cast<double>(s.frames);
+  std::vector<PointFit> fits(static_cast<std::size_t>(K));
+  internal::parallel_for_dynamic(K, 4, [&](std::ptrdiff_t k) {
+    fits[static_cast<std::size_t>(k)] = fit_point(s.G, s.B.col(k), s.rho(k), E, lambda, target_sq, o.max_nonzeros);
+  });
+  CoordinateCorrections c;
+  std::vector<int> points, offsets{0}, columns;
+  std::vector<float> values;
+  for (Index k = 0; k < K; ++k) {
+    PointFit& f = fits[static_cast<std::size_t>(k)];
+    // On the file's grid; a correction too large for it (|s| >= 2^15, which
+    // no sane fit reaches) is dropped rather than clamped.
+    const bool fits_grid = std::all_of(f.values.begin(), f.values.end(), [](double v) { return std::abs(v) < 32768.0; });
+    if (f.columns.empty() || !fits_grid) continue;
+    std::vector<std::size_t> order(f.columns.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return f.columns[a] < f.columns[b]; });
+    // The integers of the grid; their sum over the vertex columns is made
+    // zero again (the largest takes the difference), so that the rows still
+    // sum to one exactly.
+    std::vector<double> q(f.values.size());
+    double sum = 0;
+    std::size_t largest = f.values.size();
+    for (std::size_t a = 0; a < q.size(); ++a) {
+      q[a] = std::round(f.values[a] / kCorrectionStep);
+      if (f.columns[a] < vertex_columns) {
+        sum += q[a];
+        if (largest == q.size() || std::abs(q[a]) > std::abs(q[largest])) largest = a;
+      }
+    }
+    if (largest < q.size()) q[largest] -= sum;
+    // Entries that round to zero are left out (and so no -0.0 is kept).
+    if (std::all_of(q.begin(), q.end(), [](double v) { return v == 0.0; })) continue;
+    points.push_back(s.points(k));
+    for (std::size_t a : order) {
+      if (q[a] == 0.0) continue;
+      columns.push_back(f.columns[a]);
+      values.push_back(static_cast<float>(q[a] * kCorrectionStep));
+    }
+    offsets.push_back(static_cast<int>(columns.size()));
+  }
+  c.points = Eigen::Map<Eigen::VectorXi>(points.data(), static_cast<Index>(points.size()));
+  c.offsets = Eigen::Map<Eigen::VectorXi>(offsets.data(), static_cast<Index>(offsets.size()));
+  c.columns = Eigen::Map<Eigen::VectorXi>(columns.data(), static_cast<Index>(columns.size()));
+  c.values = Eigen::Map<Eigen::VectorXf>(values.data(), static_cast<Index>(values.size()));
+  return c;
+}
+
+CoordinateCorrections fit_corrections(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef U_R,
+                                      Index vertex_columns, double diagonal, const CorrectionOptions& o) {
+  if (cages.rows() != W.cols() || cages.cols() % 3 != 0 || X.rows() != W.rows() || X.cols() != cages.cols())
+    throw InvalidInputError("fit_corrections: W (#P by m), cages (m by 3T) and X (#P by 3T) do not agree");
+  const Eigen::MatrixXd R = X - internal::frame_products(W, cages);
+  Eigen::VectorXd worst = Eigen::VectorXd::Zero(W.rows());
+  for (Index t = 0; t < cages.cols() / 3; ++t)
+    worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
+  CorrectionSums s = start_correction_sums(points_to_correct(worst, o.linf * diagonal, o.max_points), W.cols());
+  add_correction_sums(s, W, cages, X);
+  return fit_corrections(s, U_R, vertex_columns, diagonal, o);
+}
+
+void check_corrections(const CoordinateCorrections& c, Index points, Index unknowns, const std::string& what) {
+  const Index K = c.points.size();
+  const auto fail = [&](const std::string& why) { throw InvalidInputError(what + ": " + why); };
+  if (c.offsets.size() != K + 1 || c.offsets(0) != 0 || c.offsets(K) != c.columns.size() ||
+      c.values.size() != c.columns.size())
+    fail("the offsets must be K + 1 from 0 to the nonzero count, one value per column");
+  for (Index k = 0; k < K; ++k) {
+    if (c.points(k) < 0 || c.points(k) >= points) fail("point " + std::to_string(c.points(k)) + " out of range");
+    if (k > 0 && c.points(k) <= c.points(k - 1)) fail("the points must increase");
+    if (c.offsets(k + 1) < c.offsets(k)) fail("the offsets must not decrease");
+    for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e) {
+      if (c.columns(e) < 0 || c.columns(e) >= unknowns)
+        fail("column " + std::to_string(c.columns(e)) + " out of range [0, " + std::to_string(unknowns) + ")");
+      if (e > c.offsets(k) && c.columns(e) <= c.columns(e - 1)) fail("a point's columns must increase");
+      const double q = static_cast<double>(c.values(e)) / kCorrectionStep;
+      if (!(std::abs(q) < 2147483648.0) || q != std::round(q))
+        fail("value " + std::to_string(c.values(e)) + " is not a multiple of 2^-16 below 2^15 in magnitude");
+    }
+  }
+}
+
+void add_corrections(const CoordinateCorrections& c, Eigen::MatrixXd& F) {
+  check_corrections(c, F.rows(), F.cols(), "add_corrections");
+  for (Index k = 0; k < c.size(); ++k)
+    for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e)
+      F(c.points(k), c.columns(e)) += static_cast<double>(c.values(e));
+}
+
+}  // namespace cager
