@@ -107,7 +107,7 @@ void expect_same_encoding(const cager::EncodeResult& a, const cager::EncodeResul
   EXPECT_EQ(a.corrections.offsets, b.corrections.offsets);
   EXPECT_EQ(a.corrections.columns, b.corrections.columns);
   EXPECT_EQ(a.corrections.values.size(), b.corrections.values.size());
-  if (a.corrections.values.size() == b.corrections.values.size()) {
+  if (a.corrections.values.size() > 0 && a.corrections.values.size() == b.corrections.values.size()) {
     EXPECT_EQ(std::memcmp(a.corrections.values.data(), b.corrections.values.data(),
                           sizeof(float) * static_cast<std::size_t>(a.corrections.values.size())),
               0);
