@@ -5,7 +5,6 @@
 #include <cager/selection/rect_maxvol.hpp>
 
 #include "internal/enum_names.hpp"
-#include "internal/frame_product.hpp"
 #include "internal/matrix_source.hpp"
 #include "internal/panel_product.hpp"
 #include "internal/progress.hpp"
@@ -265,10 +264,8 @@ void correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, Ind
   const double inversion_ms = r.timings.inversion, enclose_ms = r.timings.enclose;
   internal::report_progress(options.progress, "corrections", 0.0);
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(r.W.rows());
-  for_each_chunk(r, frames, C, CF, enclose, options, false, [&](Index, MatrixCRef U, MatrixCRef X) {
-    const Eigen::MatrixXd R = X - internal::frame_products(r.W, U);
-    for (Index t = 0; t < U.cols() / 3; ++t) worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
-  });
+  for_each_chunk(r, frames, C, CF, enclose, options, false,
+                 [&](Index, MatrixCRef U, MatrixCRef X) { add_worst_errors(worst, r.W, U, X); });
   internal::report_progress(options.progress, "corrections", 0.4);
   const double diag = bounding_box_diagonal(P_R);
   const CorrectionOptions& o = options.corrections;

@@ -191,19 +191,26 @@ inline std::int64_t unzigzag(std::uint64_t z) {
 
 /// Values stored least significant byte first, plane by plane (byte b of
 /// value i at b * z.size() + i), so zstd sees the mostly-zero high bytes as
-/// long runs. `planes` receives the fewest planes that hold every value (at
-/// least 1, at most sizeof(U)).
+/// long runs: the low `planes` bytes of each value. to_planes below picks
+/// the fewest planes that hold every value (`planes` receives it, at least
+/// 1, at most sizeof(U)).
+template <typename U>
+std::string planes_of(const std::vector<U>& z, int planes) {
+  std::string out(z.size() * static_cast<std::size_t>(planes), '\0');
+  for (int b = 0; b < planes; ++b)
+    for (std::size_t i = 0; i < z.size(); ++i)
+      out[b * z.size() + i] = static_cast<char>((z[i] >> (8 * b)) & 0xFFu);
+  return out;
+}
+
+/// The same in the fewest planes that hold every value.
 template <typename U>
 std::string to_planes(const std::vector<U>& z, int& planes) {
   U largest = 0;
   for (U v : z) largest = v > largest ? v : largest;
   planes = 1;
   while (planes < static_cast<int>(sizeof(U)) && (largest >> (8 * planes)) != 0) ++planes;
-  std::string out(z.size() * static_cast<std::size_t>(planes), '\0');
-  for (int b = 0; b < planes; ++b)
-    for (std::size_t i = 0; i < z.size(); ++i)
-      out[b * z.size() + i] = static_cast<char>((z[i] >> (8 * b)) & 0xFFu);
-  return out;
+  return planes_of(z, planes);
 }
 
 /// Value i of `count` values stored by to_planes in `planes` planes.

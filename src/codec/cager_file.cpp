@@ -364,13 +364,6 @@ std::vector<std::uint32_t> read_planes(ByteReader& in, std::size_t count) {
   return v;
 }
 
-void write_planes(ByteWriter& out, const std::vector<std::uint32_t>& v) {
-  std::string planes(4 * v.size(), '\0');
-  for (int b = 0; b < 4; ++b)
-    for (std::size_t i = 0; i < v.size(); ++i) planes[b * v.size() + i] = static_cast<char>((v[i] >> (8 * b)) & 0xFFu);
-  out.bytes(planes);
-}
-
 void parse_corrections(std::string_view section, const std::string& name, DecodeBudget& budget,
                        CagerArchive& a) {
   ByteReader corr(section, name, "section CORR");
@@ -434,7 +427,7 @@ std::string encode_corrections(const CoordinateCorrections& c, int level) {
     }
   }
   ByteWriter raw;
-  for (const auto* v : {&gaps, &counts, &codes, &bits}) write_planes(raw, *v);
+  for (const auto* v : {&gaps, &counts, &codes, &bits}) raw.bytes(internal::planes_of(*v, 4));
   ByteWriter corr;
   corr.u32(static_cast<std::uint32_t>(c.size()));
   corr.u32(static_cast<std::uint32_t>(c.nonzeros()));

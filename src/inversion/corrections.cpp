@@ -41,6 +41,30 @@ Eigen::MatrixXd constraint_matrix(MatrixCRef U_R, Index vertex_columns, double d
   return E;
 }
 
+/// out (m by k) += sum over the frames t of U_t Y_t^T, U = `cages` (m by
+/// 3c), Y k by 3c: column q of out gains U_t y_{q,t}^T. Each coefficient is
+/// one chain of additions, frame by frame, so chunks give the bits of a
+/// whole pass. Columns run in parallel (independent outputs).
+void add_frame_outer_products(Eigen::MatrixXd& out, MatrixCRef cages, MatrixCRef Y) {
+  const Index m = cages.rows(), c = cages.cols() / 3;
+  internal::parallel_for(Y.rows(), [&](std::ptrdiff_t q) {
+    double* o = out.col(q).data();
+    for (Index t = 0; t < c; ++t) {
+      const double y0 = Y(q, 3 * t), y1 = Y(q, 3 * t + 1), y2 = Y(q, 3 * t + 2);
+      const double* a0 = cages.col(3 * t).data();
+      const double* a1 = cages.col(3 * t + 1).data();
+      const double* a2 = cages.col(3 * t + 2).data();
+      for (Index i = 0; i < m; ++i) {
+        double v = o[i];
+        v += a0[i] * y0;
+        v += a1[i] * y1;
+        v += a2[i] * y2;
+        o[i] = v;
+      }
+    }
+  });
+}
+
 struct PointFit {
   std::vector<int> columns;
   std::vector<double> values;
@@ -123,52 +147,27 @@ void add_correction_sums(CorrectionSums& s, MatrixCRef W, MatrixCRef cages, Matr
     throw InvalidInputError("add_correction_sums: W (#P by m), cages (m by 3c) and X (#P by 3c) do not agree");
   if (K > 0 && (s.points.minCoeff() < 0 || s.points.maxCoeff() >= W.rows()))
     throw InvalidInputError("add_correction_sums: a point index is out of range");
-  // Each coefficient of G and B: one chain of additions, frame by frame.
-  internal::parallel_for(m, [&](std::ptrdiff_t j) {
-    for (Index t = 0; t < c; ++t) {
-      const double u0 = cages(j, 3 * t), u1 = cages(j, 3 * t + 1), u2 = cages(j, 3 * t + 2);
-      const double* a0 = cages.col(3 * t).data();
-      const double* a1 = cages.col(3 * t + 1).data();
-      const double* a2 = cages.col(3 * t + 2).data();
-      double* g = s.G.col(j).data();
-      for (Index i = 0; i < m; ++i) {
-        double v = g[i];
-        v += a0[i] * u0;
-        v += a1[i] * u1;
-        v += a2[i] * u2;
-        g[i] = v;
-      }
-    }
-  });
-  if (K == 0) {
-    s.frames += c;
-    return;
+  add_frame_outer_products(s.G, cages, cages);
+  if (K > 0) {
+    const Eigen::MatrixXd Wk = internal::gather_rows(W, s.points);
+    Eigen::MatrixXd R = internal::gather_rows(X, s.points);
+    R -= internal::frame_products(Wk, cages);
+    add_frame_outer_products(s.B, cages, R);
+    internal::parallel_for(K, [&](std::ptrdiff_t k) {
+      double rho = s.rho(k);
+      for (Index j = 0; j < R.cols(); ++j) rho += R(k, j) * R(k, j);
+      s.rho(k) = rho;
+    });
   }
-  const Eigen::MatrixXd Wk = internal::gather_rows(W, s.points);
-  Eigen::MatrixXd R = internal::gather_rows(X, s.points);
-  R -= internal::frame_products(Wk, cages);
-  internal::parallel_for(K, [&](std::ptrdiff_t k) {
-    double* bk = s.B.col(k).data();
-    double rho = s.rho(k);
-    for (Index t = 0; t < c; ++t) {
-      const double r0 = R(k, 3 * t), r1 = R(k, 3 * t + 1), r2 = R(k, 3 * t + 2);
-      const double* a0 = cages.col(3 * t).data();
-      const double* a1 = cages.col(3 * t + 1).data();
-      const double* a2 = cages.col(3 * t + 2).data();
-      for (Index j = 0; j < m; ++j) {
-        double v = bk[j];
-        v += a0[j] * r0;
-        v += a1[j] * r1;
-        v += a2[j] * r2;
-        bk[j] = v;
-      }
-      rho += r0 * r0;
-      rho += r1 * r1;
-      rho += r2 * r2;
-    }
-    s.rho(k) = rho;
-  });
   s.frames += c;
+}
+
+void add_worst_errors(Eigen::VectorXd& worst, MatrixCRef W, MatrixCRef cages, MatrixCRef X) {
+  if (worst.size() != W.rows() || cages.rows() != W.cols() || cages.cols() % 3 != 0 || X.rows() != W.rows() ||
+      X.cols() != cages.cols())
+    throw InvalidInputError("add_worst_errors: worst (#P), W (#P by m), cages (m by 3c) and X (#P by 3c) do not agree");
+  const Eigen::MatrixXd R = X - internal::frame_products(W, cages);
+  for (Index t = 0; t < cages.cols() / 3; ++t) worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
 }
 
 Eigen::VectorXi points_to_correct(const Eigen::VectorXd& worst, double threshold, Index max_points) {
@@ -247,10 +246,8 @@ CoordinateCorrections fit_corrections(MatrixCRef W, MatrixCRef cages, MatrixCRef
                                       Index vertex_columns, double diagonal, const CorrectionOptions& o) {
   if (cages.rows() != W.cols() || cages.cols() % 3 != 0 || X.rows() != W.rows() || X.cols() != cages.cols())
     throw InvalidInputError("fit_corrections: W (#P by m), cages (m by 3T) and X (#P by 3T) do not agree");
-  const Eigen::MatrixXd R = X - internal::frame_products(W, cages);
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(W.rows());
-  for (Index t = 0; t < cages.cols() / 3; ++t)
-    worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
+  add_worst_errors(worst, W, cages, X);
   CorrectionSums s = start_correction_sums(points_to_correct(worst, o.linf * diagonal, o.max_points), W.cols());
   add_correction_sums(s, W, cages, X);
   return fit_corrections(s, U_R, vertex_columns, diagonal, o);

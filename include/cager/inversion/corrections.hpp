@@ -116,6 +116,11 @@ CorrectionSums start_correction_sums(IndexVectorCRef points, Index unknowns);
 /// (the input points of the same frames), W the #P by m coordinates.
 void add_correction_sums(CorrectionSums& sums, MatrixCRef W, MatrixCRef cages, MatrixCRef X);
 
+/// Frames [t0, t0 + c) of the worst error of every point: worst(i) = max of
+/// itself and ||x_{i,t} - w_i C_t|| over the frames (`worst` #P, W #P by m,
+/// `cages` m by 3c, X #P by 3c), the errors points_to_correct reads.
+void add_worst_errors(Eigen::VectorXd& worst, MatrixCRef W, MatrixCRef cages, MatrixCRef X);
+
 /// The points whose worst error `worst` (#P, over the frames, the same unit
 /// as `threshold`) exceeds `threshold`, the worst `max_points` of them when
 /// nonzero, in increasing order.
