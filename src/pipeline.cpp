@@ -12,6 +12,7 @@
 #include <cager/timer.hpp>
 
 #include <algorithm>
+#include <iterator>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -191,7 +192,7 @@ void add_chunk_measures(StreamMeasures& s, MatrixCRef U, MatrixCRef X, MatrixCRe
 
 /// Stage 5's end: the accumulated measures, the enclosure and the conditioning.
 void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                     const EncodeOptions& options) {
+                     const Eigen::VectorXd& sv_WH, const EncodeOptions& options) {
   auto t0 = Clock::now();
   r.measures = s.measures.result();
   r.enclosure = enclosure(C, CF, P_R);
@@ -210,11 +211,12 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
   r.timings.validity = s.validity_ms;
   r.validity = std::move(s.validity);
   t0 = Clock::now();
-  // With MaxVol the inversion has taken the SVD of W_H and MaxVol has
-  // computed B = W W_H^{-1}: conditioning() reuses both.
+  // With MaxVol the inversion has taken the SVD of W_H (`sv_WH`: the first
+  // factorisation's, since a refit's is of W + S) and MaxVol has computed
+  // B = W W_H^{-1}: conditioning() reuses both.
   KnownSelection known;
-  if (options.solver == Solver::maxvol && !r.refit) {  // a refit's inverse is of W + S
-    known.sv_WH = r.inverse.singular_values;
+  if (options.solver == Solver::maxvol) {
+    known.sv_WH = sv_WH;
     known.B = std::move(r.selection.coefficients);
   }
   r.conditioning = conditioning(r.W, uses_all_rows(options.solver) ? Eigen::VectorXi() : r.rows, known);
@@ -255,25 +257,41 @@ void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMat
   }
 }
 
-/// The coordinate corrections (corrections.hpp), two passes over the
+/// The coordinate corrections (corrections.hpp) from passes over the
 /// frames before the one that writes them: the worst error of every point,
-/// then the sums of the points above the threshold.
-void correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                         const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options) {
+/// then the sums of the points above the threshold. `candidates` (the last
+/// round's points, increasing; empty in the first round) have their sums
+/// accumulated in the first pass, so a second is needed only for the points
+/// among this round's that are not among them (the same bits either way).
+/// Returns this round's points.
+Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF,
+                                    MatrixCRef P_R, const std::optional<EnclosePrecomputation>& enclose,
+                                    const Eigen::VectorXi& candidates, const EncodeOptions& options) {
   const auto start = Clock::now();
   const double inversion_ms = r.timings.inversion, enclose_ms = r.timings.enclose;
   internal::report_progress(options.progress, "corrections", 0.0);
+  const Index m = r.W.cols();
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(r.W.rows());
-  for_each_chunk(r, frames, C, CF, enclose, options, false,
-                 [&](Index, MatrixCRef U, MatrixCRef X) { add_worst_errors(worst, r.W, U, X); });
+  CorrectionSums first = start_correction_sums(candidates, m);
+  for_each_chunk(r, frames, C, CF, enclose, options, false, [&](Index, MatrixCRef U, MatrixCRef X) {
+    if (candidates.size() > 0) add_worst_errors_and_sums(worst, first, r.W, U, X);
+    else add_worst_errors(worst, r.W, U, X);
+  });
   internal::report_progress(options.progress, "corrections", 0.4);
   const double diag = bounding_box_diagonal(P_R);
   const CorrectionOptions& o = options.corrections;
-  CorrectionSums sums = start_correction_sums(points_to_correct(worst, o.linf * diag, o.max_points), r.W.cols());
+  const Eigen::VectorXi points = points_to_correct(worst, o.linf * diag, o.max_points);
   r.corrections = CoordinateCorrections{};  // a round's S replaces the last one's (none when no point is above)
-  if (sums.points.size() > 0) {
-    for_each_chunk(r, frames, C, CF, enclose, options, false,
-                   [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(sums, r.W, U, X); });
+  if (points.size() > 0) {
+    std::vector<int> missing;
+    std::set_difference(points.data(), points.data() + points.size(), candidates.data(),
+                        candidates.data() + candidates.size(), std::back_inserter(missing));
+    CorrectionSums second =
+        start_correction_sums(Eigen::Map<const Eigen::VectorXi>(missing.data(), static_cast<Index>(missing.size())), m);
+    if (!missing.empty())
+      for_each_chunk(r, frames, C, CF, enclose, options, false,
+                     [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(second, r.W, U, X); });
+    const CorrectionSums sums = candidates.size() > 0 ? merge_correction_sums(first, second, points) : std::move(second);
     r.corrections = fit_corrections(sums, r.reference_unknowns, C.rows(), diag, o);
   }
   // Their passes' mapping is the corrections' time, not the inversion's.
@@ -281,6 +299,7 @@ void correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, Ind
   r.timings.enclose = enclose_ms;
   r.timings.corrections += ms_since(start);
   internal::report_progress(options.progress, "corrections", 1.0);
+  return points;
 }
 
 /// The corrections' rounds: fit S to the cages, then (rounds > 1) fit the
@@ -288,6 +307,7 @@ void correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, Ind
 /// and S again to them, from scratch.
 void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
                        const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options) {
+  Eigen::VectorXi points;
   for (int round = 0; round < options.corrections.rounds; ++round) {
     if (round > 0) {
       if (r.corrections.empty()) break;
@@ -298,7 +318,7 @@ void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, Index
       r.timings.corrections += ms_since(start);
       r.refit = true;
     }
-    correct_coordinates(r, frames, C, CF, P_R, enclose, options);
+    points = correct_coordinates(r, frames, C, CF, P_R, enclose, points, options);
   }
 }
 
@@ -315,6 +335,7 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     r.timings.enclose += ms_since(t1);
   }
   Eigen::MatrixXd corrected;  // W + S, what the decoders rebuild (outlives the measures)
+  const Eigen::VectorXd sv_WH = r.inverse.singular_values;  // of W_H, before any refit
   if (options.corrections.enabled()) {
     correct_in_rounds(r, frames, C, CF, P_R, enclose, options);
     if (!r.corrections.empty()) {
@@ -335,7 +356,7 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     if (sink) sink(t0, U);
     else r.cages.middleCols(t0 * 3, U.cols()) = U;
   });
-  if (acc) finish_measures(r, *acc, C, CF, P_R, options);
+  if (acc) finish_measures(r, *acc, C, CF, P_R, sv_WH, options);
 }
 
 void check_stream_inputs(Index n, Index T, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options) {

@@ -12,6 +12,7 @@
 #include "internal/rows.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/QR>
 
 #include <algorithm>
@@ -70,53 +71,82 @@ struct PointFit {
   std::vector<double> values;
 };
 
-/// One point: support grown greedily, the constrained ridge least squares
-/// solved on it after each step; the best support seen is kept.
+/// One point's greedy fit: the support J grows one unknown at a time (the
+/// one whose column best explains what is left, g = b - G s), and after each
+/// step the ridge least squares on J under s E_J = 0 is solved again:
+///   minimise s^T (G_J + lambda I) s - 2 s^T b_J  subject to  E_J^T s = 0.
+/// With H = G_J + lambda I = L L^T (L grown by one row a step), Y = L^{-1} E_J
+/// and y = L^{-1} b_J, the multipliers solve (Y^T Y) mu = Y^T y on the row
+/// space of E_J (at most 4 by 4) and s = L^{-T} (y - Y mu): O(p^2) a step,
+/// not a fresh factorisation. The best support seen is kept.
 PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::VectorXd>& b, double rho,
                    const Eigen::MatrixXd& E, double lambda, double target_sq, Index max_nonzeros) {
-  const Index m = G.rows();
+  const Index m = G.rows(), limit = std::min(max_nonzeros, m);
   std::vector<int> J;
   std::vector<char> used(static_cast<std::size_t>(m), 0);
+  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(limit, limit);  // lower triangle: H = L L^T
+  Eigen::MatrixXd Y(limit, 4);                              // L^{-1} E_J
+  Eigen::VectorXd y(limit), bJ(limit), l(limit), s(limit);
+  Eigen::Matrix4d EtE = Eigen::Matrix4d::Zero();
   Eigen::VectorXd g = b;  // b - G s: what is left to explain
   PointFit best;
   double best_f = rho;
-  const Index limit = std::min(max_nonzeros, m);
   while (static_cast<Index>(J.size()) < limit && best_f > target_sq) {
     Index next = -1;
     double score = -1;
     for (Index j = 0; j < m; ++j) {
       if (used[static_cast<std::size_t>(j)] || !(G(j, j) > 0)) continue;
-      const double s = g(j) * g(j) / G(j, j);
-      if (s > score) score = s, next = j;
+      const double v = g(j) * g(j) / G(j, j);
+      if (v > score) score = v, next = j;
     }
     if (next < 0) break;
-    J.push_back(static_cast<int>(next));
     used[static_cast<std::size_t>(next)] = 1;
+    // L's new row: l = L^{-1} H_{J,next}, d = sqrt(H_{next,next} - l.l).
     const Index p = static_cast<Index>(J.size());
-    Eigen::MatrixXd EJ(p, 4), GJ(p, p);
-    Eigen::VectorXd bJ(p);
-    for (Index a = 0; a < p; ++a) {
-      EJ.row(a) = E.row(J[static_cast<std::size_t>(a)]);
-      bJ(a) = b(J[static_cast<std::size_t>(a)]);
-      for (Index c = 0; c < p; ++c) GJ(a, c) = G(J[static_cast<std::size_t>(a)], J[static_cast<std::size_t>(c)]);
+    for (Index a = 0; a < p; ++a) l(a) = G(J[static_cast<std::size_t>(a)], next);
+    L.topLeftCorner(p, p).triangularView<Eigen::Lower>().solveInPlace(l.head(p));
+    const double d2 = G(next, next) + lambda - l.head(p).squaredNorm();
+    if (!(d2 > 1e-14 * (G(next, next) + lambda))) continue;  // dependent on J already: adds nothing
+    const double d = std::sqrt(d2);
+    L.row(p).head(p) = l.head(p).transpose();
+    L(p, p) = d;
+    Y.row(p) = (E.row(next) - l.head(p).transpose() * Y.topRows(p)) / d;
+    bJ(p) = b(next);
+    y(p) = (b(next) - l.head(p).dot(y.head(p))) / d;
+    EtE += E.row(next).transpose() * E.row(next);
+    J.push_back(static_cast<int>(next));
+    const Index q = p + 1;
+    // The row space of E_J (its rank r): s E_J = 0 is r constraints.
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(EtE);
+    const double top = eig.eigenvalues().maxCoeff();
+    Eigen::Matrix<double, 4, Eigen::Dynamic, 0, 4, 4> V(4, 0);
+    for (int k = 3; k >= 0; --k)
+      if (eig.eigenvalues()(k) > 1e-20 * top) {
+        V.conservativeResize(4, V.cols() + 1);
+        V.col(V.cols() - 1) = eig.eigenvectors().col(k);
+      }
+    if (q - V.cols() <= 0) continue;  // no freedom yet: keep picking
+    // w = y - Y mu, the part of y orthogonal to Y's columns on that row
+    // space, by a QR of Y V (not the normal equations, which square Y's
+    // condition number when G_J is nearly singular).
+    Eigen::VectorXd w = y.head(q);
+    if (V.cols() > 0) {
+      const Eigen::HouseholderQR<Eigen::MatrixXd> qr(Y.topRows(q) * V);
+      w.applyOnTheLeft(qr.householderQ().adjoint());
+      w.head(V.cols()).setZero();
+      w.applyOnTheLeft(qr.householderQ());
     }
-    // s_J = N z with N an orthonormal basis of {s : s E_J = 0}.
-    Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(EJ);
-    const Index rank = qr.rank();
-    if (p - rank <= 0) continue;  // no freedom yet: keep picking
-    const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(p, p);
-    const Eigen::MatrixXd N = Q.rightCols(p - rank);
-    Eigen::MatrixXd M = N.transpose() * GJ * N;
-    M.diagonal().array() += lambda;
-    const Eigen::VectorXd z = M.ldlt().solve(N.transpose() * bJ);
-    const Eigen::VectorXd sJ = N * z;
-    const double f = rho - 2.0 * sJ.dot(bJ) + sJ.dot(GJ * sJ);
+    s.head(q) = L.topLeftCorner(q, q).triangularView<Eigen::Lower>().transpose().solve(w);
+    // f = rho - 2 s.b_J + s^T G_J s, and H s = b_J - E_J mu with s^T E_J = 0
+    // gives s^T G_J s = s.b_J - lambda |s|^2.
+    const double sb = s.head(q).dot(bJ.head(q));
+    const double f = rho - sb - lambda * s.head(q).squaredNorm();
     g = b;
-    for (Index a = 0; a < p; ++a) g -= G.col(J[static_cast<std::size_t>(a)]) * sJ(a);
+    for (Index a = 0; a < q; ++a) g -= G.col(J[static_cast<std::size_t>(a)]) * s(a);
     if (f < best_f && std::isfinite(f)) {
       best_f = f;
       best.columns = J;
-      best.values.assign(sJ.data(), sJ.data() + p);
+      best.values.assign(s.data(), s.data() + q);
     }
   }
   return best;
@@ -140,34 +170,86 @@ CorrectionSums start_correction_sums(IndexVectorCRef points, Index unknowns) {
   return s;
 }
 
-void add_correction_sums(CorrectionSums& s, MatrixCRef W, MatrixCRef cages, MatrixCRef X) {
-  const Index m = s.G.rows(), K = s.points.size(), c = cages.cols() / 3;
-  if (W.cols() != m || cages.rows() != m || cages.cols() % 3 != 0 || X.rows() != W.rows() ||
-      X.cols() != cages.cols())
-    throw InvalidInputError("add_correction_sums: W (#P by m), cages (m by 3c) and X (#P by 3c) do not agree");
-  if (K > 0 && (s.points.minCoeff() < 0 || s.points.maxCoeff() >= W.rows()))
-    throw InvalidInputError("add_correction_sums: a point index is out of range");
+namespace {
+
+/// G, and B and rho of the residuals R (K by 3c, the rows of s.points).
+void add_residual_sums(CorrectionSums& s, MatrixCRef cages, MatrixCRef R) {
   add_frame_outer_products(s.G, cages, cages);
-  if (K > 0) {
-    const Eigen::MatrixXd Wk = internal::gather_rows(W, s.points);
-    Eigen::MatrixXd R = internal::gather_rows(X, s.points);
-    R -= internal::frame_products(Wk, cages);
+  if (R.rows() > 0) {
     add_frame_outer_products(s.B, cages, R);
-    internal::parallel_for(K, [&](std::ptrdiff_t k) {
+    internal::parallel_for(R.rows(), [&](std::ptrdiff_t k) {
       double rho = s.rho(k);
       for (Index j = 0; j < R.cols(); ++j) rho += R(k, j) * R(k, j);
       s.rho(k) = rho;
     });
   }
-  s.frames += c;
+  s.frames += cages.cols() / 3;
+}
+
+void check_sums_inputs(const CorrectionSums& s, MatrixCRef W, MatrixCRef cages, MatrixCRef X, const char* what) {
+  const Index m = s.G.rows(), K = s.points.size();
+  if (W.cols() != m || cages.rows() != m || cages.cols() % 3 != 0 || X.rows() != W.rows() ||
+      X.cols() != cages.cols() || s.B.cols() != K || s.rho.size() != K)
+    throw InvalidInputError(std::string(what) + ": W (#P by m), cages (m by 3c), X (#P by 3c) and the sums do not agree");
+  if (K > 0 && (s.points.minCoeff() < 0 || s.points.maxCoeff() >= W.rows()))
+    throw InvalidInputError(std::string(what) + ": a point index is out of range");
+}
+
+void update_worst(Eigen::VectorXd& worst, const Eigen::MatrixXd& R) {
+  for (Index t = 0; t < R.cols() / 3; ++t) worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
+}
+
+}  // namespace
+
+void add_correction_sums(CorrectionSums& s, MatrixCRef W, MatrixCRef cages, MatrixCRef X) {
+  check_sums_inputs(s, W, cages, X, "add_correction_sums");
+  // Each residual coefficient is one chain over the depth (frame_product.hpp),
+  // so these rows are the bits of the same rows of a product of all of W.
+  Eigen::MatrixXd R = internal::gather_rows(X, s.points);
+  if (s.points.size() > 0) R -= internal::frame_products(internal::gather_rows(W, s.points), cages);
+  add_residual_sums(s, cages, R);
 }
 
 void add_worst_errors(Eigen::VectorXd& worst, MatrixCRef W, MatrixCRef cages, MatrixCRef X) {
   if (worst.size() != W.rows() || cages.rows() != W.cols() || cages.cols() % 3 != 0 || X.rows() != W.rows() ||
       X.cols() != cages.cols())
     throw InvalidInputError("add_worst_errors: worst (#P), W (#P by m), cages (m by 3c) and X (#P by 3c) do not agree");
-  const Eigen::MatrixXd R = X - internal::frame_products(W, cages);
-  for (Index t = 0; t < cages.cols() / 3; ++t) worst = worst.cwiseMax(R.middleCols(3 * t, 3).rowwise().norm());
+  update_worst(worst, X - internal::frame_products(W, cages));
+}
+
+void add_worst_errors_and_sums(Eigen::VectorXd& worst, CorrectionSums& s, MatrixCRef W, MatrixCRef cages,
+                               MatrixCRef X) {
+  check_sums_inputs(s, W, cages, X, "add_worst_errors_and_sums");
+  if (worst.size() != W.rows()) throw InvalidInputError("add_worst_errors_and_sums: worst must have #P entries");
+  Eigen::MatrixXd R = X;
+  R -= internal::frame_products(W, cages);
+  update_worst(worst, R);
+  add_residual_sums(s, cages, internal::gather_rows(R, s.points));
+}
+
+CorrectionSums merge_correction_sums(const CorrectionSums& a, const CorrectionSums& b, IndexVectorCRef points) {
+  CorrectionSums s = start_correction_sums(points, a.G.rows());
+  s.G = a.G;
+  s.frames = a.frames;
+  Index ia = 0, ib = 0;
+  for (Index k = 0; k < points.size(); ++k) {
+    const int p = points(k);
+    if (k > 0 && p <= points(k - 1)) throw InvalidInputError("merge_correction_sums: the points must increase");
+    while (ia < a.points.size() && a.points(ia) < p) ++ia;
+    while (ib < b.points.size() && b.points(ib) < p) ++ib;
+    if (ia < a.points.size() && a.points(ia) == p) {
+      s.B.col(k) = a.B.col(ia);
+      s.rho(k) = a.rho(ia);
+    } else if (ib < b.points.size() && b.points(ib) == p) {
+      if (b.frames != a.frames || b.B.rows() != a.G.rows())
+        throw InvalidInputError("merge_correction_sums: the two sums are not of the same frames and unknowns");
+      s.B.col(k) = b.B.col(ib);
+      s.rho(k) = b.rho(ib);
+    } else {
+      throw InvalidInputError("merge_correction_sums: point " + std::to_string(p) + " is in neither sum");
+    }
+  }
+  return s;
 }
 
 Eigen::VectorXi points_to_correct(const Eigen::VectorXd& worst, double threshold, Index max_points) {

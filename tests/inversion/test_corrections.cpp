@@ -10,6 +10,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <random>
 
 namespace {
 
@@ -124,6 +125,34 @@ TEST(Corrections, KeepPartitionOfUnityAndLinearPrecisionSoAffineMapsOfTheCageMap
   for (Index k = 0; k < c.size(); ++k) EXPECT_LE(c.offsets(k + 1) - c.offsets(k), 24);
 }
 
+TEST(Corrections, KeepLinearPrecisionWhenFewFramesLeaveTheSumsNearlySingular) {
+  // Two frames and noise: G = sum C_t C_t^T has rank 6 of 42, the ridge alone
+  // keeps it invertible, and every point's support is fitted to noise. The
+  // constraints must hold all the same (a solve through the normal equations
+  // of the constraints lost them here by up to 20 times a coordinate).
+  const Twisted s;
+  const Index T = 2, m = s.cage.V.rows();
+  const Eigen::MatrixXd cages = s.cages.leftCols(3 * T);
+  Eigen::MatrixXd X = s.W * cages;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 1e-2);
+  for (Index j = 0; j < X.cols(); ++j)
+    for (Index i = 0; i < X.rows(); ++i) X(i, j) += noise(rng);
+  const double diag = s.diagonal();
+  cager::CorrectionOptions o;
+  o.linf = 0.002;
+  const cager::CoordinateCorrections c = cager::fit_corrections(s.W, cages, X, s.cage.V, m, diag, o);
+  ASSERT_GT(c.size(), s.P.rows() / 2) << "few points corrected: the test would not test";
+  Eigen::MatrixXd F = s.W;
+  cager::add_corrections(c, F);
+  EXPECT_LT((F.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-12);
+  const double reach = (s.cage.V.rowwise() - s.cage.V.colwise().mean()).rowwise().norm().maxCoeff();
+  const double rounding = static_cast<double>(o.max_nonzeros) * 0.5 * cager::kCorrectionStep * reach;
+  EXPECT_LT((F * s.cage.V - s.P).rowwise().norm().maxCoeff(), rounding + 1e-12);
+  // And the fit lowers what it fits: the residual over both frames.
+  EXPECT_LT((X - F * cages).squaredNorm(), (X - s.W * cages).squaredNorm());
+}
+
 TEST(Corrections, TheSumsAreTheSameBitsWhateverTheChunk) {
   const Twisted s;
   const Eigen::VectorXi points = (Eigen::VectorXi(4) << 1, 3, 17, 40).finished();
@@ -141,6 +170,53 @@ TEST(Corrections, TheSumsAreTheSameBitsWhateverTheChunk) {
     EXPECT_EQ(std::memcmp(part.B.data(), whole.B.data(), sizeof(double) * static_cast<std::size_t>(whole.B.size())), 0);
     EXPECT_EQ(std::memcmp(part.rho.data(), whole.rho.data(), sizeof(double) * static_cast<std::size_t>(whole.rho.size())), 0);
   }
+}
+
+bool same_bits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         (a.size() == 0 || std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0);
+}
+
+TEST(Corrections, OnePassForTheWorstErrorsAndTheSumsGivesTheBitsOfTwoAndMergesBack) {
+  // An encode's later rounds accumulate the last round's points while they
+  // find this round's, then sum only the points new to them: the merged
+  // sums must be the bits of sums of this round's points alone.
+  const Twisted s;
+  const Index m = s.W.cols();
+  const Eigen::VectorXi last = (Eigen::VectorXi(4) << 1, 3, 17, 40).finished();
+  const Eigen::VectorXi now = (Eigen::VectorXi(4) << 0, 3, 40, 41).finished();
+  const Eigen::VectorXi fresh = (Eigen::VectorXi(2) << 0, 41).finished();
+  Eigen::VectorXd worst_one = Eigen::VectorXd::Zero(s.P.rows()), worst_two = worst_one;
+  cager::CorrectionSums fused = cager::start_correction_sums(last, m);
+  cager::CorrectionSums extra = cager::start_correction_sums(fresh, m);
+  cager::CorrectionSums alone = cager::start_correction_sums(now, m);
+  for (Index t0 = 0; t0 < s.T; t0 += 5) {  // in chunks, as an encode reads
+    const Index c = std::min<Index>(5, s.T - t0);
+    const auto cages = s.cages.middleCols(3 * t0, 3 * c);
+    const auto X = s.X.middleCols(3 * t0, 3 * c);
+    cager::add_worst_errors_and_sums(worst_one, fused, s.W, cages, X);
+    cager::add_worst_errors(worst_two, s.W, cages, X);
+    cager::add_correction_sums(extra, s.W, cages, X);
+    cager::add_correction_sums(alone, s.W, cages, X);
+  }
+  EXPECT_TRUE(same_bits(worst_one, worst_two));
+  const cager::CorrectionSums merged = cager::merge_correction_sums(fused, extra, now);
+  EXPECT_EQ(merged.points, now);
+  EXPECT_EQ(merged.frames, s.T);
+  EXPECT_TRUE(same_bits(merged.G, alone.G));
+  EXPECT_TRUE(same_bits(merged.B, alone.B));
+  EXPECT_TRUE(same_bits(merged.rho, alone.rho));
+  // Points 3 and 40 do not follow their coordinates: their sums are not zero.
+  EXPECT_GT(merged.B.col(1).norm(), 0.0);
+  EXPECT_GT(merged.B.col(2).norm(), 0.0);
+  // A point in neither, or points out of order, are refused.
+  EXPECT_THROW(cager::merge_correction_sums(fused, extra, (Eigen::VectorXi(2) << 3, 5).finished()),
+               cager::InvalidInputError);
+  EXPECT_THROW(cager::merge_correction_sums(fused, extra, (Eigen::VectorXi(2) << 3, 1).finished()),
+               cager::InvalidInputError);
+  cager::CorrectionSums short_extra = cager::start_correction_sums(fresh, m);
+  cager::add_correction_sums(short_extra, s.W, s.cages.leftCols(3), s.X.leftCols(3));
+  EXPECT_THROW(cager::merge_correction_sums(fused, short_extra, now), cager::InvalidInputError);
 }
 
 TEST(Corrections, ThePointsToCorrectAreTheWorstAboveTheThreshold) {

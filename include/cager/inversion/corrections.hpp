@@ -121,6 +121,19 @@ void add_correction_sums(CorrectionSums& sums, MatrixCRef W, MatrixCRef cages, M
 /// `cages` m by 3c, X #P by 3c), the errors points_to_correct reads.
 void add_worst_errors(Eigen::VectorXd& worst, MatrixCRef W, MatrixCRef cages, MatrixCRef X);
 
+/// add_worst_errors and add_correction_sums of the same frames from one
+/// product of W with the cages: `sums` may be of any points (its B and rho
+/// are the bits add_correction_sums gives them). An encode's later rounds
+/// accumulate the last round's points this way while they find this round's.
+void add_worst_errors_and_sums(Eigen::VectorXd& worst, CorrectionSums& sums, MatrixCRef W, MatrixCRef cages,
+                               MatrixCRef X);
+
+/// The sums of `points` (increasing), each point's B column and rho taken
+/// from `a` if it has the point, else from `b`; G and the frame count are
+/// a's. Throws InvalidInputError if a point is in neither, or if one comes
+/// from `b` and b's frame count differs from a's.
+CorrectionSums merge_correction_sums(const CorrectionSums& a, const CorrectionSums& b, IndexVectorCRef points);
+
 /// The points whose worst error `worst` (#P, over the frames, the same unit
 /// as `threshold`) exceeds `threshold`, the worst `max_points` of them when
 /// nonzero, in increasing order.
