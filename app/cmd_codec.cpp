@@ -146,6 +146,7 @@ void run_info(const InfoCommandOptions& o, const GlobalOptions&) {
                       {"predictor", i.predictor}, {"face_codec", i.face_codec},
                       {"point_precision_bytes", i.point_precision_bytes},
                       {"raw_frame_bytes", i.raw_frame_bytes},
+                      {"corrected_points", i.corrected_points}, {"correction_nonzeros", i.correction_nonzeros},
                       {"ratio", static_cast<double>(i.raw_frame_bytes) / static_cast<double>(i.file_size)}};
   nlohmann::json sections = nlohmann::json::array();
   for (const auto& s : i.sections)
@@ -163,6 +164,9 @@ void run_info(const InfoCommandOptions& o, const GlobalOptions&) {
                    i.cage_vertices, i.cage_faces, i.unknowns, to_string(i.coordinates), i.reference_frame);
   s += fmt::format("  animation: {} frames at {} fps from frame {}; {} bits, step {:.3g}, predictor {}\n",
                    i.frames, i.fps, i.start_frame, i.bits, i.vertex_step, i.predictor);
+  if (i.corrected_points > 0)
+    s += fmt::format("  corrections: the coordinates of {} points corrected ({} nonzeros)\n", i.corrected_points,
+                     i.correction_nonzeros);
   for (const auto& sec : i.sections)
     s += fmt::format("  section {} at {:>8}: {:>9} bytes, crc32 {:08x}\n", sec.tag, sec.offset, sec.size, sec.crc32);
   std::fputs(s.c_str(), stdout);

@@ -23,6 +23,7 @@ namespace cager::cli {
 
 struct DecodeCommandOptions {
   std::string mesh, cage, cages, out;
+  std::string corrections;  ///< --corrections: a corrections.json for cages outside their encode folder
   std::string coords = "mvc";
   int hc_resolution = CoordinatesOptions{}.harmonic.resolution;
   bool coords_given = false, hc_resolution_given = false;  ///< set on the command line
@@ -138,13 +139,31 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
                   "is not what encode reconstructed (its report's green_vertex_only); decode the encode "
                   "folder's unknowns.npy for that");
   // The encode's coordinate corrections (corrections.json) change the weights: W + S.
-  const CoordinateCorrections none;
-  const CoordinateCorrections& corrections = folder ? folder->corrections : none;
+  // In an encode folder they come with it; cages copied out of it have lost
+  // them (a PC2 cannot say it had any), so --corrections gives them back, and
+  // a corrections.json lying beside such a file is not ignored in silence.
+  CoordinateCorrections corrections;
+  std::string corrections_file;
+  if (!o.corrections.empty()) {
+    if (folder)
+      throw InvalidInputError("--corrections " + o.corrections + ": " + o.cages + " is in an encode folder, whose " +
+                              "report.json says which corrections it has (leave --corrections out)");
+    corrections = read_corrections_json(o.corrections, mesh.V.rows(), m);
+    corrections_file = o.corrections;
+  } else if (folder) {
+    corrections = folder->corrections;
+    corrections_file = dir + "/corrections.json";
+  } else if (fs::exists(fs::path(dir) / "corrections.json")) {
+    warnings.warn(o.cages + " is decoded without coordinate corrections, but " +
+                  (fs::path(dir) / "corrections.json").string() + " lies beside it: if it is the encode's, " +
+                  "give --corrections " + (fs::path(dir) / "corrections.json").string() +
+                  " (without them the points a cage cannot follow come back as the cage alone moves them)");
+  }
   if (coords.weights && coords.weights->rows() != mesh.V.rows())
     throw InvalidInputError(coords_spec + ": " + std::to_string(coords.weights->rows()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
   if (!corrections.empty() && corrections.points.maxCoeff() >= mesh.V.rows())
-    throw InvalidInputError(dir + "/corrections.json corrects point " + std::to_string(corrections.points.maxCoeff()) +
+    throw InvalidInputError(corrections_file + " corrects point " + std::to_string(corrections.points.maxCoeff()) +
                             ", but " + o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
   FrameDecoder decoder;
   if (coords.weights) {
@@ -155,7 +174,7 @@ void run_decode(const DecodeCommandOptions& o, const GlobalOptions& global) {
     decoder = make_frame_decoder(mesh.V, cage.V, cage.F, coords.options, corrections);
   }
   if (!corrections.empty())
-    note += fmt::format(" (the coordinates of {} points corrected by {}/corrections.json)", corrections.size(), dir);
+    note += fmt::format(" (the coordinates of {} points corrected by {})", corrections.size(), corrections_file);
   if (decoder.points() != mesh.V.rows())
     throw InvalidInputError(coords_spec + ": " + std::to_string(decoder.points()) + " rows of weights, but " +
                             o.mesh + " has " + std::to_string(mesh.V.rows()) + " vertices");
@@ -191,6 +210,9 @@ void add_decode_command(CLI::App& app, GlobalOptions& global) {
       ->capture_default_str();
   CLI::Option* hc = cmd->add_option("--hc-resolution", o->hc_resolution, "Harmonic coordinates grid resolution")
       ->capture_default_str();
+  cmd->add_option("--corrections", o->corrections, "Coordinate corrections (the corrections.json of an encode "
+                  "with --correct-linf) for --cages copied out of their encode folder; in the folder they are read "
+                  "from it");
   add_chunk_frames_option(*cmd, o->chunk_frames);
   add_global_flags(*cmd, global);
   cmd->callback([o, coords, hc, &global] {

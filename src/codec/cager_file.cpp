@@ -348,6 +348,8 @@ void describe(const CagerArchive& a, const internal::DecodedPoints& points,
   info.face_vector_step = a.cages.rows() > nv ? frames.blocks[1].step : 0.0;
   info.predictor = internal::predictor_name(frames.predictor);
   info.raw_frame_bytes = static_cast<std::uint64_t>(info.points) * static_cast<std::uint64_t>(info.frames) * 12;
+  info.corrected_points = a.corrections.size();
+  info.correction_nonzeros = a.corrections.nonzeros();
 }
 
 /// CORR: the coordinate corrections. u32 K (points), u32 nnz, then one zstd

@@ -104,14 +104,39 @@ json_number(listed ${WORK}/correct/report.json files corrections.json bytes)
 expect_less(correct_linf ${corrected_linf} ${plain_linf})
 expect_less(correct_points 0 ${corrected_points})
 run_ok(correct_info info ${WORK}/correct.cager)
-if(NOT LAST_OUT MATCHES "CORR")
-  message(SEND_ERROR "[correct_info] no CORR section:\n${LAST_OUT}")
+if(NOT LAST_OUT MATCHES "CORR" OR NOT LAST_OUT MATCHES "corrections: the coordinates of ${corrected_points} points")
+  message(SEND_ERROR "[correct_info] no CORR section, or not the ${corrected_points} points report.json has:\n${LAST_OUT}")
 endif()
 run_ok(correct_decode decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2 -o ${WORK}/correct_decoded.pc2)
 if(NOT LAST_OUT MATCHES "corrected by")
   message(SEND_ERROR "[correct_decode] the decode does not say it applied the corrections:\n${LAST_OUT}")
 endif()
 run_ok(correct_unpack unpack ${WORK}/correct.cager -o ${WORK}/correct_unpacked.pc2)
+# Cages copied out of the folder have lost their corrections: a
+# corrections.json beside them is warned about, --corrections applies it
+# (the folder's decode, bit for bit), and in a folder it is refused.
+file(MAKE_DIRECTORY ${WORK}/correct_copied)
+file(COPY_FILE ${WORK}/correct/cages.pc2 ${WORK}/correct_copied/bar_cages.pc2)
+file(COPY_FILE ${WORK}/correct/corrections.json ${WORK}/correct_copied/corrections.json)
+run_warns(correct_copied "without coordinate corrections" decode --mesh ${IN}/bar.obj
+  --cages ${WORK}/correct_copied/bar_cages.pc2 --cage ${WORK}/box8.obj -o ${WORK}/correct_copied/plain.pc2)
+run_ok(correct_given decode --mesh ${IN}/bar.obj --cages ${WORK}/correct_copied/bar_cages.pc2 --cage ${WORK}/box8.obj
+  --corrections ${WORK}/correct_copied/corrections.json -o ${WORK}/correct_copied/corrected.pc2)
+if(NOT LAST_OUT MATCHES "corrected by")
+  message(SEND_ERROR "[correct_given] the decode does not say it applied the corrections:\n${LAST_OUT}")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/correct_copied/corrected.pc2
+  ${WORK}/correct_decoded.pc2 RESULT_VARIABLE differ)
+if(differ)
+  message(SEND_ERROR "[correct_given] --corrections does not decode what the folder decodes")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E compare_files ${WORK}/correct_copied/plain.pc2
+  ${WORK}/correct_decoded.pc2 RESULT_VARIABLE differ)
+if(NOT differ)
+  message(SEND_ERROR "[correct_copied] the decode without corrections is the corrected one: the test does not test")
+endif()
+run_fail(correct_given_twice "leave --corrections out" decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2
+  --corrections ${WORK}/correct_copied/corrections.json -o ${WORK}/correct_twice.pc2)
 file(REMOVE ${WORK}/correct/corrections.json)
 run_fail(correct_missing "corrections.json: missing" decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2
   -o ${WORK}/correct_missing.pc2)

@@ -166,6 +166,10 @@ struct CagerInfo {
   std::string predictor;  ///< name of the temporal/spatial predictor the encoder chose
   /// Bytes of the same frames as float32 x, y, z (a PC2 file without its header).
   std::uint64_t raw_frame_bytes = 0;
+  /// Section CORR: the points whose coordinates are corrected and the
+  /// corrections' nonzeros (0 and 0 without it).
+  Index corrected_points = 0;
+  Index correction_nonzeros = 0;
 };
 
 /// Decodes and validates the whole file (same errors as unpack_cager) and
