@@ -2,6 +2,7 @@
 // real horse-gallop fitting matrix (skipped when ../shared/data is absent).
 
 #include <cager/coordinates/coordinates.hpp>
+#include <cager/inversion/corrections.hpp>
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/terms.hpp>
 #include <cager/io/obj.hpp>
@@ -113,6 +114,34 @@ void BM_conditioning_horse(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(cager::conditioning(h->W, h->mv.rows));
 }
 BENCHMARK(BM_conditioning_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The coordinate corrections of the provided cage's MaxVol fit: the sums
+// over all 48 frames, then the greedy fit of every point above 0.45% of the
+// diagonal (Arg 0), or the fit alone from sums made once (Arg 1).
+void BM_corrections_horse(benchmark::State& state) {
+  REQUIRE_HORSE(state);
+  const Eigen::MatrixXd A = rows_of(h->W, h->mv.rows);
+  const cager::LinearInverse inv = cager::precompute_inverse(A, {}, {});
+  const Eigen::MatrixXd C = cager::apply_inverse(inv, rows_of(h->seq.X, h->mv.rows));
+  const Eigen::MatrixXd P_R = h->seq.frame(0);
+  const Eigen::MatrixXd U_R = cager::apply_inverse(inv, rows_of(P_R, h->mv.rows));
+  const double diag = (P_R.colwise().maxCoeff() - P_R.colwise().minCoeff()).norm();
+  cager::CorrectionOptions o;
+  o.linf = 0.0045;
+  Eigen::VectorXd worst = Eigen::VectorXd::Zero(h->W.rows());
+  cager::add_worst_errors(worst, h->W, C, h->seq.X);
+  cager::CorrectionSums sums = cager::start_correction_sums(cager::points_to_correct(worst, o.linf * diag, 0), h->W.cols());
+  cager::add_correction_sums(sums, h->W, C, h->seq.X);
+  cager::CoordinateCorrections c;
+  for (auto _ : state) {
+    if (state.range(0) == 0) c = cager::fit_corrections(h->W, C, h->seq.X, U_R, h->cage.V.rows(), diag, o);
+    else c = cager::fit_corrections(sums, U_R, h->cage.V.rows(), diag, o);
+  }
+  state.counters["points"] = static_cast<double>(c.size());
+  state.counters["nonzeros"] = static_cast<double>(c.nonzeros());
+  state.SetLabel(state.range(0) == 0 ? "sums and fit" : "fit alone");
+}
+BENCHMARK(BM_corrections_horse)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The whole encode, coordinates to measures, on data already in memory.
 void BM_encode_horse(benchmark::State& state) {
