@@ -48,6 +48,8 @@ nlohmann::json validity_json(const ValidityResult& v) {
           {"folded_mean", v.folded_mean},
           {"self_intersections_max", v.self_intersections_max},
           {"self_intersections_mean", v.self_intersections_mean},
+          {"local_intersections_max", v.local_intersections_max},
+          {"distant_intersections_max", v.distant_intersections_max},
           {"winding_min", v.winding_min_all},
           {"winding_max", v.winding_max_all},
           {"per_frame",
@@ -56,6 +58,7 @@ nlohmann::json validity_json(const ValidityResult& v) {
             {"covered_twice", to_json_int(v.covered_twice)},
             {"inverted", to_json_int(v.inverted)},
             {"self_intersections", to_json_int(v.self_intersections)},
+            {"local_intersections", to_json_int(v.local_intersections)},
             {"winding_min", to_json(v.winding_min)},
             {"winding_max", to_json(v.winding_max)}}}};
 }
@@ -277,11 +280,16 @@ std::string encode_summary(const nlohmann::json& j) {
   if (j.contains("validity")) {
     const auto& v = j["validity"];
     s += fmt::format("  validity (input frames): {} of {} frames invalid; points outside max {} (mean {:.1f}), "
-                     "in folds max {} (mean {:.1f}); self-intersecting face pairs max {} (mean {:.1f}); "
+                     "in folds max {} (mean {:.1f}); self-intersecting face pairs max {} (mean {:.1f}{}); "
                      "winding numbers in [{:.3g}, {:.3g}]\n",
                      v["frames_invalid"].get<long>(), j["frames"].get<long>(), v["outside_max"].get<long>(),
                      num(v["outside_mean"]), v["folded_max"].get<long>(), num(v["folded_mean"]),
                      v["self_intersections_max"].get<long>(), num(v["self_intersections_mean"]),
+                     v.contains("local_intersections_max") && v["self_intersections_max"].get<long>() > 0
+                         ? fmt::format("; in a frame at most {} local folds, {} between distant parts of the cage",
+                                       v["local_intersections_max"].get<long>(),
+                                       v["distant_intersections_max"].get<long>())
+                         : std::string(),
                      num(v["winding_min"]), num(v["winding_max"]));
   }
   const auto& t = j["timings_ms"];

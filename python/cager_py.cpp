@@ -308,6 +308,10 @@ void bind_results(py::module_& m) {
       .def_readonly("winding_min", &ValidityResult::winding_min)
       .def_readonly("winding_max", &ValidityResult::winding_max)
       .def_readonly("self_intersections", &ValidityResult::self_intersections, "per frame: crossing face pairs")
+      .def_readonly("local_intersections", &ValidityResult::local_intersections,
+                    "per frame: the crossing pairs within local_rings face rings (local folds)")
+      .def_readonly("local_intersections_max", &ValidityResult::local_intersections_max)
+      .def_readonly("distant_intersections_max", &ValidityResult::distant_intersections_max)
       .def_readonly("error_max", &ValidityResult::error_max)
       .def_readonly("outside_max", &ValidityResult::outside_max)
       .def_readonly("folded_max", &ValidityResult::folded_max)

@@ -351,6 +351,14 @@ def test_winding_numbers_and_cage_validity_of_a_moving_cube():
     assert list(v.outside) == [int((~inside).sum()), int((~moved_inside).sum())]
     assert list(v.self_intersections) == [0, 0] and list(v.folded) == [0, 0]
     assert v.frames_invalid == 2 and not v.valid()
+    # a top corner pushed down through the bottom: a crossing of faces a ring or
+    # two apart, a local fold, not two parts of the cage meeting
+    folded = corners.copy()
+    folded[7] = [0.6, 0.3, -0.5]
+    f = cager.cage_validity(folded, faces, P[:1])
+    assert f.self_intersections[0] > 0
+    assert list(f.local_intersections) == list(f.self_intersections)
+    assert f.distant_intersections_max == 0
 
 
 def test_enclose_frames_brings_points_back_inside_a_cube():

@@ -10,7 +10,9 @@
 
 #include "internal/parallel.hpp"
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 namespace cager {
 
@@ -27,10 +29,38 @@ void summarise(ValidityResult& r) {
   r.outside_mean = r.outside.cast<double>().mean();
   r.folded_mean = r.folded.cast<double>().mean();
   r.self_intersections_mean = r.self_intersections.cast<double>().mean();
+  r.local_intersections_max = r.local_intersections.maxCoeff();
+  r.distant_intersections_max = (r.self_intersections - r.local_intersections).maxCoeff();
   r.winding_min_all = r.winding_min.minCoeff();
   r.winding_max_all = r.winding_max.maxCoeff();
   for (Index t = 0; t < T; ++t)
     if (r.outside(t) > 0 || r.folded(t) > 0 || r.self_intersections(t) > 0) ++r.frames_invalid;
+}
+
+/// For every face, the faces at most `rings` face rings from it (sharing a
+/// vertex is one ring), sorted: breadth first over the faces around the
+/// vertices, ring by ring. Each face alone, so faces run in parallel.
+std::vector<std::vector<int>> faces_within_rings(IndexMatrixCRef CF, Index vertices, int rings) {
+  const Index F = CF.rows();
+  std::vector<std::vector<int>> around(static_cast<std::size_t>(vertices));
+  for (Index f = 0; f < F; ++f)
+    for (int k = 0; k < 3; ++k) around[static_cast<std::size_t>(CF(f, k))].push_back(static_cast<int>(f));
+  std::vector<std::vector<int>> near(static_cast<std::size_t>(F));
+  internal::parallel_for(F, [&](std::ptrdiff_t f) {
+    std::vector<int>& seen = near[static_cast<std::size_t>(f)];
+    seen.push_back(static_cast<int>(f));
+    std::size_t ring_start = 0;
+    for (int ring = 0; ring < rings; ++ring) {
+      const std::size_t ring_end = seen.size();
+      for (std::size_t i = ring_start; i < ring_end; ++i)
+        for (int k = 0; k < 3; ++k)
+          for (int g : around[static_cast<std::size_t>(CF(seen[i], k))])
+            if (std::find(seen.begin(), seen.end(), g) == seen.end()) seen.push_back(g);
+      ring_start = ring_end;
+    }
+    std::sort(seen.begin(), seen.end());
+  });
+  return near;
 }
 
 ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, const MatrixCRef* X,
@@ -44,8 +74,12 @@ ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, cons
                             std::to_string(cages.rows()) + ")");
   const Index T = cages.cols() / 3;
   ValidityResult r;
-  for (auto* v : {&r.outside, &r.folded, &r.covered_twice, &r.inverted, &r.self_intersections, &r.degenerate_faces, &r.exact_evaluations})
+  for (auto* v : {&r.outside, &r.folded, &r.covered_twice, &r.inverted, &r.self_intersections,
+                  &r.local_intersections, &r.degenerate_faces, &r.exact_evaluations})
     v->setZero(T);
+  const std::vector<std::vector<int>> near =
+      o.self_intersections && o.local_rings > 0 ? faces_within_rings(CF, cages.rows(), o.local_rings)
+                                                : std::vector<std::vector<int>>();
   r.winding_min.setZero(T);
   r.winding_max.setZero(T);
   if (X) r.error_max.setZero(T);
@@ -71,6 +105,13 @@ ValidityResult validity(MatrixCRef cages, IndexMatrixCRef CF, MatrixCRef Q, cons
     if (o.self_intersections) {
       const SelfIntersectionResult s = self_intersections(C, CF, o.intersection);
       r.self_intersections(t) = static_cast<int>(s.pairs.rows());
+      int local = 0;
+      if (!near.empty())
+        for (Index p = 0; p < s.pairs.rows(); ++p) {
+          const std::vector<int>& n = near[static_cast<std::size_t>(s.pairs(p, 0))];
+          local += std::binary_search(n.begin(), n.end(), s.pairs(p, 1));
+        }
+      r.local_intersections(t) = local;
       r.degenerate_faces(t) = static_cast<int>(s.degenerate_faces);
     }
     if (X && Q.rows() > 0) {
@@ -124,6 +165,7 @@ void append_validity(ValidityResult& r, const ValidityResult& next) {
   for (auto [a, b] : {std::pair{&r.outside, &next.outside}, std::pair{&r.folded, &next.folded},
                       std::pair{&r.covered_twice, &next.covered_twice}, std::pair{&r.inverted, &next.inverted},
                       std::pair{&r.self_intersections, &next.self_intersections},
+                      std::pair{&r.local_intersections, &next.local_intersections},
                       std::pair{&r.degenerate_faces, &next.degenerate_faces},
                       std::pair{&r.exact_evaluations, &next.exact_evaluations}})
     append_i(*a, *b);

@@ -72,6 +72,49 @@ TEST(Validity, AFoldedCageHasSelfIntersectionsAndPointsInFolds) {
   EXPECT_NEAR(r.winding_min_all, -1.0, 1e-12);
 }
 
+TEST(Validity, CrossingPairsAreLocalFoldsOrDistantPartsMeeting) {
+  // A tall box (1 by 1 by 8, 8 segments in z): frame 0 as built; frame 1 one
+  // side vertex pushed across to beyond the opposite edge (a local fold: every
+  // crossing pair within a few face rings); frame 2 the top half moved down
+  // past the bottom (the top cap through the bottom cap, 8 rings and more
+  // apart, besides the folds where the sides pass each other).
+  const Mesh cage = test::box(0.5, 0.5, 4.0, 1, 1, 8);
+  const Index T = 3;
+  Eigen::MatrixXd cages = repeat(cage.V, T);
+  Index side = -1;
+  for (Index v = 0; v < cage.V.rows(); ++v)
+    if (std::abs(cage.V(v, 2)) < 1e-9 && cage.V(v, 0) > 0.4 && cage.V(v, 1) > 0.4) side = v;
+  ASSERT_GE(side, 0);
+  cages.block(side, 3, 1, 2) = Eigen::RowVector2d(-0.8, -0.8);  // through the opposite sides
+  for (Index v = 0; v < cage.V.rows(); ++v)
+    if (cage.V(v, 2) > 0.1) cages(v, 6 + 2) -= 6.0;  // z from (0, 4] to (-6, -2]
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Zero(1, 3);
+  const ValidityResult r = cage_validity(cages, cage.F, repeat(P, T));
+  EXPECT_EQ(r.self_intersections(0), 0);
+  EXPECT_EQ(r.local_intersections(0), 0);
+  ASSERT_GT(r.self_intersections(1), 0);
+  EXPECT_EQ(r.local_intersections(1), r.self_intersections(1)) << "a vertex pushed through its neighbours is a local fold";
+  ASSERT_GT(r.self_intersections(2), 0);
+  EXPECT_LT(r.local_intersections(2), r.self_intersections(2)) << "the caps, far apart, meet";
+  EXPECT_EQ(r.local_intersections_max, std::max(r.local_intersections(1), r.local_intersections(2)));
+  EXPECT_EQ(r.distant_intersections_max, r.self_intersections(2) - r.local_intersections(2));
+  // With no ring called local every pair is distant; with rings enough to
+  // reach across the whole box every pair is local.
+  ValidityOptions none;
+  none.local_rings = 0;
+  const ValidityResult all_distant = cage_validity(cages, cage.F, repeat(P, T), none);
+  EXPECT_EQ(all_distant.local_intersections_max, 0);
+  EXPECT_EQ(all_distant.distant_intersections_max, r.self_intersections_max);
+  ValidityOptions wide;
+  wide.local_rings = 100;
+  EXPECT_EQ(cage_validity(cages, cage.F, repeat(P, T), wide).distant_intersections_max, 0);
+  // Appending frames keeps the classification.
+  ValidityResult first = cage_validity(cages.leftCols(3), cage.F, P);
+  append_validity(first, cage_validity(cages.rightCols(6), cage.F, repeat(P, 2)));
+  EXPECT_EQ(first.local_intersections, r.local_intersections);
+  EXPECT_EQ(first.distant_intersections_max, r.distant_intersections_max);
+}
+
 TEST(Validity, CoveredTwiceCountsAsFolded) {
   // Two copies of a cube, overlapping: the common part is covered twice.
   const Mesh cube = test::cube();

@@ -30,6 +30,12 @@ struct ValidityOptions {
   double inverted = -0.5;       ///< folded when w <= inverted
   bool self_intersections = true;  ///< also find the self-intersecting face pairs
   SelfIntersectionOptions intersection = {};
+  /// A crossing pair of faces at most this many face rings apart in the
+  /// cage's connectivity (faces sharing a vertex are one ring apart) is a
+  /// local fold of the surface; farther apart, two parts of the cage meet.
+  /// The first is a matter of the cage's own smoothness, the second of
+  /// parts of the shape coming close. 0: no pair is called local.
+  int local_rings = 5;
 };
 
 struct ValidityResult {
@@ -41,12 +47,16 @@ struct ValidityResult {
   Eigen::VectorXd winding_min;         ///< smallest w (0 without points)
   Eigen::VectorXd winding_max;         ///< largest w (0 without points)
   Eigen::VectorXi self_intersections;  ///< intersecting face pairs (0 when not asked)
+  Eigen::VectorXi local_intersections; ///< of those, the pairs within options.local_rings: local folds
   Eigen::VectorXi degenerate_faces;    ///< faces of (near) zero area
   Eigen::VectorXi exact_evaluations;   ///< points evaluated by the exact solid-angle sum
   Eigen::VectorXd error_max;           ///< max_i ||Q_ti - X_ti|| (empty without the reference)
 
   // Over frames.
   Index outside_max = 0, folded_max = 0, self_intersections_max = 0;
+  /// The most pairs in a frame that are local folds, and that are not (two
+  /// parts of the cage meeting).
+  Index local_intersections_max = 0, distant_intersections_max = 0;
   double outside_mean = 0, folded_mean = 0, self_intersections_mean = 0;
   double winding_min_all = 0, winding_max_all = 0;
   Index frames_invalid = 0;      ///< frames with an outside point, a fold or a self-intersection
