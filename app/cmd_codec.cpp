@@ -74,6 +74,7 @@ CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
     a.fps = f.vertices.fps;
     a.start_frame = f.vertices.start_frame;
     a.frame_times = f.frame_times;
+    a.corrected_points = f.corrections.size();
   } else {
     const CagerArchive c = read_cager_file(anim);
     a.cage.V = c.cage_vertices;
@@ -82,6 +83,7 @@ CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings) {
     a.coords = c.coordinates;
     a.fps = c.fps;
     a.start_frame = c.start_frame;
+    a.corrected_points = c.corrections.size();
   }
   return a;
 }
@@ -197,9 +199,17 @@ void run_transfer(const TransferCommandOptions& o, const GlobalOptions& global) 
       decode_to_file(out_path, decoder, frame_unknowns(a.coords.system, decoder.unknowns(), a.cage.V, a.cage.F, a.cages),
                      a.fps, a.start_frame, other.F, a.frame_times, o.chunk_frames);
   outputs.commit();
-  say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n{}  wrote {}\n",
+  // The corrections belong to the encoded mesh's points: the other model has
+  // its own coordinates, so they are not applied, and the summary says so.
+  const std::string corrections =
+      a.corrected_points > 0
+          ? fmt::format("  coordinate corrections: {} has them for {} points of the mesh it encoded; they do not "
+                        "apply to another model, driven by its own {} coordinates\n",
+                        o.anim, a.corrected_points, to_string(a.coords.system))
+          : std::string();
+  say(global, fmt::format("cager transfer\n  {} frames of {} points of {} driven by a {}-vertex cage ({}) in {:.0f} ms\n{}{}  wrote {}\n",
                           out.frames, out.points, o.mesh, a.cage.V.rows(), to_string(a.coords.system),
-                          ms_since(start), enclosure_summary(enclosed), o.out));
+                          ms_since(start), corrections, enclosure_summary(enclosed), o.out));
 }
 
 }  // namespace

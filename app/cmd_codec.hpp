@@ -27,6 +27,7 @@ struct CageAnimation {
   CoordinatesOptions coords;
   double fps = 24.0, start_frame = 0.0;
   std::vector<double> frame_times;  ///< an encode folder's uneven MDD frame times (else empty)
+  Index corrected_points = 0;       ///< the encoded mesh's points with coordinate corrections
 };
 /// An encode folder is read by read_encode_folder (checked against its manifest).
 CageAnimation load_cage_animation(const std::string& anim, Warnings& warnings);

@@ -137,6 +137,12 @@ if(NOT differ)
 endif()
 run_fail(correct_given_twice "leave --corrections out" decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2
   --corrections ${WORK}/correct_copied/corrections.json -o ${WORK}/correct_twice.pc2)
+# Transfer drives another model with its own coordinates: it says the
+# encoded mesh's corrections are not applied to it.
+run_ok(correct_transfer transfer --anim ${WORK}/correct.cager --mesh ${IN}/bar.obj -o ${WORK}/correct_transfer.pc2)
+if(NOT LAST_OUT MATCHES "coordinate corrections: [^\n]* do not apply to another model")
+  message(SEND_ERROR "[correct_transfer] no word of the corrections it leaves out:\n${LAST_OUT}")
+endif()
 file(REMOVE ${WORK}/correct/corrections.json)
 run_fail(correct_missing "corrections.json: missing" decode --mesh ${IN}/bar.obj --cages ${WORK}/correct/cages.pc2
   -o ${WORK}/correct_missing.pc2)
