@@ -79,13 +79,18 @@ struct PointFit {
 /// and y = L^{-1} b_J, the multipliers solve (Y^T Y) mu = Y^T y on the row
 /// space of E_J (at most 4 by 4) and s = L^{-T} (y - Y mu): O(p^2) a step,
 /// not a fresh factorisation. The best support seen is kept.
-PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::VectorXd>& b, double rho,
-                   const Eigen::MatrixXd& E, double lambda, double target_sq, Index max_nonzeros) {
+PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::VectorXd& inverse_diagonal,
+                   const Eigen::Ref<const Eigen::VectorXd>& b, double rho, const Eigen::MatrixXd& E, double lambda,
+                   double target_sq, Index max_nonzeros) {
   const Index m = G.rows(), limit = std::min(max_nonzeros, m);
   std::vector<int> J;
-  std::vector<char> used(static_cast<std::size_t>(m), 0);
+  // 1 / G_jj of the unknowns still free (0 once taken, or where G_jj <= 0):
+  // the score of j is g_j^2 / G_jj.
+  Eigen::VectorXd free_weight = inverse_diagonal;
+  bool full_rank = false;  // E_J has rank 4: its row space is all of R^4 from then on
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(limit, limit);  // lower triangle: H = L L^T
   Eigen::MatrixXd Y(limit, 4);                              // L^{-1} E_J
+  Eigen::MatrixXd GJ(m, limit);                             // G's columns J, for g = b - G_J s
   Eigen::VectorXd y(limit), bJ(limit), l(limit), s(limit);
   Eigen::Matrix4d EtE = Eigen::Matrix4d::Zero();
   Eigen::VectorXd g = b;  // b - G s: what is left to explain
@@ -93,14 +98,14 @@ PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::Vecto
   double best_f = rho;
   while (static_cast<Index>(J.size()) < limit && best_f > target_sq) {
     Index next = -1;
-    double score = -1;
-    for (Index j = 0; j < m; ++j) {
-      if (used[static_cast<std::size_t>(j)] || !(G(j, j) > 0)) continue;
-      const double v = g(j) * g(j) / G(j, j);
-      if (v > score) score = v, next = j;
+    const double score = (g.array().square() * free_weight.array()).maxCoeff(&next);
+    if (!(score > 0)) {  // nothing left to explain (or all taken): the first free unknown, as a strict scan
+      next = -1;
+      for (Index j = 0; j < m && next < 0; ++j)
+        if (free_weight(j) > 0) next = j;
     }
     if (next < 0) break;
-    used[static_cast<std::size_t>(next)] = 1;
+    free_weight(next) = 0;
     // L's new row: l = L^{-1} H_{J,next}, d = sqrt(H_{next,next} - l.l).
     const Index p = static_cast<Index>(J.size());
     for (Index a = 0; a < p; ++a) l(a) = G(J[static_cast<std::size_t>(a)], next);
@@ -114,17 +119,24 @@ PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::Vecto
     bJ(p) = b(next);
     y(p) = (b(next) - l.head(p).dot(y.head(p))) / d;
     EtE += E.row(next).transpose() * E.row(next);
+    GJ.col(p) = G.col(next);
     J.push_back(static_cast<int>(next));
     const Index q = p + 1;
-    // The row space of E_J (its rank r): s E_J = 0 is r constraints.
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(EtE);
-    const double top = eig.eigenvalues().maxCoeff();
+    // The row space of E_J (its rank r): s E_J = 0 is r constraints. Rows
+    // only add to E^T E, so once it has rank 4 it keeps it: V = I.
     Eigen::Matrix<double, 4, Eigen::Dynamic, 0, 4, 4> V(4, 0);
-    for (int k = 3; k >= 0; --k)
-      if (eig.eigenvalues()(k) > 1e-20 * top) {
-        V.conservativeResize(4, V.cols() + 1);
-        V.col(V.cols() - 1) = eig.eigenvectors().col(k);
-      }
+    if (full_rank) {
+      V = Eigen::Matrix4d::Identity();
+    } else {
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(EtE);
+      const double top = eig.eigenvalues().maxCoeff();
+      for (int k = 3; k >= 0; --k)
+        if (eig.eigenvalues()(k) > 1e-20 * top) {
+          V.conservativeResize(4, V.cols() + 1);
+          V.col(V.cols() - 1) = eig.eigenvectors().col(k);
+        }
+      full_rank = V.cols() == 4;
+    }
     if (q - V.cols() <= 0) continue;  // no freedom yet: keep picking
     // w = y - Y mu, the part of y orthogonal to Y's columns on that row
     // space, by a QR of Y V (not the normal equations, which square Y's
@@ -142,7 +154,7 @@ PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::Ref<const Eigen::Vecto
     const double sb = s.head(q).dot(bJ.head(q));
     const double f = rho - sb - lambda * s.head(q).squaredNorm();
     g = b;
-    for (Index a = 0; a < q; ++a) g -= G.col(J[static_cast<std::size_t>(a)]) * s(a);
+    g.noalias() -= GJ.leftCols(q) * s.head(q);
     if (f < best_f && std::isfinite(f)) {
       best_f = f;
       best.columns = J;
@@ -277,9 +289,12 @@ CoordinateCorrections fit_corrections(const CorrectionSums& s, MatrixCRef U_R, I
   const double lambda = o.ridge * s.G.trace() / static_cast<double>(std::max<Index>(m, 1));
   const double target = o.goal * o.linf * diagonal;
   const double target_sq = target * target * static_cast<double>(s.frames);
+  Eigen::VectorXd inverse_diagonal(m);
+  for (Index j = 0; j < m; ++j) inverse_diagonal(j) = s.G(j, j) > 0 ? 1.0 / s.G(j, j) : 0.0;
   std::vector<PointFit> fits(static_cast<std::size_t>(K));
   internal::parallel_for_dynamic(K, 4, [&](std::ptrdiff_t k) {
-    fits[static_cast<std::size_t>(k)] = fit_point(s.G, s.B.col(k), s.rho(k), E, lambda, target_sq, o.max_nonzeros);
+    fits[static_cast<std::size_t>(k)] =
+        fit_point(s.G, inverse_diagonal, s.B.col(k), s.rho(k), E, lambda, target_sq, o.max_nonzeros);
   });
   CoordinateCorrections c;
   std::vector<int> points, offsets{0}, columns;
