@@ -51,6 +51,7 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.corrections.max_nonzeros = o.correct_nonzeros;
   e.corrections.max_points = o.correct_points;
   e.corrections.rounds = o.correct_rounds;
+  e.corrections.radius = o.correct_radius;
   e.lawson.exponent = o.lawson_exponent;
   e.lawson.frame_norm = parse_frame_norm(o.lawson_norm);
   e.lawson.rms_budget = o.lawson_budget;
@@ -599,6 +600,10 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
   cmd.add_option("--correct-points", o.correct_points, "--correct-linf: points corrected, at most, the worst first "
                  "(0: every point above the threshold)")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd.add_option("--correct-radius", o.correct_radius, "--correct-linf: a point's correction uses only the cage "
+                 "unknowns within this fraction of the diagonal of it, so a cage edit moves it with the cage around "
+                 "it (0: any)")
+      ->capture_default_str()->check(CLI::Range(0.0, 10.0));
   cmd.add_option("--correct-rounds", o.correct_rounds, "--correct-linf: rounds of (fit the corrections to the cages, "
                  "fit the cages again to the corrected coordinates); 1: the cages as fitted")
       ->capture_default_str()->check(CLI::Range(1, 16));

@@ -41,6 +41,7 @@ struct EncodeCommandOptions {
   Index correct_nonzeros = CorrectionOptions{}.max_nonzeros;
   Index correct_points = CorrectionOptions{}.max_points;
   int correct_rounds = CorrectionOptions{}.rounds;
+  double correct_radius = CorrectionOptions{}.radius;
   std::string pack;  ///< also write a .cager file here
   std::string gltf;  ///< also write the cage animation as a morph-target glTF here
   double fps = SequenceReadOptions{}.gltf_fps;  ///< baking rate of glTF --frames

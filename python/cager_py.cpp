@@ -230,7 +230,9 @@ void bind_options(py::module_& m) {
       .def_readwrite("max_points", &CorrectionOptions::max_points, "0: every point above linf")
       .def_readwrite("goal", &CorrectionOptions::goal)
       .def_readwrite("ridge", &CorrectionOptions::ridge)
-      .def_readwrite("rounds", &CorrectionOptions::rounds, "encode: rounds of (fit S, fit the cages to W + S)");
+      .def_readwrite("rounds", &CorrectionOptions::rounds, "encode: rounds of (fit S, fit the cages to W + S)")
+      .def_readwrite("radius", &CorrectionOptions::radius,
+                     "a point's support: unknowns within this fraction of the diagonal of it (0: any)");
   py::class_<CoordinateCorrections>(m, "CoordinateCorrections",
                                     "S, sparse #P by m by rows: point points[k] gets values[offsets[k]:offsets[k+1]] "
                                     "at the unknowns columns[...]; decoders multiply by W + S.")
@@ -449,11 +451,17 @@ void bind_pipeline(py::module_& m) {
         py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("coordinates") = CoordinatesOptions{},
         py::arg("corrections") = CoordinateCorrections{}, Release(),
         "The decoder of the points P_R in the cage (C, CF) (with an encode's corrections: W + S).");
+  py::class_<CorrectionSites>(m, "CorrectionSites", "Where the points and the unknowns are (CorrectionOptions.radius).")
+      .def(py::init<>())
+      .def_readwrite("points", &CorrectionSites::points)
+      .def_readwrite("unknowns", &CorrectionSites::unknowns);
+  m.def("correction_sites", &correction_sites, py::arg("P_R"), py::arg("C"), py::arg("CF"), py::arg("unknowns"),
+        "The sites of the points and of the m unknowns of the cage: its vertices, then (Green) its faces' centroids.");
   m.def("fit_corrections",
-        py::overload_cast<MatrixCRef, MatrixCRef, MatrixCRef, MatrixCRef, Index, double, const CorrectionOptions&>(
-            &fit_corrections),
+        py::overload_cast<MatrixCRef, MatrixCRef, MatrixCRef, MatrixCRef, Index, double, const CorrectionOptions&,
+                          const CorrectionSites&>(&fit_corrections),
         py::arg("W"), py::arg("cages"), py::arg("X"), py::arg("reference_unknowns"), py::arg("vertex_columns"),
-        py::arg("diagonal"), py::arg("options"), Release(),
+        py::arg("diagonal"), py::arg("options"), py::arg("sites") = CorrectionSites{}, Release(),
         "Sparse corrections S of the coordinates W (#P by m) of the points whose worst error over the frames X "
         "(#P by 3T) against the cages (m by 3T) exceeds options.linf x diagonal.");
   m.def("make_frame_decoder_from_weights", py::overload_cast<MatrixCRef, MatrixCRef>(&make_frame_decoder),

@@ -292,7 +292,8 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
       for_each_chunk(r, frames, C, CF, enclose, options, false,
                      [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(second, r.W, U, X); });
     const CorrectionSums sums = candidates.size() > 0 ? merge_correction_sums(first, second, points) : std::move(second);
-    r.corrections = fit_corrections(sums, r.reference_unknowns, C.rows(), diag, o);
+    const CorrectionSites sites = o.radius > 0 ? correction_sites(P_R, C, CF, m) : CorrectionSites{};
+    r.corrections = fit_corrections(sums, r.reference_unknowns, C.rows(), diag, o, sites);
   }
   // Their passes' mapping is the corrections' time, not the inversion's.
   r.timings.inversion = inversion_ms;

@@ -242,6 +242,7 @@ TEST(StreamEncode, CorrectedCoordinatesAreTheSameBitsWhateverTheChunkAndDecodeAs
   const Noisy g(16);
   cager::EncodeOptions o = temporal_options();
   o.corrections.linf = 0.01;
+  o.corrections.rounds = 3;  // the refits too
   const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
   ASSERT_GT(whole.corrections.size(), 0) << "nothing corrected: the test would not test";
   for (Index chunk : {Index{1}, Index{7}, Index{16}}) {

@@ -25,6 +25,10 @@ namespace cager {
 
 namespace {
 
+/// With a radius, a point may always draw on this many of the unknowns
+/// nearest to it: enough freedom beyond the four constraints.
+constexpr Index kNearestUnknowns = 12;
+
 /// The m by 4 constraint matrix E of s E = 0: the vertex columns' indicator
 /// (partition of unity) and the reference unknowns, their vertex rows
 /// centred (s sums to zero over them, so the centre changes nothing) and all
@@ -79,14 +83,13 @@ struct PointFit {
 /// and y = L^{-1} b_J, the multipliers solve (Y^T Y) mu = Y^T y on the row
 /// space of E_J (at most 4 by 4) and s = L^{-T} (y - Y mu): O(p^2) a step,
 /// not a fresh factorisation. The best support seen is kept.
-PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::VectorXd& inverse_diagonal,
+PointFit fit_point(const Eigen::MatrixXd& G, Eigen::VectorXd free_weight,
                    const Eigen::Ref<const Eigen::VectorXd>& b, double rho, const Eigen::MatrixXd& E, double lambda,
                    double target_sq, Index max_nonzeros) {
   const Index m = G.rows(), limit = std::min(max_nonzeros, m);
   std::vector<int> J;
-  // 1 / G_jj of the unknowns still free (0 once taken, or where G_jj <= 0):
-  // the score of j is g_j^2 / G_jj.
-  Eigen::VectorXd free_weight = inverse_diagonal;
+  // free_weight: 1 / G_jj of the unknowns still free (0 once taken, out of
+  // reach, or where G_jj <= 0); the score of j is g_j^2 / G_jj.
   bool full_rank = false;  // E_J has rank 4: its row space is all of R^4 from then on
   Eigen::MatrixXd L = Eigen::MatrixXd::Zero(limit, limit);  // lower triangle: H = L L^T
   Eigen::MatrixXd Y(limit, 4);                              // L^{-1} E_J
@@ -168,9 +171,10 @@ PointFit fit_point(const Eigen::MatrixXd& G, const Eigen::VectorXd& inverse_diag
 
 void check_correction_options(const CorrectionOptions& o) {
   if (!(o.linf > 0) || !std::isfinite(o.linf) || o.max_nonzeros < 5 || o.max_points < 0 || !(o.goal >= 0) ||
-      !std::isfinite(o.goal) || !(o.ridge >= 0) || !std::isfinite(o.ridge) || o.rounds < 1)
-    throw InvalidInputError("corrections: linf must be > 0 and finite, max_nonzeros >= 5, max_points >= 0, goal and "
-                            "ridge >= 0 and finite, rounds >= 1");
+      !std::isfinite(o.goal) || !(o.ridge >= 0) || !std::isfinite(o.ridge) || o.rounds < 1 || !(o.radius >= 0) ||
+      !std::isfinite(o.radius))
+    throw InvalidInputError("corrections: linf must be > 0 and finite, max_nonzeros >= 5, max_points >= 0, goal, "
+                            "ridge and radius >= 0 and finite, rounds >= 1");
 }
 
 CorrectionSums start_correction_sums(IndexVectorCRef points, Index unknowns) {
@@ -277,14 +281,31 @@ Eigen::VectorXi points_to_correct(const Eigen::VectorXd& worst, double threshold
   return Eigen::Map<Eigen::VectorXi>(above.data(), static_cast<Index>(above.size()));
 }
 
+CorrectionSites correction_sites(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, Index unknowns) {
+  if (P_R.cols() != 3 || C.cols() != 3 || CF.cols() != 3 || (unknowns != C.rows() && unknowns != C.rows() + CF.rows()))
+    throw InvalidInputError("correction_sites: points and cage must be by 3, and the unknowns #V or #V + #F");
+  if (CF.size() > 0 && (CF.minCoeff() < 0 || CF.maxCoeff() >= C.rows()))
+    throw InvalidInputError("correction_sites: a face index is out of range");
+  CorrectionSites s;
+  s.points = P_R;
+  s.unknowns.resize(unknowns, 3);
+  s.unknowns.topRows(C.rows()) = C;
+  for (Index f = 0; unknowns > C.rows() && f < CF.rows(); ++f)
+    s.unknowns.row(C.rows() + f) = (C.row(CF(f, 0)) + C.row(CF(f, 1)) + C.row(CF(f, 2))) / 3.0;
+  return s;
+}
+
 CoordinateCorrections fit_corrections(const CorrectionSums& s, MatrixCRef U_R, Index vertex_columns,
-                                      double diagonal, const CorrectionOptions& o) {
+                                      double diagonal, const CorrectionOptions& o, const CorrectionSites& sites) {
   const Index m = s.G.rows(), K = s.points.size();
   if (s.G.cols() != m || s.B.rows() != m || s.B.cols() != K || s.rho.size() != K)
     throw InvalidInputError("fit_corrections: the sums do not agree in size");
   if (U_R.rows() != m || U_R.cols() != 3 || vertex_columns < 1 || vertex_columns > m)
     throw InvalidInputError("fit_corrections: the reference unknowns must be m by 3 and the vertex columns in [1, m]");
   check_correction_options(o);
+  if (o.radius > 0 && (sites.unknowns.rows() != m || sites.unknowns.cols() != 3 || sites.points.cols() != 3 ||
+                       (K > 0 && s.points.maxCoeff() >= sites.points.rows())))
+    throw InvalidInputError("fit_corrections: a radius needs the sites of the points and of the m unknowns");
   const Eigen::MatrixXd E = constraint_matrix(U_R, vertex_columns, diagonal);
   const double lambda = o.ridge * s.G.trace() / static_cast<double>(std::max<Index>(m, 1));
   const double target = o.goal * o.linf * diagonal;
@@ -293,8 +314,22 @@ CoordinateCorrections fit_corrections(const CorrectionSums& s, MatrixCRef U_R, I
   for (Index j = 0; j < m; ++j) inverse_diagonal(j) = s.G(j, j) > 0 ? 1.0 / s.G(j, j) : 0.0;
   std::vector<PointFit> fits(static_cast<std::size_t>(K));
   internal::parallel_for_dynamic(K, 4, [&](std::ptrdiff_t k) {
+    Eigen::VectorXd free_weight = inverse_diagonal;
+    if (o.radius > 0) {
+      // The unknowns within reach, and at least the kNearestUnknowns nearest
+      // (a cage standing off farther than the radius leaves none within it).
+      const double reach = o.radius * diagonal;
+      const Eigen::RowVector3d p = sites.points.row(s.points(k));
+      const Eigen::VectorXd d2 = (sites.unknowns.rowwise() - p).rowwise().squaredNorm();
+      const Index keep = std::min<Index>(kNearestUnknowns, m);
+      std::vector<double> sorted(d2.data(), d2.data() + m);
+      std::nth_element(sorted.begin(), sorted.begin() + (keep - 1), sorted.end());
+      const double limit = std::max(reach * reach, sorted[static_cast<std::size_t>(keep - 1)]);
+      for (Index j = 0; j < m; ++j)
+        if (d2(j) > limit) free_weight(j) = 0.0;
+    }
     fits[static_cast<std::size_t>(k)] =
-        fit_point(s.G, inverse_diagonal, s.B.col(k), s.rho(k), E, lambda, target_sq, o.max_nonzeros);
+        fit_point(s.G, std::move(free_weight), s.B.col(k), s.rho(k), E, lambda, target_sq, o.max_nonzeros);
   });
   CoordinateCorrections c;
   std::vector<int> points, offsets{0}, columns;
@@ -340,14 +375,23 @@ CoordinateCorrections fit_corrections(const CorrectionSums& s, MatrixCRef U_R, I
 }
 
 CoordinateCorrections fit_corrections(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef U_R,
-                                      Index vertex_columns, double diagonal, const CorrectionOptions& o) {
+                                      Index vertex_columns, double diagonal, const CorrectionOptions& o,
+                                      const CorrectionSites& sites) {
   if (cages.rows() != W.cols() || cages.cols() % 3 != 0 || X.rows() != W.rows() || X.cols() != cages.cols())
     throw InvalidInputError("fit_corrections: W (#P by m), cages (m by 3T) and X (#P by 3T) do not agree");
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(W.rows());
   add_worst_errors(worst, W, cages, X);
   CorrectionSums s = start_correction_sums(points_to_correct(worst, o.linf * diagonal, o.max_points), W.cols());
   add_correction_sums(s, W, cages, X);
-  return fit_corrections(s, U_R, vertex_columns, diagonal, o);
+  // Without sites, and with no face unknowns, they follow from W and the
+  // reference cage: linear precision puts the points at W U_R.
+  if (o.radius > 0 && sites.empty() && vertex_columns == W.cols() && U_R.rows() == W.cols() && U_R.cols() == 3) {
+    CorrectionSites derived;
+    derived.points = W * U_R;
+    derived.unknowns = U_R;
+    return fit_corrections(s, U_R, vertex_columns, diagonal, o, derived);
+  }
+  return fit_corrections(s, U_R, vertex_columns, diagonal, o, sites);
 }
 
 void check_corrections(const CoordinateCorrections& c, Index points, Index unknowns, const std::string& what) {

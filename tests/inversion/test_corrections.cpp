@@ -8,9 +8,11 @@
 
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <vector>
 
 namespace {
 
@@ -73,6 +75,7 @@ cager::CorrectionOptions options(double linf) {
   o.max_nonzeros = 24;
   o.goal = 0.01;
   o.ridge = 1e-12;
+  o.radius = 0;  // the supports of Twisted's true corrections reach across the cage
   return o;
 }
 
@@ -151,6 +154,61 @@ TEST(Corrections, KeepLinearPrecisionWhenFewFramesLeaveTheSumsNearlySingular) {
   EXPECT_LT((F * s.cage.V - s.P).rowwise().norm().maxCoeff(), rounding + 1e-12);
   // And the fit lowers what it fits: the residual over both frames.
   EXPECT_LT((X - F * cages).squaredNorm(), (X - s.W * cages).squaredNorm());
+}
+
+TEST(Corrections, ARadiusKeepsEachPointsSupportNearItSoAnEditMovesItWithTheCageAround) {
+  // Twisted's points do not follow their coordinates through cage vertices
+  // across the sphere. With no radius the fit uses such far vertices; with
+  // one, every unknown of a point's correction is within reach of it (the
+  // radius, or its 12 nearest vertices when they reach farther), so a cage
+  // vertex dragged elsewhere leaves the point as plain MVC would.
+  const Twisted s;
+  const double diag = s.diagonal();
+  cager::CorrectionOptions o = options(0.005);
+  o.radius = 0.2;
+  // How far past its reach a point's support goes (<= 0: within it).
+  const auto beyond_reach = [&](const cager::CoordinateCorrections& c) {
+    double worst = -1;
+    for (Index k = 0; k < c.size(); ++k) {
+      const Eigen::VectorXd d = (s.cage.V.rowwise() - s.P.row(c.points(k))).rowwise().norm() / diag;
+      std::vector<double> sorted(d.data(), d.data() + d.size());
+      std::sort(sorted.begin(), sorted.end());
+      const double reach = std::max(o.radius, sorted[11]);
+      for (Index e = c.offsets(k); e < c.offsets(k + 1); ++e) worst = std::max(worst, d(c.columns(e)) - reach);
+    }
+    return worst;
+  };
+  o.radius = 0;
+  const cager::CoordinateCorrections anywhere =
+      cager::fit_corrections(s.W, s.cages, s.X, s.cage.V, s.cage.V.rows(), diag, o);
+  o.radius = 0.2;
+  ASSERT_GT(beyond_reach(anywhere), 0.05) << "the supports are all near: the test would not test";
+  const cager::CoordinateCorrections near = cager::fit_corrections(s.W, s.cages, s.X, s.cage.V, s.cage.V.rows(), diag, o);
+  ASSERT_GT(near.nonzeros(), 0);
+  EXPECT_LE(beyond_reach(near), 1e-12);
+  // Sites given as the in-memory fit derives them (W U_R, U_R): the same fit.
+  cager::CorrectionSites sites;
+  sites.points = s.W * s.cage.V;
+  sites.unknowns = s.cage.V;
+  const cager::CoordinateCorrections given =
+      cager::fit_corrections(s.W, s.cages, s.X, s.cage.V, s.cage.V.rows(), diag, o, sites);
+  EXPECT_EQ(given.columns, near.columns);
+  EXPECT_EQ(given.points, near.points);
+  // correction_sites: the vertices, then the faces' centroids (Green).
+  const cager::CorrectionSites green =
+      cager::correction_sites(s.P, s.cage.V, s.cage.F, s.cage.V.rows() + s.cage.F.rows());
+  EXPECT_EQ(green.unknowns.rows(), s.cage.V.rows() + s.cage.F.rows());
+  EXPECT_LT((green.unknowns.row(s.cage.V.rows()) -
+             (s.cage.V.row(s.cage.F(0, 0)) + s.cage.V.row(s.cage.F(0, 1)) + s.cage.V.row(s.cage.F(0, 2))) / 3.0)
+                .norm(),
+            1e-15);
+  // Face unknowns have no site without the faces: refused; so are bad sizes
+  // and a negative radius.
+  EXPECT_THROW(cager::fit_corrections(s.W, s.cages, s.X, s.cage.V, s.cage.V.rows() - 1, diag, o),
+               cager::InvalidInputError);
+  EXPECT_THROW(cager::correction_sites(s.P, s.cage.V, s.cage.F, s.cage.V.rows() + 1), cager::InvalidInputError);
+  o.radius = -1;
+  EXPECT_THROW(cager::check_correction_options(o), cager::InvalidInputError);
 }
 
 TEST(Corrections, TheSumsAreTheSameBitsWhateverTheChunk) {

@@ -72,15 +72,40 @@ struct CorrectionOptions {
   double ridge = 1e-6;
   /// Encode: rounds of (fit S to the cages; fit the cages again to W + S).
   /// After the first, the cages no longer bend toward the points S corrects,
-  /// so every other point's error falls and the next S needs fewer nonzeros.
-  /// 3 (horse-gallop, its 500-vertex cage by example, --correct-linf 0.005,
-  /// packed): 1 round 215 KB, mean L2 0.107%, max Linf 0.82%; 2 rounds
-  /// 179 KB, 0.103%, 0.66%; 3 rounds 177 KB, 0.100%, 0.63%, for 0.6 s more
-  /// encode a round. 1: S alone, the cages as fitted to W.
-  int rounds = 3;
+  /// so every other point's error falls a little. 1 (S alone, the cage
+  /// animation exactly as without corrections): with `radius` 0.1, on the
+  /// 500-vertex cages by example of horse-gallop, samba, elastic-cow and
+  /// dance (lsq, --correct-linf 0.0045) a third round lowers mean L2 by 5 to
+  /// 8% and max Linf by up to 13% at about the same bytes, for 1.6 to 2.4
+  /// times the encode's time; one round costs 1.07 to 1.25 times.
+  int rounds = 1;
+  /// A point's support is drawn from the unknowns within this distance of
+  /// it at the reference (fraction of the diagonal; cage vertices, and Green
+  /// face unknowns at their faces' centroids), so that an edit of the cage
+  /// moves it with the cage around it; the 12 nearest unknowns are always
+  /// in reach (a loose cage may have none within the radius). 0: any
+  /// unknown, however far.
+  /// 0.1: on the 500-vertex cages by example of horse-gallop, samba,
+  /// elastic-cow and dance (lsq, --correct-linf 0.0045) it lowered mean L2 by
+  /// 4 to 13%, max Linf by up to 36% and the .cager by 3 to 8% against no
+  /// limit, whose corrections weighed vertices across the shape (up to 3.5
+  /// times a grabbed vertex's move, at points over 10% of the diagonal
+  /// from it); 0.05 raised horse-gallop's max Linf from 0.57 to 0.91%.
+  double radius = 0.1;
 
   bool enabled() const { return linf > 0; }
 };
+
+/// Where the points and the unknowns are, for CorrectionOptions::radius.
+struct CorrectionSites {
+  Eigen::MatrixXd points;    ///< #P by 3, the points at the reference
+  Eigen::MatrixXd unknowns;  ///< m by 3: the cage vertices, then (Green) each face's centroid
+  bool empty() const { return points.size() == 0; }
+};
+
+/// The sites of the points P_R (#P by 3) and of the m unknowns of the cage
+/// (C, CF): its vertices, then, when m = #V + #F (Green), its faces' centroids.
+CorrectionSites correction_sites(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, Index unknowns);
 
 /// Throws InvalidInputError unless linf > 0 and finite, max_nonzeros >= 5,
 /// max_points >= 0, goal and ridge >= 0 and finite, rounds >= 1.
@@ -143,14 +168,18 @@ Eigen::VectorXi points_to_correct(const Eigen::VectorXd& worst, double threshold
 /// `vertex_columns` (#V: the columns that sum to one) give the constraints;
 /// `diagonal` the unit of `options.linf`. Throws InvalidInputError on
 /// inconsistent shapes or options out of range.
+/// With options.radius > 0, `sites` is required.
 CoordinateCorrections fit_corrections(const CorrectionSums& sums, MatrixCRef reference_unknowns,
-                                      Index vertex_columns, double diagonal, const CorrectionOptions& options);
+                                      Index vertex_columns, double diagonal, const CorrectionOptions& options,
+                                      const CorrectionSites& sites = {});
 
 /// The whole fit in memory: W (#P by m), the fitted cages (m by 3T) and the
 /// input points X (#P by 3T); the points corrected are those whose worst
-/// error over the frames exceeds options.linf x diagonal.
+/// error over the frames exceeds options.linf x diagonal. Without `sites`
+/// and with no face unknowns (vertex_columns = m), the sites are W U_R and U_R.
 CoordinateCorrections fit_corrections(MatrixCRef W, MatrixCRef cages, MatrixCRef X, MatrixCRef reference_unknowns,
-                                      Index vertex_columns, double diagonal, const CorrectionOptions& options);
+                                      Index vertex_columns, double diagonal, const CorrectionOptions& options,
+                                      const CorrectionSites& sites = {});
 
 /// Throws InvalidInputError unless `c` is a well-formed correction of a
 /// `points` by `unknowns` matrix (sizes, increasing points and columns,
