@@ -80,9 +80,10 @@ struct PointFit {
 /// step the ridge least squares on J under s E_J = 0 is solved again:
 ///   minimise s^T (G_J + lambda I) s - 2 s^T b_J  subject to  E_J^T s = 0.
 /// With H = G_J + lambda I = L L^T (L grown by one row a step), Y = L^{-1} E_J
-/// and y = L^{-1} b_J, the multipliers solve (Y^T Y) mu = Y^T y on the row
-/// space of E_J (at most 4 by 4) and s = L^{-T} (y - Y mu): O(p^2) a step,
-/// not a fresh factorisation. The best support seen is kept.
+/// and y = L^{-1} b_J, s = L^{-T} w where w is the part of y orthogonal to
+/// the columns of Y V (V a basis of E_J's row space, at most 4 columns; a QR
+/// of that p by r matrix): O(p^2) a step, not a fresh factorisation. The
+/// best support seen is kept.
 PointFit fit_point(const Eigen::MatrixXd& G, Eigen::VectorXd free_weight,
                    const Eigen::Ref<const Eigen::VectorXd>& b, double rho, const Eigen::MatrixXd& E, double lambda,
                    double target_sq, Index max_nonzeros) {

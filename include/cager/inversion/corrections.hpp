@@ -108,7 +108,7 @@ struct CorrectionSites {
 CorrectionSites correction_sites(MatrixCRef P_R, MatrixCRef C, IndexMatrixCRef CF, Index unknowns);
 
 /// Throws InvalidInputError unless linf > 0 and finite, max_nonzeros >= 5,
-/// max_points >= 0, goal and ridge >= 0 and finite, rounds >= 1.
+/// max_points >= 0, goal, ridge and radius >= 0 and finite, rounds >= 1.
 void check_correction_options(const CorrectionOptions& options);
 
 /// The corrections S, a sparse #P by m matrix stored by rows: point
