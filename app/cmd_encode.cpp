@@ -313,12 +313,19 @@ class ExactReferenceSource final : public FrameSource {
   }
   bool exact() const { return exact_; }
   Index points() const override { return base_.points(); }
+  // V_ replaces a frame only where it rounds to it, so only where that frame is finite.
+  bool values_checked() const override { return base_.values_checked(); }
   Index frames() const override { return base_.frames(); }
   double fps() const override { return base_.fps(); }
   double start_frame() const override { return base_.start_frame(); }
   void read(Index first, Index count, Eigen::MatrixXd& out) override {
     base_.read(first, count, out);
     if (exact_ && reference_ >= first && reference_ < first + count) out.middleCols(3 * (reference_ - first), 3) = V_;
+  }
+  void read_rows(Index first, Index count, IndexVectorCRef rows, Eigen::MatrixXd& out) override {
+    base_.read_rows(first, count, rows, out);
+    if (exact_ && reference_ >= first && reference_ < first + count)
+      for (Index i = 0; i < rows.size(); ++i) out.block<1, 3>(i, 3 * (reference_ - first)) = V_.row(rows(i));
   }
   std::string name() const override { return base_.name(); }
 

@@ -227,23 +227,32 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
 /// Stage 4 over every chunk, in frame order: each chunk is read and mapped
 /// (a temporal map chains from the previous chunk's last fit), its cages
 /// moved when enclose is on (recorded in r.enclose when `record` is set),
-/// and handed to visit(t0, U, X). Deterministic: a second pass over the
-/// frames gives the same unknowns bit for bit.
+/// and handed to visit(t0, U, X): X is every point of the chunk, or, when the
+/// visit does not read it (`visit_reads_points` false), may be the solver's
+/// rows only. Deterministic: a second pass over the frames gives the same
+/// unknowns bit for bit.
 template <typename Visit>
 void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF,
                     const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options,
-                    bool record, Visit&& visit) {
+                    bool record, bool visit_reads_points, Visit&& visit) {
   const Index T = frames.frames();
   const Index chunk = options.chunk_frames > 0 ? std::min(options.chunk_frames, T) : T;
   const bool all_rows = uses_all_rows(options.solver);
+  // When only the solver's rows of the frames are used (MaxVol's handles and
+  // no measure, enclosure or correction), only they are read.
+  const bool rows_only = !all_rows && !enclose && !visit_reads_points;
   Eigen::MatrixXd X, previous = r.reference_unknowns;
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index c = std::min(chunk, T - t0);
-    frames.read(t0, c, X);
-    require_finite(X, "encode: sequence");
+    if (rows_only) {
+      frames.read_rows(t0, c, r.rows, X);
+    } else {
+      frames.read(t0, c, X);
+      if (!frames.values_checked()) require_finite(X, "encode: sequence");
+    }
     const auto t1 = Clock::now();
-    Eigen::MatrixXd U = all_rows ? apply_inverse(r.inverse, X, previous, t0)
-                                 : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
+    Eigen::MatrixXd U = all_rows || rows_only ? apply_inverse(r.inverse, X, previous, t0)
+                                              : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
     previous = U.rightCols(3);  // the fit, not the moved cage: a temporal map chains the fits
     r.timings.inversion += ms_since(t1);
     if (enclose) {
@@ -273,7 +282,7 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
   const Index m = r.W.cols();
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(r.W.rows());
   CorrectionSums first = start_correction_sums(candidates, m);
-  for_each_chunk(r, frames, C, CF, enclose, options, false, [&](Index, MatrixCRef U, MatrixCRef X) {
+  for_each_chunk(r, frames, C, CF, enclose, options, false, true, [&](Index, MatrixCRef U, MatrixCRef X) {
     if (candidates.size() > 0) add_worst_errors_and_sums(worst, first, r.W, U, X);
     else add_worst_errors(worst, r.W, U, X);
   });
@@ -289,7 +298,7 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
     CorrectionSums second =
         start_correction_sums(Eigen::Map<const Eigen::VectorXi>(missing.data(), static_cast<Index>(missing.size())), m);
     if (!missing.empty())
-      for_each_chunk(r, frames, C, CF, enclose, options, false,
+      for_each_chunk(r, frames, C, CF, enclose, options, false, true,
                      [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(second, r.W, U, X); });
     const CorrectionSums sums = candidates.size() > 0 ? merge_correction_sums(first, second, points) : std::move(second);
     const CorrectionSites sites = o.radius > 0 ? correction_sites(P_R, C, CF, m) : CorrectionSites{};
@@ -352,7 +361,7 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     if (system == CoordinateSystem::green && m == C.rows() + CF.rows()) acc->green.emplace(F, C, CF, P_R, T);
   }
   if (!sink) r.cages.resize(m, 3 * T);
-  for_each_chunk(r, frames, C, CF, enclose, options, true, [&](Index t0, MatrixCRef U, MatrixCRef X) {
+  for_each_chunk(r, frames, C, CF, enclose, options, true, acc.has_value(), [&](Index t0, MatrixCRef U, MatrixCRef X) {
     if (acc) add_chunk_measures(*acc, U, X, C, CF, options.compute_validity);
     if (sink) sink(t0, U);
     else r.cages.middleCols(t0 * 3, U.cols()) = U;
@@ -382,7 +391,7 @@ EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const
   EncodeResult r;
   Eigen::MatrixXd P_R;
   frames.read(options.reference_frame, 1, P_R);
-  require_finite(P_R, "encode: sequence");
+  if (!frames.values_checked()) require_finite(P_R, "encode: sequence");
   const double diag = bounding_box_diagonal(P_R);
   // A component with no point inside leaves its vertices undetermined: say
   // so here rather than as a rank-deficient selection.
@@ -421,7 +430,8 @@ EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const
 EncodeResult encode(const Sequence& sequence, MatrixCRef C, IndexMatrixCRef CF,
                     const EncodeOptions& options) {
   check_encode_inputs(sequence, C, CF, options);
-  internal::MatrixFrameSource source(sequence.X, sequence.fps, sequence.start_frame);
+  internal::MatrixFrameSource source(sequence.X, sequence.fps, sequence.start_frame, "sequence",
+                                     /*checked=*/true);  // by check_encode_inputs
   return encode(source, C, CF, options, EncodeSink());
 }
 

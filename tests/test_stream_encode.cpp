@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <tuple>
@@ -302,3 +303,24 @@ TEST(StreamEncode, ANegativeChunkIsRefused) {
 }
 
 }  // namespace
+
+// A source that does not say it checks its values gets each chunk checked:
+// a NaN in the last chunk only is an error naming the sequence, not a cage
+// animation fitted to it.
+TEST(StreamEncode, ANonFiniteValueOfASourceThatDoesNotCheckIsRefusedInAnyChunk) {
+  Noisy g(9);
+  g.seq.X(17, 3 * 8 + 1) = std::numeric_limits<double>::quiet_NaN();
+  CountingSource source(g.seq.X);
+  ASSERT_FALSE(source.values_checked());
+  cager::EncodeOptions o;
+  o.chunk_frames = 4;
+  o.compute_measures = false;
+  try {
+    cager::encode(source, g.cage.V, g.cage.F, o, cager::EncodeSink());
+    FAIL() << "a NaN in frame 8 was encoded";
+  } catch (const cager::InvalidInputError& e) {
+    EXPECT_NE(std::string(e.what()).find("non-finite value at row 17"), std::string::npos) << e.what();
+  }
+  // The in-memory sequence is checked once, whole, before its frames stream.
+  EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::InvalidInputError);
+}

@@ -21,11 +21,21 @@ inline void check_frame_range(const std::string& name, Index first, Index count,
                             std::to_string(frames));
 }
 
+/// InvalidInputError unless every row lies in [0, points).
+inline void check_rows(const std::string& name, const Eigen::Ref<const Eigen::VectorXi>& rows, Index points) {
+  if (rows.size() > 0 && (rows.minCoeff() < 0 || rows.maxCoeff() >= points))
+    throw InvalidInputError(name + ": rows [" + std::to_string(rows.minCoeff()) + ", " +
+                            std::to_string(rows.maxCoeff()) + "] requested, the source has " +
+                            std::to_string(points) + " points");
+}
+
 class MatrixFrameSource final : public FrameSource {
  public:
+  /// `checked`: the caller has checked that every value of X is finite.
   explicit MatrixFrameSource(const Eigen::Ref<const Eigen::MatrixXd>& X, double fps = 24.0,
-                             double start_frame = 0.0, std::string name = "sequence")
-      : X_(X), fps_(fps), start_frame_(start_frame), name_(std::move(name)) {}
+                             double start_frame = 0.0, std::string name = "sequence", bool checked = false)
+      : X_(X), fps_(fps), start_frame_(start_frame), name_(std::move(name)), checked_(checked) {}
+  bool values_checked() const override { return checked_; }
   Index points() const override { return X_.rows(); }
   Index frames() const override { return X_.cols() / 3; }
   double fps() const override { return fps_; }
@@ -40,6 +50,7 @@ class MatrixFrameSource final : public FrameSource {
   Eigen::Ref<const Eigen::MatrixXd> X_;
   double fps_, start_frame_;
   std::string name_;
+  bool checked_;
 };
 
 }  // namespace cager::internal

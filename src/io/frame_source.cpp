@@ -12,6 +12,7 @@
 
 #include "internal/matrix_source.hpp"
 #include "internal/parallel.hpp"
+#include "internal/rows.hpp"
 #include "io/file_util.hpp"
 #include "io/point_cache.hpp"
 #include "io/stream_internal.hpp"
@@ -53,6 +54,14 @@ class PointCacheSource final : public FrameSource {
     }
   }
   Index points() const override { return n_; }
+  void read_rows(Index first, Index count, IndexVectorCRef rows, Eigen::MatrixXd& out) override {
+    check_frame_range(file_.path(), first, count, frames_);
+    internal::check_rows(file_.path(), rows, n_);
+    const std::uint64_t frame_bytes = static_cast<std::uint64_t>(n_) * 12;
+    internal::read_xyz_rows(file_, offset_ + frame_bytes * static_cast<std::uint64_t>(first), n_, count, big_,
+                            first, rows, out);
+  }
+  bool values_checked() const override { return true; }  // read_xyz_frames rejects a non-finite value
   Index frames() const override { return frames_; }
   double fps() const override { return fps_; }
   double start_frame() const override { return start_frame_; }
@@ -82,6 +91,7 @@ class ObjFramesSource final : public FrameSource {
     first_ = read_obj(files_[0]).V;
   }
   Index points() const override { return first_.rows(); }
+  bool values_checked() const override { return true; }  // read_obj rejects a non-finite coordinate
   Index frames() const override { return static_cast<Index>(files_.size()); }
   double fps() const override { return Sequence{}.fps; }
   double start_frame() const override { return Sequence{}.start_frame; }
@@ -143,6 +153,14 @@ class GltfSource final : public FrameSource {
 };
 
 }  // namespace
+
+void FrameSource::read_rows(Index first, Index count, IndexVectorCRef rows, Eigen::MatrixXd& out) {
+  internal::check_rows(name(), rows, points());
+  Eigen::MatrixXd all;
+  read(first, count, all);
+  if (!values_checked()) require_finite(all, name());
+  out = internal::gather_rows(all, rows);
+}
 
 std::unique_ptr<FrameSource> open_frame_source(const std::string& path, const SequenceReadOptions& options) {
   const std::string ext = internal::extension_of(path);

@@ -1,4 +1,5 @@
 #include <cager/errors.hpp>
+#include <cager/io/frame_stream.hpp>
 #include <cager/io/obj.hpp>
 #include <cager/io/pc2.hpp>
 #include <cager/io/sequence_io.hpp>
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <memory>
 #include <limits>
 #include <string>
 
@@ -215,6 +217,12 @@ TEST_F(Pc2Rejects, NonFiniteValueNamesFrameAndPoint) {
   const std::string path = dir_.file("bad.pc2");
   EXPECT_EQ(read_pc2_frames(path, 0, 2), X.leftCols(6));  // frames before are fine
   expect_format_error([&] { read_pc2_frames(path, 3, 1); }, path, 0, "frame 3, point 1");
+  // The streaming source checks as it decodes, and says so: the encode then
+  // does not scan its frames a second time.
+  const std::unique_ptr<cager::FrameSource> source = cager::open_frame_source(path);
+  EXPECT_TRUE(source->values_checked());
+  Eigen::MatrixXd frames;
+  expect_format_error([&] { source->read(1, 3, frames); }, path, 0, "frame 2, point 3");
 }
 
 // Real data: reference.obj prints frame 0 with %.9g, so its vertices must

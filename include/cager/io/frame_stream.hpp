@@ -38,6 +38,20 @@ class FrameSource {
   /// range is not inside [0, frames()); FormatError naming the file, the frame
   /// and the point for a NaN or infinite value.
   virtual void read(Index first, Index count, Eigen::MatrixXd& out) = 0;
+  /// True when read() itself has checked every value it hands out (a NaN or
+  /// an infinity is its FormatError), so that a consumer need not scan the
+  /// frames again: PC2, MDD and OBJ frames check while they decode, and a
+  /// scan of 24 GB of doubles costs a long capture's encode about a third of
+  /// its frame pass. False by default: the encode then checks every chunk.
+  virtual bool values_checked() const { return false; }
+  /// Rows `rows` (points, each in [0, points())) of frames [first, first +
+  /// count) into `out`, rows.size() by 3 count: read()'s values at those rows,
+  /// bit for bit, and the same errors. For a consumer that needs a few points
+  /// of every frame (MaxVol's handles, when nothing measures the others). The
+  /// default reads the frames whole (checking them unless values_checked())
+  /// and keeps the rows; PC2 and MDD decode only those rows, while checking
+  /// every value of the frames.
+  virtual void read_rows(Index first, Index count, IndexVectorCRef rows, Eigen::MatrixXd& out);
   /// The path or a description, for messages.
   virtual std::string name() const = 0;
 };
