@@ -193,7 +193,15 @@ double start_coefficients(MatrixCRef W, std::vector<int>& candidates, Eigen::Mat
   candidates = std::move(in_pivot_order);
   B = std::move(lu.LU);
   const Eigen::MatrixXd L1 = B.topRows(m).triangularView<Eigen::UnitLower>();
-  L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(B.bottomRows(nc - m));
+  // B_c L_1 = L row block by row block: the solve is one thread's in Eigen,
+  // and each row's solution depends on that row alone (fixed panels: the
+  // same bits for any thread count).
+  const Index rest = nc - m, panel = 2048;
+  internal::parallel_for((rest + panel - 1) / panel, [&](std::ptrdiff_t p) {
+    const Index first = m + static_cast<Index>(p) * panel;
+    auto rows = B.middleRows(first, std::min(panel, nc - first));
+    L1.triangularView<Eigen::UnitLower>().solveInPlace<Eigen::OnTheRight>(rows);
+  }, rest > panel);
   B.topRows(m).setIdentity();
   return lu.log_abs_det;
 }
