@@ -155,6 +155,55 @@ TEST(FrameSource, BadFilesAndRangesAreTheDocumentedErrors) {
   test::expect_format_error([&] { obj->read(1, 4, out); }, dir.file("frames/frame_0003.obj"), 0, "has 5 vertices");
 }
 
+// read_rows: read()'s values at the rows asked for, bit for bit, in every
+// container (PC2 and MDD decode only those rows, the others go through the
+// default), and a NaN or an infinity in a row not asked for is still the
+// FormatError of read().
+TEST(FrameSource, ReadRowsIsReadAtThoseRowsAndStillChecksEveryValue) {
+  ScratchDir dir;
+  const Sequence seq = wobbling(6);
+  const Mesh sphere = test::icosphere(1);
+  const Index n = seq.points();
+  Eigen::VectorXi rows(4);
+  rows << 7, 0, n - 1, 7;  // any order, repeats allowed
+  for (const char* name : {"a.pc2", "a.mdd", "frames"}) {
+    SCOPED_TRACE(name);
+    write_sequence(dir.file(name), seq, sphere.F);
+    const auto source = open_frame_source(dir.file(name));
+    Eigen::MatrixXd all, some;
+    source->read(1, 4, all);
+    source->read_rows(1, 4, rows, some);
+    ASSERT_EQ(some.rows(), rows.size());
+    ASSERT_EQ(some.cols(), 12);
+    for (Index i = 0; i < rows.size(); ++i)
+      EXPECT_EQ(some.row(i), all.row(rows(i))) << "row " << rows(i);
+    Eigen::VectorXi outside(1);
+    outside << static_cast<int>(n);
+    EXPECT_THROW(source->read_rows(0, 1, outside, some), InvalidInputError);
+    EXPECT_THROW(source->read_rows(5, 2, rows, some), InvalidInputError);
+  }
+  // A bad value at point 3 of frame 2, which rows does not hold: in x as a
+  // NaN (PC2, little-endian) and in z as an infinity (MDD, big-endian).
+  const float qnan = std::numeric_limits<float>::quiet_NaN();
+  std::string bytes = test::read_bytes(dir.file("a.pc2"));
+  std::memcpy(bytes.data() + 32 + (2 * n + 3) * 12, &qnan, 4);
+  test::write_bytes(dir.file("nan.pc2"), bytes);
+  bytes = test::read_bytes(dir.file("a.mdd"));
+  const float inf = std::numeric_limits<float>::infinity();
+  unsigned char be[4];
+  std::memcpy(be, &inf, 4);
+  std::reverse(be, be + 4);
+  std::memcpy(bytes.data() + 8 + 4 * 6 + (2 * n + 3) * 12 + 8, be, 4);
+  test::write_bytes(dir.file("inf.mdd"), bytes);
+  for (const char* name : {"nan.pc2", "inf.mdd"}) {
+    SCOPED_TRACE(name);
+    const auto bad = open_frame_source(dir.file(name));
+    Eigen::MatrixXd some;
+    bad->read_rows(0, 2, rows, some);  // the frames before it read
+    test::expect_format_error([&] { bad->read_rows(1, 3, rows, some); }, dir.file(name), 0, "frame 2, point 3");
+  }
+}
+
 TEST(FrameSink, ChunkedWritesAreByteIdenticalToWriteSequence) {
   ScratchDir dir;
   const Sequence seq = wobbling(23);
