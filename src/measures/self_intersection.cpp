@@ -25,12 +25,15 @@ using Vec = Eigen::Vector3d;
 
 struct Triangle {
   std::array<Vec, 3> p;
+  std::array<Vec, 3> edge;       ///< p[k + 1] - p[k]
+  std::array<double, 3> reach{};  ///< tolerance |edge[k]|: in_triangle's margin
   Vec n = Vec::Zero();  ///< unit normal (zero when degenerate)
   bool degenerate = false;
 };
 
 Triangle make_triangle(const Vec& a, const Vec& b, const Vec& c, double tolerance) {
-  Triangle t{{a, b, c}};
+  Triangle t{{a, b, c}, {b - a, c - b, a - c}};
+  for (int k = 0; k < 3; ++k) t.reach[static_cast<std::size_t>(k)] = tolerance * t.edge[static_cast<std::size_t>(k)].norm();
   const Vec n = (b - a).cross(c - a);
   const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
   // The smallest height is twice the area over the longest edge.
@@ -66,16 +69,31 @@ double segment_distance(const Vec& p1, const Vec& q1, const Vec& p2, const Vec& 
   return ((p1 + s * d1) - (p2 + t * d2)).norm();
 }
 
-// Whether x, taken in t's plane, is in the closed triangle t, within tolerance.
-bool in_triangle(const Vec& x, const Triangle& t, double tolerance) {
-  for (int k = 0; k < 3; ++k) {
-    const Vec& u = t.p[k];
-    const Vec& v = t.p[(k + 1) % 3];
-    const Vec e = v - u;
-    // In-plane distance of x to the edge's line, positive inside.
-    if ((e.cross(x - u)).dot(t.n) < -tolerance * e.norm()) return false;
-  }
+// Whether x, taken in t's plane, is in the closed triangle t, within the
+// tolerance its edges' reach was made with.
+bool in_triangle(const Vec& x, const Triangle& t) {
+  for (std::size_t k = 0; k < 3; ++k)
+    // In-plane distance of x to the edge's line (times its length), positive inside.
+    if ((t.edge[k].cross(x - t.p[k])).dot(t.n) < -t.reach[k]) return false;
   return true;
+}
+
+/// Signed distance of x to the plane of t (not degenerate).
+double plane_distance(const Vec& x, const Triangle& t) { return t.n.dot(x - t.p[0]); }
+
+// The segment [p, q] against t (not degenerate), dp and dq their plane_distance.
+bool segment_meets_plane_triangle(const Vec& p, const Vec& q, double dp, double dq, const Triangle& t,
+                                  double tolerance) {
+  if ((dp > tolerance && dq > tolerance) || (dp < -tolerance && dq < -tolerance)) return false;
+  const bool p_on = std::abs(dp) <= tolerance, q_on = std::abs(dq) <= tolerance;
+  if (p_on && q_on) {  // coplanar
+    if (in_triangle(p, t) || in_triangle(q, t)) return true;
+    for (int k = 0; k < 3; ++k)
+      if (segment_distance(p, q, t.p[k], t.p[(k + 1) % 3]) <= tolerance) return true;
+    return false;
+  }
+  const Vec x = p_on ? p : (q_on ? q : Vec(p + (dp / (dp - dq)) * (q - p)));
+  return in_triangle(x, t);
 }
 
 bool segment_meets_triangle(const Vec& p, const Vec& q, const Triangle& t, double tolerance) {
@@ -84,24 +102,36 @@ bool segment_meets_triangle(const Vec& p, const Vec& q, const Triangle& t, doubl
       if (segment_distance(p, q, t.p[k], t.p[(k + 1) % 3]) <= tolerance) return true;
     return false;
   }
-  const double dp = t.n.dot(p - t.p[0]), dq = t.n.dot(q - t.p[0]);
-  if ((dp > tolerance && dq > tolerance) || (dp < -tolerance && dq < -tolerance)) return false;
-  const bool p_on = std::abs(dp) <= tolerance, q_on = std::abs(dq) <= tolerance;
-  if (p_on && q_on) {  // coplanar
-    if (in_triangle(p, t, tolerance) || in_triangle(q, t, tolerance)) return true;
-    for (int k = 0; k < 3; ++k)
-      if (segment_distance(p, q, t.p[k], t.p[(k + 1) % 3]) <= tolerance) return true;
-    return false;
-  }
-  const Vec x = p_on ? p : (q_on ? q : Vec(p + (dp / (dp - dq)) * (q - p)));
-  return in_triangle(x, t, tolerance);
+  return segment_meets_plane_triangle(p, q, plane_distance(p, t), plane_distance(q, t), t, tolerance);
+}
+
+/// Whether a's three edges miss b (not degenerate) by its plane alone: all of
+/// a's corners beyond the tolerance on one side, where every edge's test
+/// stops. `d` gets their plane distances for the edges' tests otherwise.
+bool beside_plane(const Triangle& a, const Triangle& b, double tolerance, std::array<double, 3>& d) {
+  for (std::size_t k = 0; k < 3; ++k) d[k] = plane_distance(a.p[k], b);
+  return (d[0] > tolerance && d[1] > tolerance && d[2] > tolerance) ||
+         (d[0] < -tolerance && d[1] < -tolerance && d[2] < -tolerance);
 }
 
 bool meet(const Triangle& a, const Triangle& b, double tolerance) {
-  for (int k = 0; k < 3; ++k)
-    if (segment_meets_triangle(a.p[k], a.p[(k + 1) % 3], b, tolerance) ||
-        segment_meets_triangle(b.p[k], b.p[(k + 1) % 3], a, tolerance))
+  if (a.degenerate || b.degenerate) {
+    for (int k = 0; k < 3; ++k)
+      if (segment_meets_triangle(a.p[k], a.p[(k + 1) % 3], b, tolerance) ||
+          segment_meets_triangle(b.p[k], b.p[(k + 1) % 3], a, tolerance))
+        return true;
+    return false;
+  }
+  // Each corner's distance to the other plane once, not once per edge.
+  std::array<double, 3> da{}, db{};
+  const bool a_beside = beside_plane(a, b, tolerance, da), b_beside = beside_plane(b, a, tolerance, db);
+  if (a_beside && b_beside) return false;
+  for (std::size_t k = 0; k < 3; ++k) {
+    const std::size_t l = (k + 1) % 3;
+    if ((!a_beside && segment_meets_plane_triangle(a.p[k], a.p[l], da[k], da[l], b, tolerance)) ||
+        (!b_beside && segment_meets_plane_triangle(b.p[k], b.p[l], db[k], db[l], a, tolerance)))
       return true;
+  }
   return false;
 }
 
@@ -166,30 +196,27 @@ SelfIntersectionResult self_intersections(MatrixCRef V, IndexMatrixCRef F, const
     hi.row(f) = used.middleRows(3 * f, 3).colwise().maxCoeff().array() + tol;
     if (tri[static_cast<std::size_t>(f)].degenerate) ++r.degenerate_faces;
   }
-  // Sweep and prune along x: candidates are the pairs whose boxes overlap.
+  // Sweep and prune along x: the pairs whose boxes overlap are tested as the
+  // sweep finds them, each face's run of later faces on one thread (a blown
+  // up cage animation has a million such pairs a frame: no list of them).
   std::vector<Index> order(static_cast<std::size_t>(nf));
   std::iota(order.begin(), order.end(), Index{0});
   std::sort(order.begin(), order.end(), [&](Index i, Index j) { return lo(i, 0) < lo(j, 0) || (lo(i, 0) == lo(j, 0) && i < j); });
-  std::vector<std::array<Index, 2>> candidates;
-  for (std::size_t s = 0; s < order.size(); ++s) {
-    const Index f = order[s];
-    if (tri[static_cast<std::size_t>(f)].degenerate) continue;
-    for (std::size_t u = s + 1; u < order.size() && lo(order[u], 0) <= hi(f, 0); ++u) {
+  std::vector<std::vector<std::array<Index, 2>>> found(order.size());
+  internal::parallel_for_dynamic(static_cast<std::ptrdiff_t>(order.size()), 16, [&](std::ptrdiff_t s) {
+    const Index f = order[static_cast<std::size_t>(s)];
+    if (tri[static_cast<std::size_t>(f)].degenerate) return;
+    for (std::size_t u = static_cast<std::size_t>(s) + 1; u < order.size() && lo(order[u], 0) <= hi(f, 0); ++u) {
       const Index g = order[u];
       if (tri[static_cast<std::size_t>(g)].degenerate) continue;
       if (lo(g, 1) > hi(f, 1) || lo(f, 1) > hi(g, 1) || lo(g, 2) > hi(f, 2) || lo(f, 2) > hi(g, 2)) continue;
-      candidates.push_back({std::min(f, g), std::max(f, g)});
+      const Index a = std::min(f, g), b = std::max(f, g);
+      if (faces_intersect(F, a, b, tri[static_cast<std::size_t>(a)], tri[static_cast<std::size_t>(b)], tol))
+        found[static_cast<std::size_t>(s)].push_back({a, b});
     }
-  }
-  std::vector<char> hit(candidates.size(), 0);
-  internal::parallel_for(static_cast<std::ptrdiff_t>(candidates.size()), [&](std::ptrdiff_t c) {
-    const auto [f, g] = candidates[static_cast<std::size_t>(c)];
-    hit[static_cast<std::size_t>(c)] =
-        faces_intersect(F, f, g, tri[static_cast<std::size_t>(f)], tri[static_cast<std::size_t>(g)], tol);
   });
   std::vector<std::array<Index, 2>> pairs;
-  for (std::size_t c = 0; c < candidates.size(); ++c)
-    if (hit[c]) pairs.push_back(candidates[c]);
+  for (const auto& run : found) pairs.insert(pairs.end(), run.begin(), run.end());
   std::sort(pairs.begin(), pairs.end());
   r.pairs.resize(static_cast<Index>(pairs.size()), 2);
   for (std::size_t k = 0; k < pairs.size(); ++k)
