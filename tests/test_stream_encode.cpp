@@ -5,8 +5,10 @@
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/errors.hpp>
 #include <cager/io/frame_stream.hpp>
+#include <cager/io/pc2.hpp>
 #include <cager/pipeline.hpp>
 
+#include "io/io_test_util.hpp"
 #include "support/shapes.hpp"
 
 #include <gtest/gtest.h>
@@ -17,6 +19,7 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <random>
 #include <string>
 #include <tuple>
@@ -323,4 +326,59 @@ TEST(StreamEncode, ANonFiniteValueOfASourceThatDoesNotCheckIsRefusedInAnyChunk) 
   }
   // The in-memory sequence is checked once, whole, before its frames stream.
   EXPECT_THROW(cager::encode(g.seq, g.cage.V, g.cage.F, o), cager::InvalidInputError);
+}
+
+// A source handing its reads to another, counting which kind it was asked for.
+class ForwardingSource final : public cager::FrameSource {
+ public:
+  explicit ForwardingSource(cager::FrameSource& base) : base_(base) {}
+  Index points() const override { return base_.points(); }
+  Index frames() const override { return base_.frames(); }
+  double fps() const override { return base_.fps(); }
+  double start_frame() const override { return base_.start_frame(); }
+  bool values_checked() const override { return base_.values_checked(); }
+  void read(Index first, Index count, Eigen::MatrixXd& out) override {
+    base_.read(first, count, out);
+    ++reads;
+  }
+  void read_rows(Index first, Index count, cager::IndexVectorCRef rows, Eigen::MatrixXd& out) override {
+    base_.read_rows(first, count, rows, out);
+    ++row_reads;
+  }
+  std::string name() const override { return base_.name(); }
+  int reads = 0, row_reads = 0;
+
+ private:
+  cager::FrameSource& base_;
+};
+
+// With MaxVol (or rect_maxvol) and nothing measured, a PC2's frames are read
+// at the solver's rows only: the cages are the bits of the full read's.
+TEST(StreamEncode, TheHandleRowsAloneOfAPointCacheGiveTheCagesOfTheWholeFrames) {
+  const cager::test::ScratchDir dir;
+  const Noisy g(16);
+  cager::write_pc2(dir.file("a.pc2"), g.seq.X);
+  for (const cager::Solver solver : {cager::Solver::maxvol, cager::Solver::rect_maxvol}) {
+    for (const cager::TermKind term :
+         {cager::TermKind::laplacian, cager::TermKind::previous, cager::TermKind::rotated}) {
+      SCOPED_TRACE(std::to_string(static_cast<int>(solver)) + " " + std::to_string(static_cast<int>(term)));
+      cager::EncodeOptions o;
+      o.solver = solver;
+      o.term = term;
+      if (term != cager::TermKind::laplacian) o.inversion.regularization = cager::Regularization::global;
+      o.chunk_frames = 7;
+      o.compute_measures = true;
+      const auto file = cager::open_frame_source(dir.file("a.pc2"));
+      ForwardingSource whole(*file);
+      const cager::EncodeResult measured = cager::encode(whole, g.cage.V, g.cage.F, o, cager::EncodeSink());
+      EXPECT_EQ(whole.row_reads, 0);
+      o.compute_measures = false;
+      ForwardingSource rows(*file);
+      const cager::EncodeResult fitted = cager::encode(rows, g.cage.V, g.cage.F, o, cager::EncodeSink());
+      EXPECT_EQ(rows.row_reads, 3);  // 16 frames by 7
+      EXPECT_EQ(rows.reads, whole.reads - 3);  // the same reads (the reference frame, the rotated term's
+                                               // passes) but the mapping pass's 3 chunks
+      EXPECT_TRUE(same_bits(fitted.cages, measured.cages));
+    }
+  }
 }
