@@ -224,6 +224,12 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
   internal::report_progress(options.progress, "measures", 1.0);
 }
 
+/// frames.read, its values checked unless the source has checked them.
+void read_checked(FrameSource& frames, Index first, Index count, Eigen::MatrixXd& X) {
+  frames.read(first, count, X);
+  if (!frames.values_checked()) require_finite(X, "encode: sequence");
+}
+
 /// Stage 4 over every chunk, in frame order: each chunk is read and mapped
 /// (a temporal map chains from the previous chunk's last fit), its cages
 /// moved when enclose is on (recorded in r.enclose when `record` is set),
@@ -244,12 +250,8 @@ void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMat
   Eigen::MatrixXd X, previous = r.reference_unknowns;
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index c = std::min(chunk, T - t0);
-    if (rows_only) {
-      frames.read_rows(t0, c, r.rows, X);
-    } else {
-      frames.read(t0, c, X);
-      if (!frames.values_checked()) require_finite(X, "encode: sequence");
-    }
+    if (rows_only) frames.read_rows(t0, c, r.rows, X);
+    else read_checked(frames, t0, c, X);
     const auto t1 = Clock::now();
     Eigen::MatrixXd U = all_rows || rows_only ? apply_inverse(r.inverse, X, previous, t0)
                                               : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
@@ -390,8 +392,7 @@ EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const
   check_stream_inputs(n, frames.frames(), C, CF, options);
   EncodeResult r;
   Eigen::MatrixXd P_R;
-  frames.read(options.reference_frame, 1, P_R);
-  if (!frames.values_checked()) require_finite(P_R, "encode: sequence");
+  read_checked(frames, options.reference_frame, 1, P_R);
   const double diag = bounding_box_diagonal(P_R);
   // A component with no point inside leaves its vertices undetermined: say
   // so here rather than as a rank-deficient selection.

@@ -33,9 +33,13 @@ struct Triangle {
 
 Triangle make_triangle(const Vec& a, const Vec& b, const Vec& c, double tolerance) {
   Triangle t{{a, b, c}, {b - a, c - b, a - c}};
-  for (int k = 0; k < 3; ++k) t.reach[static_cast<std::size_t>(k)] = tolerance * t.edge[static_cast<std::size_t>(k)].norm();
-  const Vec n = (b - a).cross(c - a);
-  const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  std::array<double, 3> length{};
+  for (std::size_t k = 0; k < 3; ++k) {
+    length[k] = t.edge[k].norm();
+    t.reach[k] = tolerance * length[k];
+  }
+  const Vec n = t.edge[0].cross(c - a);
+  const double longest = std::max({length[0], length[1], length[2]});
   // The smallest height is twice the area over the longest edge.
   t.degenerate = !(n.norm() > tolerance * longest) || longest == 0.0;
   if (!t.degenerate) t.n = n.normalized();
