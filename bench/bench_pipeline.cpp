@@ -72,6 +72,24 @@ void BM_maxvol_horse(benchmark::State& state) {
 }
 BENCHMARK(BM_maxvol_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// Green coordinates: 1,049 unknowns (vertices and faces) on 8,431 points, the
+// selection behind issue 15's "horse-gallop with Green under 1 s".
+void BM_maxvol_green_horse(benchmark::State& state) {
+  REQUIRE_HORSE(state);
+  static const Eigen::MatrixXd W = [h] {
+    cager::CoordinatesOptions green;
+    green.system = cager::CoordinateSystem::green;
+    return cager::compute_coordinates(h->cage.V, h->cage.F, h->seq.frame(0), green);
+  }();
+  cager::MaxVolOptions options;
+  options.keep_coefficients = true;  // as the encode asks
+  cager::MaxVolResult r;
+  for (auto _ : state) r = cager::maxvol(W, options);
+  state.counters["swaps"] = static_cast<double>(r.iterations);
+  state.SetItemsProcessed(state.iterations() * W.rows());
+}
+BENCHMARK(BM_maxvol_green_horse)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_precompute_horse(benchmark::State& state) {
   REQUIRE_HORSE(state);
   const auto reg = static_cast<cager::Regularization>(state.range(0));

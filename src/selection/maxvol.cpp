@@ -68,8 +68,10 @@ double swap_until_dominant(Eigen::MatrixXd& B, std::vector<int>& selected, doubl
   Eigen::VectorXd col_max(m);
   // Threads pay off only once B is far larger than the caches: below that,
   // waking the threads and the barrier of every swap cost more than the
-  // update itself (measured on horse-gallop's 2,676 candidate rows).
-  const bool parallel = n * m > (Index{1} << 22);
+  // update itself (measured: horse-gallop's 2,676 candidate rows by 351
+  // columns, 0.9M entries, gain nothing on two cores; its Green system's
+  // 1,049 columns, about 2M entries, swap 1.3 times faster on two).
+  const bool parallel = n * m > (Index{1} << 20);
 #pragma omp parallel for schedule(static) if (parallel)
   for (Index c = 0; c < m; ++c) col_max(c) = B.col(c).cwiseAbs().maxCoeff();
   Eigen::VectorXd u(n), v(m);
