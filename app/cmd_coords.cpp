@@ -57,7 +57,7 @@ void run_coords(const CoordsCommandOptions& o, const GlobalOptions& global) {
                    .progress = clock.progress()});
   });
   const Conditioning cond = clock.stage("conditioning", [&] {
-    return conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+    return conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients), .sv_W_through = {}});  // reuses MaxVol's B
   });
   clock.stage("write", [&] { write_npy(out, W); });
   nlohmann::json j = {{"coords", o.coords}, {"rows", W.rows()}, {"cols", W.cols()},

@@ -147,7 +147,7 @@ SystemSpectra study_system(CoordsChoice& c, const SpectraInputs& in, const Spect
   MaxVolResult mv = maxvol(W, {.delta = o.delta, .keep_coefficients = true, .progress = c.options.progress});
   const double maxvol_ms = ms_since(t0);
   t0 = std::chrono::steady_clock::now();
-  const Conditioning k = conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients)});  // reuses MaxVol's B
+  const Conditioning k = conditioning(W, mv.rows, {.sv_WH = {}, .B = std::move(mv.coefficients), .sv_W_through = {}});  // reuses MaxVol's B
   const double svd_ms = ms_since(t0);
 
   SystemSpectra out;

@@ -7,11 +7,13 @@
 #include "internal/enum_names.hpp"
 #include "internal/matrix_source.hpp"
 #include "internal/panel_product.hpp"
+#include "internal/parallel.hpp"
 #include "internal/progress.hpp"
 #include "internal/rows.hpp"
 #include <cager/timer.hpp>
 
 #include <algorithm>
+#include <future>
 #include <iterator>
 #include <cstdio>
 #include <limits>
@@ -192,7 +194,8 @@ void add_chunk_measures(StreamMeasures& s, MatrixCRef U, MatrixCRef X, MatrixCRe
 
 /// Stage 5's end: the accumulated measures, the enclosure and the conditioning.
 void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                     const Eigen::VectorXd& sv_WH, const EncodeOptions& options) {
+                     const Eigen::VectorXd& sv_WH, std::future<Eigen::VectorXd>& spectrum,
+                     const EncodeOptions& options) {
   auto t0 = Clock::now();
   r.measures = s.measures.result();
   r.enclosure = enclosure(C, CF, P_R);
@@ -212,10 +215,12 @@ void finish_measures(EncodeResult& r, StreamMeasures& s, MatrixCRef C, IndexMatr
   r.validity = std::move(s.validity);
   t0 = Clock::now();
   // With MaxVol the inversion has taken the SVD of W_H (`sv_WH`: the first
-  // factorisation's, since a refit's is of W + S) and MaxVol has computed
-  // B = W W_H^{-1}: conditioning() reuses both.
+  // factorisation's, since a refit's is of W + S), MaxVol has computed
+  // B = W W_H^{-1}, and the spectrum of W through W_H may have been taken
+  // beside the factorisation: conditioning() reuses them.
   KnownSelection known;
   if (options.solver == Solver::maxvol) {
+    if (spectrum.valid()) known.sv_W_through = spectrum.get();
     known.sv_WH = sv_WH;
     known.B = std::move(r.selection.coefficients);
   }
@@ -338,7 +343,8 @@ void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, Index
 /// measured and handed to the sink (or kept in r.cages). With corrections,
 /// two passes before it fit them, and this one measures W + S.
 void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                CoordinateSystem system, const EncodeOptions& options, const EncodeSink& sink) {
+                CoordinateSystem system, std::future<Eigen::VectorXd>& spectrum, const EncodeOptions& options,
+                const EncodeSink& sink) {
   const Index T = frames.frames(), m = r.W.cols();
   std::optional<EnclosePrecomputation> enclose;
   if (options.enclose.enabled) {
@@ -368,7 +374,7 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     if (sink) sink(t0, U);
     else r.cages.middleCols(t0 * 3, U.cols()) = U;
   });
-  if (acc) finish_measures(r, *acc, C, CF, P_R, sv_WH, options);
+  if (acc) finish_measures(r, *acc, C, CF, P_R, sv_WH, spectrum, options);
 }
 
 void check_stream_inputs(Index n, Index T, MatrixCRef C, IndexMatrixCRef CF, const EncodeOptions& options) {
@@ -417,13 +423,21 @@ EncodeResult encode(FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, const
   select_rows(r, options);
   r.timings.selection = ms_since(t0);
 
+  // The conditioning's spectrum of W through W_H (stage 5's costliest part)
+  // needs only W and the selection: on a core of its own, it runs beside the
+  // factorisation, whose SVD takes one. Declared after r, so that an
+  // exception waits for it before r goes.
+  std::future<Eigen::VectorXd> spectrum;
+  if (options.compute_measures && options.solver == Solver::maxvol && r.rows.size() == m && n > m)
+    spectrum = internal::run_beside([&] { return singular_values_through(r.W, r.rows, r.selection.coefficients); });
+
   // 3. Factorisation (Lawson's passes over the frames included).
   t0 = Clock::now();
   factorise(r, r.W, frames, C, CF, P_R, options);
   r.timings.factorisation = ms_since(t0);
 
   // 4 and 5. Inversion and measures, chunk by chunk.
-  map_frames(r, frames, C, CF, P_R, coords.system, options, sink);
+  map_frames(r, frames, C, CF, P_R, coords.system, spectrum, options, sink);
   r.timings.total = ms_since(start);
   return r;
 }

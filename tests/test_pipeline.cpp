@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <gtest/gtest.h>
+#include <omp.h>
 
 namespace {
 
@@ -123,6 +124,25 @@ TEST(Pipeline, RejectsBadInput) {
   open.F.conservativeResize(open.F.rows() - 1, 3);
   EXPECT_THROW(cager::encode(g.seq, open.V, open.F, {}), cager::InvalidInputError);
   EXPECT_THROW(cager::parse_solver("qr"), cager::InvalidInputError);
+}
+
+// The conditioning's spectrum of W through W_H runs on a thread of its own
+// beside the factorisation when more than one thread is allowed, on the
+// caller's otherwise: the same bits either way, and conditioning()'s.
+TEST(Pipeline, TheSpectrumTakenBesideTheFactorisationIsTheSameWhateverTheThreads) {
+  Generated g("bend");
+  const int saved = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const cager::EncodeResult one = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  omp_set_num_threads(3);
+  const cager::EncodeResult three = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  omp_set_num_threads(saved);
+  ASSERT_EQ(one.conditioning.sv_W.size(), g.cage.V.rows());
+  EXPECT_EQ(one.conditioning.sv_W, three.conditioning.sv_W);
+  EXPECT_EQ(one.conditioning.cond_W, three.conditioning.cond_W);
+  EXPECT_EQ(one.cages, three.cages);
+  const Eigen::VectorXd direct = cager::conditioning(one.W, one.rows).sv_W;
+  EXPECT_LT(((one.conditioning.sv_W - direct).array() / direct.array()).abs().maxCoeff(), 1e-10);
 }
 
 TEST(Pipeline, ProgressCanCancel) {

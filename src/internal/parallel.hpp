@@ -3,6 +3,11 @@
 // caller's (OpenMP's current setting); the library never sets it.
 
 #include <cstddef>
+#include <future>
+#include <utility>
+#if defined(_OPENMP)
+#include <omp.h>
+#endif
 
 namespace cager::internal {
 
@@ -24,6 +29,24 @@ void parallel_for_dynamic(std::ptrdiff_t n, std::ptrdiff_t chunk, Body&& body) {
     const std::ptrdiff_t end = (c + 1) * chunk < n ? (c + 1) * chunk : n;
     for (std::ptrdiff_t i = c * chunk; i < end; ++i) body(i);
   }
+}
+
+/// f() beside the caller's work: on a thread of its own when the caller's
+/// OpenMP setting allows more than one thread (that thread's parallel loops
+/// take the caller's thread count, not the default), on the caller's thread
+/// at get() otherwise. For a single-threaded stage (an SVD) that would leave
+/// cores idle; f's result does not depend on which.
+template <typename F>
+auto run_beside(F&& f) {
+#if defined(_OPENMP)
+  const int threads = omp_get_max_threads();
+  if (threads > 1)
+    return std::async(std::launch::async, [threads, f = std::forward<F>(f)]() mutable {
+      omp_set_num_threads(threads);
+      return f();
+    });
+#endif
+  return std::async(std::launch::deferred, [f = std::forward<F>(f)]() mutable { return f(); });
 }
 
 }  // namespace cager::internal

@@ -19,22 +19,18 @@ namespace cager {
 
 namespace {
 
-/// Singular values of W (n by m) through a square, invertible row block W_H:
-/// W = B W_H with B = W W_H^{-1}, and B^T B = R^T R (Cholesky), so W = Q R W_H
-/// with Q orthonormal and the singular values of W are those of the m by m
-/// matrix R W_H. This is CholeskyQR preconditioned by W_H: the Gram matrix is
-/// formed of B, not of W, and B is well conditioned whenever W_H is a good
-/// selection: B holds the identity in the rows of W_H, so s_min(B) >= 1, and
-/// s_max(B) <= ||B||_F, so cond(B) <= ||B||_F (at most sqrt(n m)(1 + delta)
-/// after MaxVol). The singular values then carry a relative error of about
-/// eps ||B||_F^2, and the cost is two level-3 products over W instead of a
-/// Householder QR of W. Empty when ||B||_F is too large for that bound to be
-/// useful or the factorisation fails: the caller falls back to QR.
-Eigen::VectorXd singular_values_through(MatrixCRef W, MatrixCRef WH, const Eigen::MatrixXd& known_B) {
+/// Singular values of W (n by m) through a square, invertible row block W_H
+/// (singular_values_through in the header). CholeskyQR preconditioned by W_H:
+/// the Gram matrix is formed of B, not of W, and B is well conditioned
+/// whenever W_H is a good selection: B holds the identity in the rows of W_H,
+/// so s_min(B) >= 1, and s_max(B) <= ||B||_F, so cond(B) <= ||B||_F (at most
+/// sqrt(n m)(1 + delta) after MaxVol). The cost is two level-3 products over
+/// W instead of a Householder QR of W.
+Eigen::VectorXd spectrum_through(MatrixCRef W, MatrixCRef WH, MatrixCRef known_B) {
   Eigen::MatrixXd computed;
   if (known_B.size() == 0)
     computed = internal::times_inverse(W, WH);
-  const Eigen::MatrixXd& B = known_B.size() ? known_B : computed;
+  const MatrixCRef B = known_B.size() ? known_B : MatrixCRef(computed);
   const double frobenius = B.norm();
   if (!std::isfinite(frobenius) || frobenius > 1e4) return {};
   const Eigen::LLT<Eigen::MatrixXd> llt(internal::gram_lower(B));  // LLT reads the lower triangle
@@ -42,7 +38,29 @@ Eigen::VectorXd singular_values_through(MatrixCRef W, MatrixCRef WH, const Eigen
   return singular_values(llt.matrixU() * WH);
 }
 
+void check_known_B(MatrixCRef W, IndexVectorCRef rows, MatrixCRef B, const char* what) {
+  if (B.size() && (B.rows() != W.rows() || B.cols() != W.cols() || rows.size() != W.cols()))
+    throw InvalidInputError(std::string(what) + ": the known coefficients are " + std::to_string(B.rows()) +
+                            " by " + std::to_string(B.cols()) + ", expected those of a square selection of F (" +
+                            std::to_string(W.rows()) + " by " + std::to_string(W.cols()) + ")");
+}
+
+void check_rows(MatrixCRef W, IndexVectorCRef rows, const char* what) {
+  if (rows.size() > 0 && (rows.minCoeff() < 0 || rows.maxCoeff() >= W.rows()))
+    throw InvalidInputError(std::string(what) + ": row index out of range [0, " + std::to_string(W.rows()) + ")");
+}
+
 }  // namespace
+
+Eigen::VectorXd singular_values_through(MatrixCRef W, IndexVectorCRef rows, MatrixCRef B) {
+  if (rows.size() != W.cols() || W.rows() <= W.cols())
+    throw InvalidInputError("singular_values_through: expected a square selection (" + std::to_string(W.cols()) +
+                            " rows) of a taller F, got " + std::to_string(rows.size()) + " rows of " +
+                            std::to_string(W.rows()) + " by " + std::to_string(W.cols()));
+  check_rows(W, rows, "singular_values_through");
+  check_known_B(W, rows, B, "singular_values_through");
+  return spectrum_through(W, internal::gather_rows(W, rows), B);
+}
 
 Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows) {
   return conditioning(W, rows, KnownSelection{});
@@ -50,10 +68,11 @@ Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows) {
 
 Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows, const KnownSelection& known) {
   const Eigen::VectorXd& sv_WH = known.sv_WH;
-  if (known.B.size() && (known.B.rows() != W.rows() || known.B.cols() != W.cols() || rows.size() != W.cols()))
-    throw InvalidInputError("conditioning: the known coefficients are " + std::to_string(known.B.rows()) +
-                            " by " + std::to_string(known.B.cols()) + ", expected those of a square selection of F (" +
-                            std::to_string(W.rows()) + " by " + std::to_string(W.cols()) + ")");
+  check_known_B(W, rows, known.B, "conditioning");
+  if (known.sv_W_through && rows.size() != W.cols())
+    throw InvalidInputError("conditioning: a spectrum through the selection is given for " +
+                            std::to_string(rows.size()) + " rows, expected a square selection (" +
+                            std::to_string(W.cols()) + ")");
   Conditioning c;
   auto cond = [](const Eigen::VectorXd& s) {
     return s.size() && s(s.size() - 1) > 0 ? s(0) / s(s.size() - 1)
@@ -61,8 +80,7 @@ Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows, const KnownSelecti
   };
   Eigen::MatrixXd WH;
   if (rows.size() > 0) {
-    if (rows.minCoeff() < 0 || rows.maxCoeff() >= W.rows())
-      throw InvalidInputError("conditioning: row index out of range [0, " + std::to_string(W.rows()) + ")");
+    check_rows(W, rows, "conditioning");
     WH = internal::gather_rows(W, rows);
     if (sv_WH.size() > 0 && sv_WH.size() != std::min(WH.rows(), WH.cols()))
       throw InvalidInputError("conditioning: " + std::to_string(sv_WH.size()) +
@@ -71,7 +89,7 @@ Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows, const KnownSelecti
     c.sv_WH = sv_WH.size() > 0 ? sv_WH : singular_values(WH);
     c.cond_WH = cond(c.sv_WH);
     if (WH.rows() == W.cols() && W.rows() > W.cols() && std::isfinite(c.cond_WH) && c.cond_WH < 1e12)
-      c.sv_W = singular_values_through(W, WH, known.B);
+      c.sv_W = known.sv_W_through ? *known.sv_W_through : spectrum_through(W, WH, known.B);
   }
   if (c.sv_W.size() == 0) c.sv_W = singular_values(W);
   c.cond_W = cond(c.sv_W);

@@ -148,6 +148,52 @@ TEST(Measures, SpectrumThroughTheSelectionMatchesHouseholder) {
   }
 }
 
+// singular_values_through is the part of conditioning() a caller may take
+// beforehand (the pipeline does, beside the inversion's SVD): handed over in
+// KnownSelection, it gives conditioning()'s own result bit for bit, and it is
+// used only where conditioning() would take that path (W_H well conditioned).
+TEST(Measures, TheSpectrumThroughTheSelectionGivenBeforehandIsTheOneConditioningTakes) {
+  const Index n = 300, m = 20;
+  const Eigen::MatrixXd W = cager::test::random_matrix(n, m, 11);
+  cager::MaxVolOptions keep;
+  keep.keep_coefficients = true;
+  const cager::MaxVolResult mv = cager::maxvol(W, keep);
+  const Eigen::VectorXd reference = cager::conditioning(W, Eigen::VectorXi()).sv_W;
+  const Eigen::VectorXd through = cager::singular_values_through(W, mv.rows, mv.coefficients);
+  ASSERT_EQ(through.size(), m);
+  EXPECT_LT(((through - reference).array() / reference.array()).abs().maxCoeff(), 1e-10);
+  EXPECT_LT(((cager::singular_values_through(W, mv.rows, Eigen::MatrixXd()) - reference).array() /
+             reference.array()).abs().maxCoeff(), 1e-10);  // B computed
+  const auto computed = cager::conditioning(W, mv.rows, {.sv_WH = {}, .B = mv.coefficients, .sv_W_through = {}});
+  const auto given = cager::conditioning(W, mv.rows, {.sv_WH = {}, .B = mv.coefficients, .sv_W_through = through});
+  EXPECT_EQ(given.sv_W, computed.sv_W);
+  EXPECT_EQ(given.cond_W, computed.cond_W);
+  EXPECT_EQ(given.gain, computed.gain);
+  // It is taken as given where W_H is well conditioned ...
+  const Eigen::VectorXd marked = 2.0 * through;
+  EXPECT_EQ(cager::conditioning(W, mv.rows, {.sv_WH = {}, .B = {}, .sv_W_through = marked}).sv_W, marked);
+  // ... an empty one (the function's answer when B is too large) means W's own SVD ...
+  EXPECT_EQ(cager::conditioning(W, mv.rows, {.sv_WH = {}, .B = {}, .sv_W_through = Eigen::VectorXd()}).sv_W,
+            reference);
+  // ... and a W_H of cond >= 1e12 is never gone through, given or not.
+  Eigen::MatrixXd near_singular = W;
+  near_singular.row(mv.rows(1)) = W.row(mv.rows(0)) + 1e-14 * W.row(mv.rows(1));
+  const auto poor = cager::conditioning(near_singular, mv.rows, {.sv_WH = {}, .B = {}, .sv_W_through = marked});
+  ASSERT_GE(poor.cond_WH, 1e12);
+  EXPECT_EQ(poor.sv_W, cager::conditioning(near_singular, Eigen::VectorXi()).sv_W);
+  // Bad input: not a square selection, a row out of range, B of another shape.
+  EXPECT_THROW(cager::singular_values_through(W, mv.rows.head(m - 1), Eigen::MatrixXd()), cager::InvalidInputError);
+  Eigen::VectorXi out = mv.rows;
+  out(3) = static_cast<int>(n);
+  EXPECT_THROW(cager::singular_values_through(W, out, Eigen::MatrixXd()), cager::InvalidInputError);
+  EXPECT_THROW(cager::singular_values_through(W, mv.rows, mv.coefficients.topRows(n - 1)), cager::InvalidInputError);
+  EXPECT_THROW(cager::singular_values_through(W.topRows(m), mv.rows.head(m), Eigen::MatrixXd()),
+               cager::InvalidInputError);  // not taller than wide
+  const Eigen::VectorXi rect = Eigen::VectorXi::LinSpaced(m + 5, 0, m + 4);
+  EXPECT_THROW(cager::conditioning(W, rect, {.sv_WH = {}, .B = {}, .sv_W_through = through}),
+               cager::InvalidInputError);
+}
+
 TEST(Measures, GainsOfAKnownSpectrum) {
   // sv(W) = {10, 2, sqrt(1.25)}, sv(W_H) = {10, 2, 1}: every gain by hand.
   Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6, 3);

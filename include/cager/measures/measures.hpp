@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include <memory>
+#include <optional>
 
 namespace cager {
 
@@ -95,11 +96,28 @@ struct Conditioning {
 /// Throws InvalidInputError on a row index out of range.
 Conditioning conditioning(MatrixCRef W, IndexVectorCRef rows);
 
+/// The singular values of W (#P by m, #P > m) through a square row selection
+/// W_H = W[rows, :] (m rows), as conditioning() takes them when W_H is well
+/// conditioned: W = B W_H with B = W W_H^{-1}, B^T B = R^T R (Cholesky), so
+/// they are those of the m by m matrix R W_H (CholeskyQR preconditioned by
+/// W_H; relative error about eps ||B||_F^2). `B`: W W_H^{-1} when known
+/// (MaxVol's coefficients; empty: computed). Empty when ||B||_F exceeds 1e4
+/// or the Cholesky factorisation fails: conditioning() then takes the SVD of
+/// W itself. It is conditioning()'s costliest part besides the selection's
+/// own SVD, given apart so that a caller can run it beside other work (the
+/// pipeline does, beside the inversion's SVD) and hand the result over in
+/// KnownSelection::sv_W_through. Throws InvalidInputError on bad shapes or rows.
+Eigen::VectorXd singular_values_through(MatrixCRef W, IndexVectorCRef rows, MatrixCRef B);
+
 /// What the pipeline already knows about a square selection W_H = W[rows, :],
 /// so that conditioning() need not compute it again. Empty members are computed.
 struct KnownSelection {
   Eigen::VectorXd sv_WH;  ///< singular values of W_H, descending (the inversion takes its SVD)
   Eigen::MatrixXd B;      ///< W W_H^{-1}, #P by m (MaxVol's coefficients, MaxVolOptions::keep_coefficients)
+  /// singular_values_through(W, rows, B), computed beforehand (empty is one
+  /// of its results); used, as conditioning() would compute it, only where
+  /// W_H is well conditioned (cond(W_H) < 1e12).
+  std::optional<Eigen::VectorXd> sv_W_through;
 };
 
 /// The same, reusing what is known of the selection.
