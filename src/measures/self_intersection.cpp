@@ -27,6 +27,7 @@ struct Triangle {
   std::array<Vec, 3> p;
   std::array<Vec, 3> edge;       ///< p[k + 1] - p[k]
   std::array<double, 3> reach{};  ///< tolerance |edge[k]|: in_triangle's margin
+  std::array<Vec, 3> inward{};    ///< n x edge[k]: in the plane, toward the inside, |edge[k]| long
   Vec n = Vec::Zero();  ///< unit normal (zero when degenerate)
   bool degenerate = false;
 };
@@ -42,7 +43,10 @@ Triangle make_triangle(const Vec& a, const Vec& b, const Vec& c, double toleranc
   const double longest = std::max({length[0], length[1], length[2]});
   // The smallest height is twice the area over the longest edge.
   t.degenerate = !(n.norm() > tolerance * longest) || longest == 0.0;
-  if (!t.degenerate) t.n = n.normalized();
+  if (!t.degenerate) {
+    t.n = n.normalized();
+    for (std::size_t k = 0; k < 3; ++k) t.inward[k] = t.n.cross(t.edge[k]);
+  }
   return t;
 }
 
@@ -77,8 +81,9 @@ double segment_distance(const Vec& p1, const Vec& q1, const Vec& p2, const Vec& 
 // tolerance its edges' reach was made with.
 bool in_triangle(const Vec& x, const Triangle& t) {
   for (std::size_t k = 0; k < 3; ++k)
-    // In-plane distance of x to the edge's line (times its length), positive inside.
-    if ((t.edge[k].cross(x - t.p[k])).dot(t.n) < -t.reach[k]) return false;
+    // In-plane distance of x to the edge's line (times its length), positive
+    // inside: (e x (x - p)) . n = (n x e) . (x - p), one dot product a edge.
+    if (t.inward[k].dot(x - t.p[k]) < -t.reach[k]) return false;
   return true;
 }
 
