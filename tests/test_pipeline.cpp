@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <vector>
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -143,6 +144,14 @@ TEST(Pipeline, TheSpectrumTakenBesideTheFactorisationIsTheSameWhateverTheThreads
   EXPECT_EQ(one.cages, three.cages);
   const Eigen::VectorXd direct = cager::conditioning(one.W, one.rows).sv_W;
   EXPECT_LT(((one.conditioning.sv_W - direct).array() / direct.array()).abs().maxCoeff(), 1e-10);
+  // Encodes on a caller's own threads (the spectrum then on each caller's).
+  std::vector<cager::EncodeResult> inside(2);
+#pragma omp parallel for num_threads(2)
+  for (int k = 0; k < 2; ++k) inside[static_cast<std::size_t>(k)] = cager::encode(g.seq, g.cage.V, g.cage.F, {});
+  for (const cager::EncodeResult& r : inside) {
+    EXPECT_EQ(r.conditioning.sv_W, one.conditioning.sv_W);
+    EXPECT_EQ(r.cages, one.cages);
+  }
 }
 
 TEST(Pipeline, ProgressCanCancel) {

@@ -34,13 +34,15 @@ void parallel_for_dynamic(std::ptrdiff_t n, std::ptrdiff_t chunk, Body&& body) {
 /// f() beside the caller's work: on a thread of its own when the caller's
 /// OpenMP setting allows more than one thread (that thread's parallel loops
 /// take the caller's thread count, not the default), on the caller's thread
-/// at get() otherwise. For a single-threaded stage (an SVD) that would leave
-/// cores idle; f's result does not depend on which.
+/// at get() otherwise, and always when called from inside a parallel region
+/// (a caller running encodes on its own threads, whose loops run serially).
+/// For a single-threaded stage (an SVD) that would leave cores idle; f's
+/// result does not depend on which.
 template <typename F>
 auto run_beside(F&& f) {
 #if defined(_OPENMP)
   const int threads = omp_get_max_threads();
-  if (threads > 1)
+  if (threads > 1 && !omp_in_parallel())
     return std::async(std::launch::async, [threads, f = std::forward<F>(f)]() mutable {
       omp_set_num_threads(threads);
       return f();
