@@ -512,6 +512,11 @@ void bind_pipeline(py::module_& m) {
         "The contact pair of `point` that moves apart most (i = -1: none).");
   m.def("conditioning", py::overload_cast<MatrixCRef, IndexVectorCRef>(&conditioning), py::arg("W"),
         py::arg("rows"), Release(), "Singular values and condition numbers of W and of W[rows, :].");
+  m.def("singular_values_through", &singular_values_through, py::arg("W"), py::arg("rows"),
+        py::arg("B") = Eigen::MatrixXd(), Release(),
+        "Singular values of W (#P by m, #P > m) through the square selection W[rows, :], as conditioning "
+        "takes them; B: W W_H^{-1} when known (MaxVol's coefficients), empty: computed. Empty when B is "
+        "too large for the route (conditioning then takes W's own SVD).");
 }
 
 void bind_codec(py::module_& m) {

@@ -95,6 +95,15 @@ def test_coordinates_maxvol_measures(demo_dir):
     assert len(sel.rows) == cage.V.shape[0] and sel.max_abs_coefficient <= 1 + 1e-2 + 1e-12
     result = cager.encode(seq, cage.V, cage.F)
     np.testing.assert_array_equal(result.selection.rows, sel.rows)
+    # The spectrum of W through MaxVol's selection: numpy's SVD of W, and the
+    # one the encode reports.
+    keep = cager.MaxVolOptions()
+    keep.keep_coefficients = True
+    kept = cager.maxvol(W, keep)
+    through = cager.singular_values_through(W, kept.rows, kept.coefficients)
+    np.testing.assert_allclose(through, np.linalg.svd(W, compute_uv=False), rtol=1e-9)
+    np.testing.assert_allclose(cager.singular_values_through(W, kept.rows), through, rtol=1e-12)
+    np.testing.assert_array_equal(through, result.conditioning.sv_W)
     m = cager.measure_sequence(result.W, result.cages, seq.X, cage.V, cage.F, mesh.V)
     assert m.linf_max == result.measures.linf_max and m.l2.shape == (seq.frames,)
     assert 0 <= m.worst_frame < seq.frames and m.worst_point == m.linf_point[m.worst_frame]
