@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <future>
+#include <system_error>
 #include <utility>
 #if defined(_OPENMP)
 #include <omp.h>
@@ -42,11 +43,16 @@ template <typename F>
 auto run_beside(F&& f) {
 #if defined(_OPENMP)
   const int threads = omp_get_max_threads();
-  if (threads > 1 && !omp_in_parallel())
-    return std::async(std::launch::async, [threads, f = std::forward<F>(f)]() mutable {
-      omp_set_num_threads(threads);
-      return f();
-    });
+  if (threads > 1 && !omp_in_parallel()) {
+    try {
+      return std::async(std::launch::async, [threads, f]() mutable {
+        omp_set_num_threads(threads);
+        return f();
+      });
+    } catch (const std::system_error&) {
+      // No thread to be had (a process limit): the caller's, at get().
+    }
+  }
 #endif
   return std::async(std::launch::deferred, [f = std::forward<F>(f)]() mutable { return f(); });
 }
