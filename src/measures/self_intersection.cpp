@@ -82,7 +82,7 @@ double segment_distance(const Vec& p1, const Vec& q1, const Vec& p2, const Vec& 
 bool in_triangle(const Vec& x, const Triangle& t) {
   for (std::size_t k = 0; k < 3; ++k)
     // In-plane distance of x to the edge's line (times its length), positive
-    // inside: (e x (x - p)) . n = (n x e) . (x - p), one dot product a edge.
+    // inside: (e x (x - p)) . n = (n x e) . (x - p), one dot product an edge.
     if (t.inward[k].dot(x - t.p[k]) < -t.reach[k]) return false;
   return true;
 }
