@@ -25,27 +25,27 @@ using Vec = Eigen::Vector3d;
 
 struct Triangle {
   std::array<Vec, 3> p;
-  std::array<Vec, 3> edge;       ///< p[k + 1] - p[k]
-  std::array<double, 3> reach{};  ///< tolerance |edge[k]|: in_triangle's margin
-  std::array<Vec, 3> inward{};    ///< n x edge[k]: in the plane, toward the inside, |edge[k]| long
+  std::array<double, 3> reach{};  ///< tolerance |p[k + 1] - p[k]|: in_triangle's margin
+  std::array<Vec, 3> inward{};    ///< n x (p[k + 1] - p[k]): in the plane, toward the inside, that edge long
   Vec n = Vec::Zero();  ///< unit normal (zero when degenerate)
   bool degenerate = false;
 };
 
 Triangle make_triangle(const Vec& a, const Vec& b, const Vec& c, double tolerance) {
-  Triangle t{{a, b, c}, {b - a, c - b, a - c}};
+  Triangle t{{a, b, c}};
+  const std::array<Vec, 3> edge{b - a, c - b, a - c};
   std::array<double, 3> length{};
   for (std::size_t k = 0; k < 3; ++k) {
-    length[k] = t.edge[k].norm();
+    length[k] = edge[k].norm();
     t.reach[k] = tolerance * length[k];
   }
-  const Vec n = t.edge[0].cross(c - a);
+  const Vec n = edge[0].cross(c - a);
   const double longest = std::max({length[0], length[1], length[2]});
   // The smallest height is twice the area over the longest edge.
   t.degenerate = !(n.norm() > tolerance * longest) || longest == 0.0;
   if (!t.degenerate) {
     t.n = n.normalized();
-    for (std::size_t k = 0; k < 3; ++k) t.inward[k] = t.n.cross(t.edge[k]);
+    for (std::size_t k = 0; k < 3; ++k) t.inward[k] = t.n.cross(edge[k]);
   }
   return t;
 }
