@@ -256,7 +256,8 @@ std::string compare_head(const EncodeCommandOptions& base, const CompareInputs& 
   std::string md = fmt::format("# cager compare: {}\n\n", in.dataset);
   md += fmt::format("Inputs: `{}`, `{}`, `{}`; coordinates {}; term {}; spectral s = {}{}, lambda = {}; "
                     "global mu = {}; rectmaxvol rows = {}.\n",
-                    base.mesh, base.frames, base.cage, base.coords, base.term, base.spectrum,
+                    base.mesh, base.frames, base.cage, base.coords, base.term,
+                    base.spectrum ? std::to_string(*base.spectrum) : std::string("20 (5% of the unknowns beyond 400)"),
                     base.spectrum_tau > 0 ? fmt::format(" (adaptive tau = {})", base.spectrum_tau) : "",
                     base.lambda, base.mu, base.rows > 0 ? std::to_string(base.rows) : "2m");
   if (in.noisy)

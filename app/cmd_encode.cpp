@@ -183,7 +183,8 @@ void check_encode_options(const EncodeCommandOptions& o, const EncodeOptions& op
     throw InvalidInputError("--mu " + fmt::format("{:g}", o.mu) + ": must be finite and >= 0");
   if (!(o.delta >= 0.0 && std::isfinite(o.delta)))
     throw InvalidInputError("--delta " + fmt::format("{:g}", o.delta) + ": must be finite and >= 0");
-  if (o.spectrum < 0) throw InvalidInputError("--spectrum " + std::to_string(o.spectrum) + ": must be >= 0");
+  if (o.spectrum && *o.spectrum < 0)
+    throw InvalidInputError("--spectrum " + std::to_string(*o.spectrum) + ": must be >= 0");
   if (o.rows < 0) throw InvalidInputError("--rows " + std::to_string(o.rows) + ": must be >= 0");
   if (!(o.noise >= 0.0 && std::isfinite(o.noise)))
     throw InvalidInputError("--noise " + fmt::format("{:g}", o.noise) + ": must be finite and >= 0");
@@ -574,8 +575,8 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
   cmd.add_option("--delta", o.delta, "MaxVol stopping tolerance: stop when all |B_ij| <= 1 + delta")
       ->capture_default_str();
   cmd.add_option("--spectrum", o.spectrum,
-                 "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns)")
-      ->capture_default_str();
+                 "Spectral: number of last singular directions regularized (at most min(s, m - s) of m unknowns; "
+                 "default: 20, or 5% of the unknowns beyond 400)");
   cmd.add_option("--spectrum-tau", o.spectrum_tau,
                  "Spectral: regularize directions with s_k < tau s_1 (overrides --spectrum when > 0)")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <optional>
 #include <string>
 
 namespace cager::cli {
@@ -22,7 +23,7 @@ struct EncodeCommandOptions {
   Index reference = 0;
   Index rows = 0;  ///< rectangular maxvol rows (0: 2m)
   std::string reg = "spectral";
-  Index spectrum = InversionOptions{}.spectrum;
+  std::optional<Index> spectrum = std::nullopt;  ///< unset: default_spectrum(unknowns)
   double spectrum_tau = InversionOptions{}.spectrum_tau;
   double lambda = InversionOptions{}.lambda;
   double mu = InversionOptions{}.mu;

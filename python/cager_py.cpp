@@ -192,7 +192,8 @@ void bind_options(py::module_& m) {
   py::class_<InversionOptions>(m, "InversionOptions")
       .def(py::init<>())
       .def_readwrite("regularization", &InversionOptions::regularization)
-      .def_readwrite("spectrum", &InversionOptions::spectrum)
+      .def_readwrite("spectrum", &InversionOptions::spectrum,
+                     "Sub-spectral: directions regularized (None: default_spectrum(m), 20 or 5% beyond 400)")
       .def_readwrite("spectrum_tau", &InversionOptions::spectrum_tau)
       .def_readwrite("lambda_", &InversionOptions::lambda)
       .def_readwrite("mu", &InversionOptions::mu)
@@ -512,6 +513,8 @@ void bind_pipeline(py::module_& m) {
         "The contact pair of `point` that moves apart most (i = -1: none).");
   m.def("conditioning", py::overload_cast<MatrixCRef, IndexVectorCRef>(&conditioning), py::arg("W"),
         py::arg("rows"), Release(), "Singular values and condition numbers of W and of W[rows, :].");
+  m.def("default_spectrum", &default_spectrum, py::arg("m"),
+        "The sub-spectral count when InversionOptions.spectrum is None: max(20, ceil(m / 20)).");
   m.def("singular_values_through", &singular_values_through, py::arg("W"), py::arg("rows"),
         py::arg("B") = Eigen::MatrixXd(), Release(),
         "Singular values of W (#P by m, #P > m) through the square selection W[rows, :], as conditioning "

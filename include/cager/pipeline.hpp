@@ -51,7 +51,8 @@ struct EncodeOptions {
   /// The rect_maxvol solver's selection: rows to select (0: 2 m), and its
   /// own options for the square MaxVol it starts from.
   RectMaxVolOptions rect_maxvol = {};
-  /// The paper's default: sub-spectral, s = 20, lambda = 1 (with `term` = laplacian).
+  /// The paper's default: sub-spectral, s = 20 (5% of the unknowns beyond 400:
+  /// default_spectrum), lambda = 1 (with `term` = laplacian).
   InversionOptions inversion = {.regularization = Regularization::spectral};
   TermKind term = TermKind::laplacian;
   /// The rotated and rigid terms: the neighbourhoods of their local rigid motions.

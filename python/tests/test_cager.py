@@ -63,6 +63,12 @@ def test_encode_options_match_cli_bit_for_bit(demo_dir, tmp_path):
     result = cager.encode(seq, cage.V, cage.F, o)
     write_cages(tmp_path / "cages.pc2", result, cage, seq)
     assert_same_file(tmp_path / "cages.pc2", out / "cages.pc2")
+    # The sub-spectral count: unset by default (20, or 5% of the unknowns
+    # beyond 400), an explicit count taken as given.
+    assert cager.InversionOptions().spectrum is None
+    assert [cager.default_spectrum(m) for m in (8, 400, 401, 2000)] == [20, 20, 21, 100]
+    o.inversion.spectrum = 7
+    assert o.inversion.spectrum == 7
     # Green's face vectors: unknowns.npy holds every row in float64.
     np.testing.assert_array_equal(cager.read_npy(str(out / "unknowns.npy")), result.cages)
     assert result.cages.shape == (cage.V.shape[0] + cage.F.shape[0], 3 * seq.frames)

@@ -145,7 +145,7 @@ void check_inputs(MatrixCRef A, const RegularizationTerm& term, const InversionO
   if (!(o.lambda >= 0.0 && o.lambda <= 1.0))
     throw InvalidInputError("inversion: lambda must be in [0, 1]");
   if (!(o.mu >= 0.0)) throw InvalidInputError("inversion: mu must be >= 0");
-  if (o.spectrum < 0) throw InvalidInputError("inversion: spectrum threshold must be >= 0");
+  if (o.spectrum && *o.spectrum < 0) throw InvalidInputError("inversion: spectrum threshold must be >= 0");
   if (!(o.spectrum_tau >= 0.0 && o.spectrum_tau < 1.0))
     throw InvalidInputError("inversion: spectrum tau must be in [0, 1)");
 }
@@ -167,6 +167,8 @@ Index spectral_directions(Index spectrum, Index m) {
   // fit by the term's minimiser (all-zero cages for the Laplacian when s >= m).
   return std::clamp<Index>(m - spectrum, 0, spectrum);
 }
+
+Index default_spectrum(Index m) { return std::max<Index>(20, (std::max<Index>(m, 0) + 19) / 20); }
 
 Eigen::VectorXd singular_values(MatrixCRef A) {
   if (A.rows() < A.cols()) return thin_svd(A.transpose(), false).s;
@@ -210,7 +212,7 @@ LinearInverse precompute_inverse(MatrixCRef A, const RegularizationTerm& term,
       for (Index i = 0; i < m; ++i)
         if (svd.s(i) < options.spectrum_tau * svd.s(0)) ++s;
     } else {
-      s = spectral_directions(options.spectrum, m);
+      s = spectral_directions(options.spectrum.value_or(default_spectrum(m)), m);
     }
   }
   inv.regularized_directions = s;

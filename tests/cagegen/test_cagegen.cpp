@@ -4,7 +4,9 @@
 #include <cager/cagegen/cagegen.hpp>
 #include <cager/errors.hpp>
 #include <cager/io/obj.hpp>
+#include <cager/io/pc2.hpp>
 #include <cager/mesh.hpp>
+#include <cager/pipeline.hpp>
 
 #include "support/shapes.hpp"
 
@@ -529,6 +531,36 @@ TEST(DatasetCageSeparateParts, ChickenPartsStayValid) {
   o.separate_parts = true;
   const CageGenResult r = build_cage(ref.V, ref.F, o);
   expect_valid_cage(r, ref.V);
+}
+
+// docs/benchmarks.md, "The regularized tail grows with the cage": on a
+// 2,000-vertex automatic cage of horse-gallop the paper's 20 regularized
+// directions leave the cage animation blown up (jitter ratio 28, every frame's
+// cage tangled), the default count (5% of the unknowns, 100) a smooth one.
+TEST(DatasetLargeCage, HorseGallopsTwoThousandVertexCageAnimationIsSmoothUnderTheDefaultCount) {
+  const std::string dir = test::shared_dataset("horse-gallop");
+  if (dir.empty()) GTEST_SKIP() << "dataset horse-gallop is absent";
+  const Mesh ref = read_obj(dir + "/reference.obj");
+  const Sequence seq = read_pc2(dir + "/animation.pc2");
+  CageGenOptions g;
+  g.target_vertices = 2000;
+  const CageGenResult cage = build_cage(ref.V, ref.F, g);
+  ASSERT_GT(cage.C.rows(), 1900);
+  EncodeOptions o;
+  const EncodeResult by_default = encode(seq, cage.C, cage.CF, o);
+  o.inversion.spectrum = 20;
+  o.compute_validity = false;  // a tangle's validity takes seconds; the jitter tells
+  const EncodeResult twenty = encode(seq, cage.C, cage.CF, o);
+  EXPECT_EQ(by_default.inverse.regularized_directions, default_spectrum(cage.C.rows()));
+  EXPECT_EQ(twenty.inverse.regularized_directions, 20);
+  EXPECT_GT(twenty.measures.jitter_ratio, 10.0);
+  EXPECT_GT(twenty.measures.edge_stretch_p95, 3.0);
+  EXPECT_LT(by_default.measures.jitter_ratio, 1.2);
+  EXPECT_LT(by_default.measures.edge_stretch_p95, 1.0);
+  EXPECT_LT(by_default.validity.self_intersections_max, 2000);
+  EXPECT_LT(by_default.validity.outside_max, 200);
+  // The smooth cages cost little accuracy: mean L2 within 15% of the blown-up fit's.
+  EXPECT_LT(by_default.measures.l2_mean, 1.15 * twenty.measures.l2_mean);
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedData, DatasetCage,

@@ -226,6 +226,42 @@ TEST(Inversion, SpectralCountLeavesAsManyDirectionsFittedAsRegularized) {
   }
 }
 
+TEST(Inversion, DefaultSpectralCountIsThePapersUpTo400UnknownsAndOneInTwentyBeyond) {
+  EXPECT_EQ(cager::default_spectrum(0), 20);
+  EXPECT_EQ(cager::default_spectrum(8), 20);
+  EXPECT_EQ(cager::default_spectrum(351), 20);
+  EXPECT_EQ(cager::default_spectrum(400), 20);
+  EXPECT_EQ(cager::default_spectrum(401), 21);
+  EXPECT_EQ(cager::default_spectrum(1000), 50);
+  EXPECT_EQ(cager::default_spectrum(1994), 100);
+  for (Index m = 400; m < 3000; ++m) {
+    const Index s = cager::default_spectrum(m);
+    EXPECT_GE(20 * s, m);
+    EXPECT_LT(20 * (s - 1), m);
+  }
+  // Unset, the map is the one of the explicit default count; an explicit count
+  // is taken as given.
+  const Index m = 600;
+  const Eigen::MatrixXd A = random_matrix(m + 40, m, 31);
+  cager::RegularizationTerm term;
+  term.D = Eigen::SparseMatrix<double>(m, m);
+  term.D.setIdentity();
+  cager::InversionOptions unset{.regularization = cager::Regularization::spectral};
+  cager::InversionOptions thirty = unset, twenty = unset;
+  thirty.spectrum = 30;
+  twenty.spectrum = 20;
+  const cager::LinearInverse a = cager::precompute_inverse(A, term, unset);
+  const cager::LinearInverse b = cager::precompute_inverse(A, term, thirty);
+  const cager::LinearInverse c = cager::precompute_inverse(A, term, twenty);
+  EXPECT_EQ(a.regularized_directions, 30);
+  EXPECT_EQ(c.regularized_directions, 20);
+  EXPECT_EQ(a.M, b.M);
+  EXPECT_NE(a.M, c.M);
+  cager::InversionOptions negative = unset;
+  negative.spectrum = -1;
+  EXPECT_THROW(cager::precompute_inverse(A, term, negative), cager::InvalidInputError);
+}
+
 TEST(Inversion, DefaultSpectralOnASmallSystemIsThePlainFit) {
   // m = 8 (a cube cage) under the default s = 20, lambda = 1: the data decides.
   const cager::Mesh cube = cager::test::cube();

@@ -11,6 +11,7 @@
 
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -30,10 +31,11 @@ struct InversionOptions {
   /// Sub-spectral: how many of the last singular directions are regularized,
   /// at most: never more than leave as many fitted to the data, so
   /// min(spectrum, m - spectrum) and none when m <= spectrum
-  /// (spectral_directions). The paper's 20 is for cages of hundreds of
-  /// vertices; on a cube (m = 8) it used to regularize every direction, which
-  /// with lambda = 1 ignores the data (the Laplacian's minimiser: all-zero cages).
-  Index spectrum = 20;
+  /// (spectral_directions). On a cube (m = 8) the paper's 20 used to
+  /// regularize every direction, which with lambda = 1 ignores the data (the
+  /// Laplacian's minimiser: all-zero cages). Unset: default_spectrum(m), the
+  /// paper's 20 up to 400 unknowns and 5% of them beyond.
+  std::optional<Index> spectrum = std::nullopt;
   /// Sub-spectral, adaptive: when > 0, regularize every direction with
   /// s_k < tau * s_1 instead of a fixed count.
   double spectrum_tau = 0.0;
@@ -64,6 +66,14 @@ struct LinearInverse {
 /// clamped to [0, spectrum] (0 when m <= spectrum), so that at least as many
 /// directions as are regularized stay fitted to the data.
 Index spectral_directions(Index spectrum, Index m);
+
+/// The sub-spectral count used when InversionOptions::spectrum is unset:
+/// max(20, ceil(m / 20)). The paper's 20 was chosen for cages of a few hundred
+/// vertices; a cage of 2,000 has a tail of ill-determined directions about
+/// five times as long, and with 20 of them regularized its cage animation
+/// blows up (horse-gallop: jitter ratio 28, every frame's cage tangled; 100
+/// directions: jitter ratio 0.88; docs/benchmarks.md).
+Index default_spectrum(Index m);
 
 /// Thin singular values of A (k by m, k >= m), descending.
 Eigen::VectorXd singular_values(MatrixCRef A);
