@@ -6,10 +6,13 @@ cage as an orange wire frame. For before/after figures of docs/figures.
         OUT.png FRAME  LABEL MESH.obj DECODED.pc2 CAGE.obj CAGES.pc2  [LABEL MESH ...]
 
 FRAME counts from 0; FRAME:y (or :x, :z) names the shape's up axis. Each group of five is one panel, left to right. The view
-looks along the axis in which the shape is thinnest, panels follow its longest.
+looks along the axis in which the shape is thinnest, panels follow its longest. Each panel is rendered on its own
+and the images put side by side, so a cage vertex flung far away stays in its own panel.
 """
+import os
 import struct
 import sys
+import tempfile
 
 import bpy
 import numpy as np
@@ -91,11 +94,12 @@ def main():
         up = 3 - depth - across
     step = 1.25 * extent[across]
     diag = float(np.linalg.norm(extent))
+    objects = []  # each panel's objects
     for k, (label, points, faces, cage_points, cage_faces) in enumerate(panels):
         shift = np.zeros(3)
         shift[across] = k * step
-        add_object(f"{label} mesh", points + shift, faces, grey)
-        add_object(f"{label} cage", cage_points + shift, cage_faces, orange, wire=0.0025 * diag)
+        mesh_obj = add_object(f"{label} mesh", points + shift, faces, grey)
+        cage_obj = add_object(f"{label} cage", cage_points + shift, cage_faces, orange, wire=0.0025 * diag)
         text = bpy.data.curves.new(f"{label} text", "FONT")
         text.body = label
         text.size = 0.032 * extent[across]
@@ -106,8 +110,9 @@ def main():
         pos[up] = hi[up] + 0.06 * extent[up] + 0.1 * extent[across]
         pos[across] -= 0.5 * extent[across]
         t.location = Vector(pos)
-    # The camera: orthographic, along the thin axis, the shape's up axis up
-    # and the panels left to right, framing every panel and its label.
+        objects.append((mesh_obj, cage_obj, t))
+    # The camera: orthographic, along the thin axis, the shape's up axis up,
+    # framing one panel and its label; it moves from panel to panel.
     e = [Vector([1.0 if i == a else 0.0 for i in range(3)]) for a in range(3)]
     z_cam = -e[depth]
     if e[up].cross(z_cam).dot(e[across]) < 0:
@@ -115,9 +120,8 @@ def main():
     x_cam = e[up].cross(z_cam)
     rotation = Matrix((x_cam, e[up], z_cam)).transposed()
     centre = (lo + hi) / 2
-    centre[across] += (len(panels) - 1) * step / 2
     centre[up] += 0.06 * extent[up] + 0.06 * extent[across]
-    width = 1.08 * ((len(panels) - 1) * step + extent[across])
+    width = step
     height = 1.35 * extent[up] + 0.25 * extent[across]
     cam_data = bpy.data.cameras.new("camera")
     cam_data.type = "ORTHO"
@@ -133,7 +137,7 @@ def main():
     scene.render.engine = "BLENDER_WORKBENCH"
     scene.display.shading.light = "STUDIO"
     scene.display.shading.color_type = "MATERIAL"
-    scene.render.resolution_x = int(600 * len(panels))
+    scene.render.resolution_x = 600
     scene.render.resolution_y = int(scene.render.resolution_x * height / width)
     scene.render.film_transparent = False
     bpy.context.scene.world = bpy.data.worlds.new("world")
@@ -141,8 +145,27 @@ def main():
     scene.render.image_settings.file_format = "PNG"
     scene.render.image_settings.color_mode = "RGB"
     scene.render.image_settings.compression = 100
-    scene.render.filepath = png
-    bpy.ops.render.render(write_still=True)
+    pixels = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(len(panels)):
+            for j, group in enumerate(objects):
+                for obj in group:
+                    obj.hide_render = j != k
+            c = centre.copy()
+            c[across] += k * step
+            cam.location = Vector(c) + 3.0 * diag * z_cam
+            scene.render.filepath = os.path.join(tmp, f"panel{k}.png")
+            bpy.ops.render.render(write_still=True)
+            image = bpy.data.images.load(scene.render.filepath)
+            w, h = image.size
+            pixels.append(np.array(image.pixels[:], dtype=np.float32).reshape(h, w, 4))
+    # Side by side (rows run bottom up in Blender's images, as in each panel).
+    both = np.concatenate(pixels, axis=1)
+    out = bpy.data.images.new("panels", width=both.shape[1], height=both.shape[0])
+    out.pixels = both.ravel()
+    out.filepath_raw = png
+    out.file_format = "PNG"
+    out.save()
 
 
 main()
