@@ -25,3 +25,13 @@ in=$work/demo/input
   --gltf "$work/cages.glb" --quiet
 "$blender" --background --factory-startup --python-exit-code 1 \
   --python "$here/check_in_blender.py" -- "$work"
+# The before/after pictures of docs/figures: two panels rendered one by one
+# and put side by side.
+enc=$work/demo/encoded
+"$cager" decode --mesh "$in/bar.obj" --cage "$in/cage.obj" --cages "$enc/cages.pc2" -o "$work/decoded.pc2" --quiet
+"$blender" --background --factory-startup --python-exit-code 1 \
+  --python "$here/../../blender/render_frames.py" -- "$work/panels.png" 2 \
+  "first" "$in/bar.obj" "$work/decoded.pc2" "$in/cage.obj" "$enc/cages.pc2" \
+  "second" "$in/bar.obj" "$work/decoded.pc2" "$in/cage.obj" "$enc/cages.pc2"
+"$blender" --background --factory-startup --python-exit-code 1 \
+  --python "$here/check_panels.py" -- "$work/panels.png" 2
