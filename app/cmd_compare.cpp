@@ -147,6 +147,9 @@ void run_setting(const CompareCommandOptions& o, const CompareInputs& in, const 
   EncodeCommandOptions e = base;
   e.solver = solver;
   e.reg = reg;
+  // The grid compares the cages' own fits (the paper's figures): corrected
+  // coordinates only when --correct-linf asks for them.
+  e.correct_linf = base.correct_linf.value_or(0.0);
   EncodeOptions options = make_encode_options(e, in.cage.V.rows(), in.cage.F.rows(), make_progress(global));
   if (grid.W) options.weights = *grid.W;
   const EncodeResult result = encode(seq, in.cage.V, in.cage.F, options);

@@ -47,7 +47,9 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.enclose.enabled = o.enclose;
   e.enclose.margin = o.enclose_margin;
   e.enclose.rounds = o.enclose_rounds;
-  e.corrections.linf = o.correct_linf;
+  // --measures none is the frame pass alone (a long capture at the speed of
+  // reading it): the corrections' two passes only when asked.
+  e.corrections.linf = o.correct_linf.value_or(o.measures == "none" ? 0.0 : kDefaultCorrectLinf);
   e.corrections.max_nonzeros = o.correct_nonzeros;
   e.corrections.max_points = o.correct_points;
   e.corrections.rounds = o.correct_rounds;
@@ -601,8 +603,8 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
       ->capture_default_str()->check(CLI::Range(0, 1000));
   cmd.add_option("--correct-linf", o.correct_linf, "After the fit, correct the coordinates of the points whose worst "
                  "error exceeds this fraction of the diagonal (sparse changes, kept affine invariant; "
-                 "written to corrections.json and the .cager; 0: off)")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+                 "written to corrections.json and the .cager; 0: off; default 0.005, off with --measures none)")
+      ->check(CLI::Range(0.0, 1.0));
   cmd.add_option("--correct-nonzeros", o.correct_nonzeros, "--correct-linf: unknowns of one point's correction, at most")
       ->capture_default_str()->check(CLI::Range(Index{5}, Index{1} << 20));
   cmd.add_option("--correct-points", o.correct_points, "--correct-linf: points corrected, at most, the worst first "

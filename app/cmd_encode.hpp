@@ -38,7 +38,9 @@ struct EncodeCommandOptions {
   bool enclose = false;                            ///< move each frame's cage to enclose its points
   double enclose_margin = EncloseOptions{}.margin;  ///< fraction of the diagonal
   int enclose_rounds = EncloseOptions{}.rounds;
-  double correct_linf = 0;  ///< correct the coordinates of points above this worst error (0: off)
+  /// Correct the coordinates of points above this worst error (0: off;
+  /// unset: kDefaultCorrectLinf, or off with --measures none).
+  std::optional<double> correct_linf = std::nullopt;
   Index correct_nonzeros = CorrectionOptions{}.max_nonzeros;
   Index correct_points = CorrectionOptions{}.max_points;
   int correct_rounds = CorrectionOptions{}.rounds;

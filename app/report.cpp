@@ -175,7 +175,8 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                         {"max_points", o.corrections.max_points},
                         {"rounds", o.corrections.rounds},
                         {"points", r.corrections.size()},
-                        {"nonzeros", r.corrections.nonzeros()}};
+                        {"nonzeros", r.corrections.nonzeros()},
+                        {"uncorrected_linf_max", r.uncorrected_linf_max}};
   return j;
 }
 
@@ -275,8 +276,10 @@ std::string encode_summary(const nlohmann::json& j) {
   if (j.contains("corrections")) {
     const auto& c = j["corrections"];
     s += fmt::format("  corrections: the coordinates of {} points corrected ({} nonzeros; points whose worst error "
-                     "exceeded {:.3g} of the diagonal); the errors above are of W + S\n",
-                     c["points"].get<long>(), c["nonzeros"].get<long>(), num(c["linf"]));
+                     "exceeded {:.3g} of the diagonal); the errors above are of W + S (the cages with their own "
+                     "coordinates W: Linf max {:.4g}; --correct-linf 0: no corrections)\n",
+                     c["points"].get<long>(), c["nonzeros"].get<long>(), num(c["linf"]),
+                     c.value("uncorrected_linf_max", 0.0));
   }
   if (j.contains("validity")) {
     const auto& v = j["validity"];

@@ -376,7 +376,9 @@ void bind_results(py::module_& m) {
       .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only)
       .def_readonly("validity", &EncodeResult::validity, "the cage animation against the input frames")
       .def_readonly("enclose", &EncodeResult::enclose, "with options.enclose.enabled (else empty)")
-      .def_readonly("corrections", &EncodeResult::corrections, "with options.corrections.linf > 0 (else empty)");
+      .def_readonly("corrections", &EncodeResult::corrections, "with options.corrections.linf > 0 (else empty)")
+      .def_readonly("uncorrected_linf_max", &EncodeResult::uncorrected_linf_max,
+                    "with corrections: the worst error of the cages with their own coordinates W");
 }
 
 void bind_mesh(py::module_& m) {

@@ -295,6 +295,7 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
   });
   internal::report_progress(options.progress, "corrections", 0.4);
   const double diag = bounding_box_diagonal(P_R);
+  if (candidates.size() == 0 && worst.size() > 0 && diag > 0) r.uncorrected_linf_max = worst.maxCoeff() / diag;
   const CorrectionOptions& o = options.corrections;
   const Eigen::VectorXi points = points_to_correct(worst, o.linf * diag, o.max_points);
   r.corrections = CoordinateCorrections{};  // a round's S replaces the last one's (none when no point is above)

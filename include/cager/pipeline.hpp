@@ -73,9 +73,12 @@ struct EncodeOptions {
   EncloseOptions enclose = {};
   /// After the fit (and the enclosure), sparse corrections of the
   /// coordinates of the points whose worst error exceeds `corrections.linf`
-  /// (corrections.hpp): two more passes over the frames. Off by default
-  /// (linf = 0); the measures are then those of W + S.
-  CorrectionOptions corrections = {};
+  /// (corrections.hpp): two more passes over the frames; the measures are
+  /// then those of W + S. On by default, at kDefaultCorrectLinf (0.5% of the
+  /// diagonal): max Linf 3 to 11 times lower for 1.1 times the encode's time
+  /// (docs/benchmarks.md, "Corrected coordinates by default"); linf = 0: off,
+  /// the cages' own coordinates.
+  CorrectionOptions corrections = {.linf = kDefaultCorrectLinf};
   /// Frames read, mapped and measured at a time (0: all at once). The
   /// outputs are the same bits whatever the chunk; memory is O(#P m + #P chunk).
   Index chunk_frames = kDefaultChunkFrames;
@@ -128,6 +131,11 @@ struct EncodeResult {
   /// coordinates; every decoder rebuilds (W + S) C_t, and `measures` are of
   /// that. Empty otherwise.
   CoordinateCorrections corrections;
+  /// When options.corrections is on: the worst point error over the frames
+  /// of the first round's cages with their own coordinates W (what a tool
+  /// that deforms by the cage alone shows), a fraction of the diagonal. With
+  /// one round (the default) those are the cages returned.
+  double uncorrected_linf_max = 0;
   /// True when the cages were fitted again to W + S (corrections.rounds >
   /// 1): `inverse` is then the map of W + S.
   bool refit = false;

@@ -425,7 +425,10 @@ def test_corrected_coordinates_follow_points_the_cage_cannot_and_decode_as_encod
     o = cager.EncodeOptions()
     o.solver = cager.Solver.lsq
     o.compute_validity = False
+    assert o.corrections.linf == 0.005  # on by default
+    o.corrections.linf = 0
     plain = cager.encode(cager.Sequence(X), corners, faces, o)
+    assert len(plain.corrections) == 0
     o.corrections.linf = 0.01
     e = cager.encode(cager.Sequence(X), corners, faces, o)
     assert len(e.corrections) > 0 and e.corrections.nonzeros > 0

@@ -36,6 +36,7 @@ Evaluation evaluate(const Sequence& seq, const CageGenResult& cage, const CageBy
   auto t = Clock::now();
   EncodeOptions eo = o.encode;
   eo.compute_measures = false;
+  eo.corrections.linf = 0.0;  // the cage's own fit is what is measured (W C_t below)
   const EncodeResult r = encode(seq, cage.C, cage.CF, eo);
   const Index n = seq.points(), T = seq.frames();
   Evaluation e;
@@ -109,6 +110,7 @@ EncodeOptions lsq_encode_options() {
   EncodeOptions e;
   e.solver = Solver::lsq;
   e.inversion.regularization = Regularization::none;
+  e.corrections.linf = 0.0;  // the cage's own fit
   return e;
 }
 

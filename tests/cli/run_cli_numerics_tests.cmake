@@ -91,7 +91,27 @@ run_fail(enclose_margin "enclose-margin" encode --mesh ${IN}/bar.obj --frames ${
 # the decoders apply them (a folder missing the file is refused, never
 # decoded without it).
 run_ok(correct_plain encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
-  -o ${WORK}/correct_plain -q)
+  --correct-linf 0 -o ${WORK}/correct_plain -q)
+if(EXISTS ${WORK}/correct_plain/corrections.json)
+  message(SEND_ERROR "[correct_plain] --correct-linf 0 wrote corrections.json")
+endif()
+# On by default (0.5% of the diagonal), off with --measures none.
+run_ok(correct_default encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
+  -o ${WORK}/correct_default -q)
+json_number(default_linf ${WORK}/correct_default/report.json corrections linf)
+json_number(default_points ${WORK}/correct_default/report.json corrections points)
+json_number(default_uncorrected ${WORK}/correct_default/report.json corrections uncorrected_linf_max)
+if(NOT default_linf EQUAL 0.005 OR NOT EXISTS ${WORK}/correct_default/corrections.json)
+  message(SEND_ERROR "[correct_default] corrections linf ${default_linf}, expected 0.005 and corrections.json")
+endif()
+expect_less(correct_default_points 0 ${default_points})
+json_number(default_corrected ${WORK}/correct_default/report.json linf_max)
+expect_less(correct_default_uncorrected ${default_corrected} ${default_uncorrected})
+run_ok(correct_none encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
+  --measures none -o ${WORK}/correct_none -q)
+if(EXISTS ${WORK}/correct_none/corrections.json)
+  message(SEND_ERROR "[correct_none] --measures none wrote corrections.json")
+endif()
 run_ok(correct encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq
   --correct-linf 0.002 --pack ${WORK}/correct.cager -o ${WORK}/correct)
 if(NOT LAST_OUT MATCHES "corrections: the coordinates of [1-9][0-9]* points corrected")

@@ -44,7 +44,11 @@ struct Scene {
 
 /// Encodes `seq` and round-trips the result through a `.cager` file.
 CagerArchive encode_and_pack(const Sequence& seq, const Scene& s, EncodeResult& result) {
-  result = encode(seq, s.cage.V, s.cage.F, {});
+  // A transfer carries the cages, not the corrections of the encoded points:
+  // it is measured against the cages' own fit.
+  EncodeOptions o;
+  o.corrections.linf = 0.0;
+  result = encode(seq, s.cage.V, s.cage.F, o);
   CagerArchive a;
   a.reference_points = seq.frame(0);
   a.reference_faces = s.mesh.F;

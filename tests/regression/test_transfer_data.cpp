@@ -28,7 +28,11 @@ TEST(TransferData, SubdividedHorseFollowsTheGallopAsCloselyAsTheEncoding) {
   const cager::Mesh mesh = cager::read_obj(dir + "/reference.obj");
   const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
   const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
-  const cager::EncodeResult r = cager::encode(seq, cage.V, cage.F, {});
+  // A transfer carries the cages, not the corrections of the encoded points:
+  // it is measured against the cages' own fit.
+  cager::EncodeOptions o;
+  o.corrections.linf = 0.0;
+  const cager::EncodeResult r = cager::encode(seq, cage.V, cage.F, o);
 
   const cager::test::MidpointSubdivision sub = cager::test::midpoint_subdivision(mesh);
   const Index n = mesh.V.rows();

@@ -112,7 +112,9 @@ TEST(DatasetContacts, HorseGallopsWorstPointIsInTheArmpitsContact) {
   const cager::Mesh ref = cager::read_obj(dir + "/reference.obj");
   const cager::Mesh cage = cager::read_obj(dir + "/cage.obj");
   const cager::Sequence seq = cager::read_pc2(dir + "/animation.pc2");
-  const cager::EncodeResult e = cager::encode(seq, cage.V, cage.F);
+  cager::EncodeOptions plain;
+  plain.corrections.linf = 0.0;  // the cages' own fit, whose worst point the contact holds
+  const cager::EncodeResult e = cager::encode(seq, cage.V, cage.F, plain);
   const cager::Index worst = e.measures.worst_point;
   ASSERT_GE(worst, 0);
   const cager::ContactResult all = cager::find_contacts(ref.V, ref.F, seq.X);
@@ -156,6 +158,7 @@ TEST(DatasetCorrections, HorseGallopsArmpitFollowsOnceItsCoordinatesAreCorrected
   o.solver = cager::Solver::lsq;
   o.inversion.regularization = cager::Regularization::none;
   o.compute_validity = false;
+  o.corrections.linf = 0.0;
   const cager::EncodeResult plain = cager::encode(seq, cage.V, cage.F, o);
   o.corrections.linf = 0.0045;
   const cager::EncodeResult corrected = cager::encode(seq, cage.V, cage.F, o);

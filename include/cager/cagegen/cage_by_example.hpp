@@ -34,7 +34,8 @@
 
 namespace cager {
 
-/// Full least squares (Solver::lsq) without regularization.
+/// Full least squares (Solver::lsq) without regularization or corrections: the
+/// fit of the cage itself.
 EncodeOptions lsq_encode_options();
 
 struct CageByExampleOptions {

@@ -54,6 +54,10 @@ namespace cager {
 /// rounding above.
 inline constexpr double kCorrectionStep = 1.0 / 65536.0;
 
+/// The encode's default threshold (EncodeOptions::corrections): points whose
+/// worst error exceeds 0.5% of the diagonal are corrected.
+inline constexpr double kDefaultCorrectLinf = 0.005;
+
 struct CorrectionOptions {
   /// Correct the points whose worst error over the frames exceeds `linf`
   /// (fraction of the reference frame's bounding-box diagonal). 0: off.

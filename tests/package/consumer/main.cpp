@@ -42,8 +42,9 @@ constexpr long kFrames = 8;
 cager::EncodeResult readme_snippet() {
   const cager::Mesh cage = cager::read_obj("cage.obj");
   const cager::Sequence seq = cager::read_pc2("animation.pc2");   // #P by 3T
-  const cager::EncodeResult r = cager::encode(seq, cage.V, cage.F); // MVC, MaxVol, spectral
-  // r.cages: m by 3T, frame t in columns [3t, 3t+3); r.measures: every measure
+  const cager::EncodeResult r = cager::encode(seq, cage.V, cage.F); // MVC, MaxVol, spectral, corrections
+  // r.cages: m by 3T, frame t in columns [3t, 3t+3); r.corrections: the sparse
+  // coordinate changes every decoder applies; r.measures: every measure
   return r;
 }
 
@@ -60,7 +61,7 @@ int run(const std::string& scratch) {
   // motion itself (every frame against the reference), which the cages must
   // follow far closer than a cage that stays put.
   const Eigen::MatrixXd P_R = scene.sequence.frame(0);
-  const Eigen::MatrixXd X = cager::decode(P_R, cage.V, cage.F, r.cages);
+  const Eigen::MatrixXd X = cager::decode(P_R, cage.V, cage.F, r.cages, {}, std::nullopt, r.corrections);
   const double diagonal = cager::bounding_box_diagonal(P_R);
   const auto rms = [&](const Eigen::MatrixXd& A, const Eigen::MatrixXd& B) {
     return std::sqrt((A - B).rowwise().squaredNorm().mean()) / diagonal;
@@ -83,6 +84,7 @@ int run(const std::string& scratch) {
   archive.cage_vertices = cage.V;
   archive.cage_faces = cage.F;
   archive.cages = r.cages;
+  archive.corrections = r.corrections;
   const std::string bytes = cager::pack_cager(archive);
   const cager::CagerArchive back = cager::unpack_cager(bytes, "in-memory");
   check(back.reference_points == archive.reference_points && back.reference_faces == archive.reference_faces &&
@@ -99,9 +101,10 @@ int run(const std::string& scratch) {
   if (chdir(scratch.c_str()) != 0) throw std::runtime_error("cannot enter " + scratch);
   const cager::EncodeResult from_files = readme_snippet();
   check(from_files.cages.rows() == r.cages.rows() && from_files.cages.cols() == r.cages.cols() &&
-            std::abs(from_files.measures.l2_max - l2_max) <= 1e-3 * l2_max,
+            std::abs(from_files.measures.l2_max - l2_max) <= 0.05 * l2_max,
         "README snippet: L2 max " + std::to_string(from_files.measures.l2_max) +
-            " from the files, within 0.1% of the in-memory encode's");
+            " from the files, within 5% of the in-memory encode's (float32 frames move some points across "
+            "the corrections' threshold)");
 
   // The static library inside a shared object (position-independent code).
   void* module = dlopen(CONSUMER_MODULE_PATH, RTLD_NOW | RTLD_LOCAL);
