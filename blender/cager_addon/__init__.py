@@ -297,6 +297,13 @@ def cage_of(context):
     return bpy.data.objects.get(name) if name else None
 
 
+def corrections_of(encoded):
+    """The --corrections arguments of a decode of cages edited out of the encode
+    folder `encoded`: its coordinate corrections, when the encode made them."""
+    path = os.path.join(encoded, "corrections.json")
+    return ["--corrections", path] if os.path.exists(path) else []
+
+
 class CAGER_OT_decode(bpy.types.Operator):
     """Rebuild the mesh from the (possibly edited) cage animation; the result plays as a point cache"""
     bl_idname = "cager.decode"
@@ -317,7 +324,8 @@ class CAGER_OT_decode(bpy.types.Operator):
             decoded = os.path.join(folder, "decoded.pc2")
             mesh_path = os.path.join(folder, "reference.obj")
             run_cager(context, "decode", "--mesh", mesh_path, "--cage", os.path.join(out, "cage.obj"),
-                      "--cages", edited, "--coords", cage.get("cager_coords", "mvc"), "-o", decoded, "--quiet")
+                      "--cages", edited, "--coords", cage.get("cager_coords", "mvc"), *corrections_of(out),
+                      "-o", decoded, "--quiet")
             name = f"{cage['cager_source']} decoded"
             obj = bpy.data.objects.get(name)
             if obj is None:
@@ -485,7 +493,8 @@ class CAGER_OT_export_gltf(bpy.types.Operator, ExportHelper):
             write_pc2(edited, cage_animation(cage), start=context.scene.frame_start)
             run_cager(context, "decode", "--mesh", os.path.join(folder, "reference.obj"),
                       "--cage", os.path.join(folder, "encoded", "cage.obj"), "--cages", edited,
-                      "--coords", cage.get("cager_coords", "mvc"), "-o", self.filepath, "--quiet")
+                      "--coords", cage.get("cager_coords", "mvc"), *corrections_of(os.path.join(folder, "encoded")),
+                      "-o", self.filepath, "--quiet")
         except (RuntimeError, ValueError, OSError, KeyError) as e:
             self.report({"ERROR"}, str(e))
             return {"CANCELLED"}
