@@ -75,8 +75,8 @@ struct EncodeOptions {
   /// coordinates of the points whose worst error exceeds `corrections.linf`
   /// (corrections.hpp): two more passes over the frames; the measures are
   /// then those of W + S. On by default, at kDefaultCorrectLinf (0.5% of the
-  /// diagonal): max Linf 2.3 to 11 times lower on the provided cages, for 1.04
-  /// to 1.3 times the encode's time (docs/benchmarks.md, "Corrected
+  /// diagonal): max Linf 2.3 to 11 times lower on the provided cages, for 1.06
+  /// to 1.32 times the encode's time (docs/benchmarks.md, "Corrected
   /// coordinates by default"); linf = 0: off, the cages' own coordinates.
   CorrectionOptions corrections = {.linf = kDefaultCorrectLinf};
   /// Frames read, mapped and measured at a time (0: all at once). The
