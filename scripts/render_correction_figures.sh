@@ -19,8 +19,11 @@ for spec in "horse-gallop " "samba :y"; do
   [ -f "$work/$d-c500.obj" ] || "$build/cager" cage --mesh "$D/reference.obj" --frames "$D/animation.pc2" \
     --vertices 500 -o "$work/$d-c500.obj" --quiet
   for s in plain corrected; do
-    extra=()
-    [ "$s" = corrected ] && extra=(--correct-linf 0.0045)
+    # plain: the cages' own coordinates (corrections are on by default); 20
+    # regularized directions, the count these figures were made with (the
+    # default is 25 for these 500-vertex cages)
+    extra=(--spectrum 20 --correct-linf 0)
+    [ "$s" = corrected ] && extra=(--spectrum 20 --correct-linf 0.0045)
     "$build/cager" encode --mesh "$D/reference.obj" --frames "$D/animation.pc2" --cage "$work/$d-c500.obj" \
       --solver lsq -o "$work/$d-$s" --quiet "${extra[@]}"
     "$build/cager" decode --mesh "$D/reference.obj" --cages "$work/$d-$s/cages.pc2" -o "$work/$d-$s/decoded.pc2" --quiet

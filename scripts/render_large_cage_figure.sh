@@ -16,8 +16,8 @@ command -v blender >/dev/null || { echo "render_large_cage_figure: blender is no
 "$build/cager" cage --mesh "$D/reference.obj" --vertices 2000 -o "$work/cage2000.obj" --quiet
 args=()
 for s in before after; do
-  extra=()
-  [ "$s" = before ] && extra=(--spectrum 20)
+  extra=(--correct-linf 0)  # the cages' own fit, whose cage animation this is about
+  [ "$s" = before ] && extra+=(--spectrum 20)
   "$build/cager" encode --mesh "$D/reference.obj" --frames "$D/animation.pc2" --cage "$work/cage2000.obj" \
     -o "$work/$s" --quiet "${extra[@]}"
   "$build/cager" decode --mesh "$D/reference.obj" --cages "$work/$s/cages.pc2" -o "$work/$s/decoded.pc2" --quiet

@@ -16,15 +16,15 @@ for spec in "horse-gallop 18 " "samba 174 :y"; do
   D="$data/$d"
   args=()
   for s in before after; do
-    extra=()
-    [ "$s" = after ] && extra=(--term rotated --reg global --mu 1)
+    extra=(--correct-linf 0)  # the cages' own fit (corrections are on by default)
+    [ "$s" = after ] && extra+=(--term rotated --reg global --mu 1)
     "$build/cager" encode --mesh "$D/reference.obj" --frames "$D/animation.pc2" --cage "$D/cage.obj" \
       -o "$work/$d-$s" --quiet "${extra[@]}"
     "$build/cager" decode --mesh "$D/reference.obj" --cages "$work/$d-$s/cages.pc2" -o "$work/$d-$s/decoded.pc2" --quiet
     label=$(python3 - "$work/$d-$s/report.json" "$t" "$s" <<'PY'
 import json, sys
 j = json.load(open(sys.argv[1])); t = int(sys.argv[2]); pf = j["validity"]["per_frame"]
-name = {"before": "before: the default", "after": "after: --term rotated --reg global --mu 1"}[sys.argv[3]]
+name = {"before": "before: the default fit (--correct-linf 0)", "after": "after: --term rotated --reg global --mu 1"}[sys.argv[3]]
 print(f"{name}\nframe {t}: {pf['outside'][t]} points outside, {pf['folded'][t]} in folds,\n"
       f"{pf['self_intersections'][t]} crossing face pairs; L2 mean {100 * j['l2_mean']:.2f}%")
 PY
