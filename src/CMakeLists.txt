@@ -42,6 +42,7 @@ add_library(cager
   inversion/inversion.cpp
   inversion/corrections.cpp
   inversion/enclose.cpp
+  inversion/untangle.cpp
   inversion/lawson.cpp
   inversion/terms.cpp
   inversion/local_rigid.cpp

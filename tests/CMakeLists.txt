@@ -35,6 +35,7 @@ add_executable(cager_tests
   selection/test_rect_maxvol.cpp
   inversion/test_corrections.cpp
   inversion/test_enclose.cpp
+  inversion/test_untangle.cpp
   inversion/test_inversion.cpp
   inversion/test_lawson.cpp
   inversion/test_local_rigid.cpp

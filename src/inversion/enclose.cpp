@@ -3,11 +3,11 @@
 
 #include <cager/errors.hpp>
 #include <cager/inversion/enclose.hpp>
-#include <cager/measures/fast_winding.hpp>
 
 #include "internal/panel_product.hpp"
 #include "internal/parallel.hpp"
 #include "internal/closest_point.hpp"
+#include "internal/frame_moves.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -25,15 +25,6 @@ struct Constraint {
   std::array<Index, 3> v{};
   Eigen::Vector3d beta, n, q;
 };
-
-/// The points of Q outside the cage (C, CF): w <= 1/2, as cage_validity counts.
-std::vector<Index> points_outside(MatrixCRef C, IndexMatrixCRef CF, MatrixCRef Q) {
-  const Eigen::VectorXd w = fast_winding_numbers(C, CF, Q).winding;
-  std::vector<Index> out;
-  for (Index i = 0; i < w.size(); ++i)
-    if (!(w(i) > 0.5)) out.push_back(i);
-  return out;
-}
 
 /// The constraint of point q: its closest cage point and that face's
 /// outward normal; false on a face of zero area.
@@ -93,7 +84,7 @@ struct FrameOutcome {
 FrameOutcome enclose_frame(const EnclosePrecomputation& pre, IndexMatrixCRef CF, Eigen::Ref<Eigen::MatrixXd> C,
                            MatrixCRef Q) {
   const Eigen::MatrixXd fitted = C;
-  std::vector<Index> out = points_outside(C, CF, Q);
+  std::vector<Index> out = internal::points_outside(C, CF, Q);
   FrameOutcome o;
   o.before = static_cast<Index>(out.size());
   std::vector<Constraint> cons;
@@ -106,7 +97,7 @@ FrameOutcome enclose_frame(const EnclosePrecomputation& pre, IndexMatrixCRef CF,
     }
     if (cons.empty()) break;
     move_cage(pre, cons, C);
-    out = points_outside(C, CF, Q);
+    out = internal::points_outside(C, CF, Q);
     ++o.rounds;
   }
   o.after = static_cast<Index>(out.size());
@@ -171,15 +162,10 @@ EncloseResult enclose_frames(const EnclosePrecomputation& pre, IndexMatrixCRef C
 }
 
 void append_enclose(EncloseResult& into, const EncloseResult& next) {
-  auto append = [](Eigen::VectorXi& a, const Eigen::VectorXi& b) {
-    Eigen::VectorXi joined(a.size() + b.size());
-    joined << a, b;
-    a = std::move(joined);
-  };
-  append(into.outside_before, next.outside_before);
-  append(into.outside_after, next.outside_after);
-  append(into.rounds, next.rounds);
-  append(into.reverted, next.reverted);
+  internal::append_frames(into.outside_before, next.outside_before);
+  internal::append_frames(into.outside_after, next.outside_after);
+  internal::append_frames(into.rounds, next.rounds);
+  internal::append_frames(into.reverted, next.reverted);
 }
 
 }  // namespace cager
