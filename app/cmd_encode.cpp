@@ -47,6 +47,10 @@ EncodeOptions make_encode_options(const EncodeCommandOptions& o, Index cage_vert
   e.enclose.enabled = o.enclose;
   e.enclose.margin = o.enclose_margin;
   e.enclose.rounds = o.enclose_rounds;
+  e.untangle.enabled = o.untangle;
+  e.untangle.rounds = o.untangle_rounds;
+  e.untangle.stiffness = o.untangle_stiffness;
+  e.untangle.max_change = o.untangle_max_change;
   // --measures none is the frame pass alone (a long capture at the speed of
   // reading it): the corrections' two passes only when asked.
   e.corrections.linf = o.correct_linf.value_or(o.measures == "none" ? 0.0 : kDefaultCorrectLinf);
@@ -601,6 +605,17 @@ void add_fit_options(CLI::App& cmd, EncodeCommandOptions& o) {
   cmd.add_option("--enclose-rounds", o.enclose_rounds, "--enclose: rounds of (find the points outside, move) per "
                  "frame, at most")
       ->capture_default_str()->check(CLI::Range(0, 1000));
+  cmd.add_flag("--untangle", o.untangle, "After the fit (and --enclose), move each frame's cage outward and along "
+               "itself until it neither crosses itself nor leaves that frame's input points outside");
+  cmd.add_option("--untangle-rounds", o.untangle_rounds, "--untangle: rounds of (find the crossings and the points "
+                 "outside, unfold, push out) per frame, at most")
+      ->capture_default_str()->check(CLI::Range(0, 1000));
+  cmd.add_option("--untangle-stiffness", o.untangle_stiffness, "--untangle: how much a move that changes the "
+                 "points' reconstruction is damped (0: not at all; more frames valid, larger errors)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd.add_option("--untangle-max-change", o.untangle_max_change, "--untangle: a frame whose move would change a "
+                 "point's reconstruction by more than this fraction of the diagonal keeps its fit (0: no limit)")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   cmd.add_option("--correct-linf", o.correct_linf, "After the fit, correct the coordinates of the points whose worst "
                  "error exceeds this fraction of the diagonal (sparse changes, kept affine invariant; "
                  "written to corrections.json and the .cager; 0: off; default 0.005, off with --measures none)")

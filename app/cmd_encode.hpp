@@ -38,6 +38,10 @@ struct EncodeCommandOptions {
   bool enclose = false;                            ///< move each frame's cage to enclose its points
   double enclose_margin = EncloseOptions{}.margin;  ///< fraction of the diagonal
   int enclose_rounds = EncloseOptions{}.rounds;
+  bool untangle = false;                           ///< move each frame's cage until it is valid
+  int untangle_rounds = UntangleOptions{}.rounds;
+  double untangle_stiffness = UntangleOptions{}.stiffness;
+  double untangle_max_change = UntangleOptions{}.max_change;
   /// Correct the coordinates of points above this worst error (0: off;
   /// unset: kDefaultCorrectLinf, or off with --measures none).
   std::optional<double> correct_linf = std::nullopt;

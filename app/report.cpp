@@ -39,6 +39,27 @@ nlohmann::json enclose_json(const EncloseResult& e, const EncloseOptions& o) {
             {"rounds", to_json_int(e.rounds)}}}};
 }
 
+nlohmann::json untangle_json(const UntangleResult& u, const UntangleOptions& o) {
+  auto frames_with = [](const Eigen::VectorXi& a, const Eigen::VectorXi& b) {
+    return static_cast<long>((a.array() > 0 || b.array() > 0).count());
+  };
+  return {{"margin", o.margin},
+          {"rounds", o.rounds},
+          {"stiffness", o.stiffness},
+          {"crossings_before_max", u.crossings_before.maxCoeff()},
+          {"crossings_after_max", u.crossings_after.maxCoeff()},
+          {"outside_before_max", u.outside_before.maxCoeff()},
+          {"outside_after_max", u.outside_after.maxCoeff()},
+          {"frames_invalid_before", frames_with(u.crossings_before, u.outside_before)},
+          {"frames_invalid_after", frames_with(u.crossings_after, u.outside_after)},
+          {"per_frame",
+           {{"crossings_before", to_json_int(u.crossings_before)},
+            {"crossings_after", to_json_int(u.crossings_after)},
+            {"outside_before", to_json_int(u.outside_before)},
+            {"outside_after", to_json_int(u.outside_after)},
+            {"rounds", to_json_int(u.rounds)}}}};
+}
+
 nlohmann::json validity_json(const ValidityResult& v) {
   return {{"points", "input frames"},
           {"frames_invalid", v.frames_invalid},
@@ -161,6 +182,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
                      {"validity", r.timings.validity},
                      {"conditioning", r.timings.conditioning},
                      {"enclose", r.timings.enclose},
+                     {"untangle", r.timings.untangle},
                      {"corrections", r.timings.corrections},
                      {"encode", r.timings.total},
                      {"write", s.write_ms},
@@ -169,6 +191,7 @@ nlohmann::json encode_report(const EncodeResult& r, const EncodeOptions& o,
   j["per_frame"] = {{"l2", to_json(m.l2)}, {"linf", to_json(m.linf)}, {"linf_point", to_json_int(m.linf_point)}};
   if (r.validity.outside.size() > 0) j["validity"] = validity_json(r.validity);
   if (r.enclose.outside_before.size() > 0) j["enclose"] = enclose_json(r.enclose, o.enclose);
+  if (r.untangle.outside_before.size() > 0) j["untangle"] = untangle_json(r.untangle, o.untangle);
   if (o.corrections.enabled())
     j["corrections"] = {{"linf", o.corrections.linf},
                         {"max_nonzeros", o.corrections.max_nonzeros},
@@ -219,6 +242,31 @@ std::string encode_table_row(const std::string& name, const std::string& config,
                      c(r["peak_rss_mb"], "{:.0f}"));
 }
 
+/// The summary's lines of the per-frame moves (enclose, untangle), if any ran.
+std::string moves_summary(const nlohmann::json& j) {
+  auto num = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : NAN; };
+  std::string s;
+  if (j.contains("enclose")) {
+    const auto& e = j["enclose"];
+    s += fmt::format("  enclose: points outside the fitted cages max {} in {} frames -> max {} in {} frames "
+                     "(margin {:.3g} of the diagonal; {} frames kept as fitted)\n",
+                     e["outside_before_max"].get<long>(), e["frames_outside_before"].get<long>(),
+                     e["outside_after_max"].get<long>(), e["frames_outside_after"].get<long>(), num(e["margin"]),
+                     e["frames_reverted"].get<long>());
+  }
+  if (j.contains("untangle")) {
+    const auto& u = j["untangle"];
+    s += fmt::format("  untangle: frames whose cage crosses itself or leaves points outside {} -> {} (crossing "
+                     "pairs max {} -> {}, points outside max {} -> {}; margin {:.3g} of the diagonal, stiffness "
+                     "{:.3g}; a frame it cannot make valid keeps its fit)\n",
+                     u["frames_invalid_before"].get<long>(), u["frames_invalid_after"].get<long>(),
+                     u["crossings_before_max"].get<long>(), u["crossings_after_max"].get<long>(),
+                     u["outside_before_max"].get<long>(), u["outside_after_max"].get<long>(), num(u["margin"]),
+                     num(u["stiffness"]));
+  }
+  return s;
+}
+
 std::string encode_summary(const nlohmann::json& j) {
   auto num = [](const nlohmann::json& v) { return v.is_number() ? v.get<double>() : NAN; };
   std::string s;
@@ -265,14 +313,7 @@ std::string encode_summary(const nlohmann::json& j) {
                        num(j["cond_gain_normal"]));
     s += "\n";
   }
-  if (j.contains("enclose")) {
-    const auto& e = j["enclose"];
-    s += fmt::format("  enclose: points outside the fitted cages max {} in {} frames -> max {} in {} frames "
-                     "(margin {:.3g} of the diagonal; {} frames kept as fitted)\n",
-                     e["outside_before_max"].get<long>(), e["frames_outside_before"].get<long>(),
-                     e["outside_after_max"].get<long>(), e["frames_outside_after"].get<long>(), num(e["margin"]),
-                     e["frames_reverted"].get<long>());
-  }
+  s += moves_summary(j);
   if (j.contains("corrections")) {
     const auto& c = j["corrections"];
     s += fmt::format("  corrections: the coordinates of {} points corrected ({} nonzeros; points whose worst error "
@@ -307,6 +348,8 @@ std::string encode_summary(const nlohmann::json& j) {
                         num(t["factorisation"]), num(t["inversion"]),
                         num(t["measures"]) + num(t["conditioning"]), num(t["validity"]));
   if (t.contains("enclose") && num(t["enclose"]) > 0) stages += fmt::format(" + enclose {:.0f}", num(t["enclose"]));
+  if (t.contains("untangle") && num(t["untangle"]) > 0)
+    stages += fmt::format(" + untangle {:.0f}", num(t["untangle"]));
   if (t.contains("corrections") && num(t["corrections"]) > 0)
     stages += fmt::format(" + corrections {:.0f}", num(t["corrections"]));
   stages += fmt::format(", write {:.0f}", num(t["write"]));

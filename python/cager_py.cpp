@@ -223,6 +223,20 @@ void bind_options(py::module_& m) {
       .def_readwrite("softness", &EncloseOptions::softness)
       .def_readwrite("rounds", &EncloseOptions::rounds)
       .def_readwrite("max_constraints", &EncloseOptions::max_constraints);
+  py::class_<UntangleOptions>(m, "UntangleOptions",
+                              "Moving each frame's fitted cage outward and along itself until it neither crosses "
+                              "itself nor leaves its points outside (untangle.hpp).")
+      .def(py::init<>())
+      .def_readwrite("enabled", &UntangleOptions::enabled)
+      .def_readwrite("margin", &UntangleOptions::margin, "fraction of the diagonal")
+      .def_readwrite("rounds", &UntangleOptions::rounds)
+      .def_readwrite("smoothing_steps", &UntangleOptions::smoothing_steps)
+      .def_readwrite("step", &UntangleOptions::step)
+      .def_readwrite("rings", &UntangleOptions::rings)
+      .def_readwrite("spread", &UntangleOptions::spread)
+      .def_readwrite("relax_steps", &UntangleOptions::relax_steps)
+      .def_readwrite("stiffness", &UntangleOptions::stiffness, "the moves' filter (0: unfiltered)")
+      .def_readwrite("max_change", &UntangleOptions::max_change, "fraction of the diagonal (0: no limit)");
   py::class_<CorrectionOptions>(m, "CorrectionOptions",
                                 "Sparse corrections of the coordinates of the worst points (corrections.hpp).")
       .def(py::init<>())
@@ -260,6 +274,7 @@ void bind_options(py::module_& m) {
       .def_readwrite("compute_measures", &EncodeOptions::compute_measures)
       .def_readwrite("compute_validity", &EncodeOptions::compute_validity)
       .def_readwrite("enclose", &EncodeOptions::enclose)
+      .def_readwrite("untangle", &EncodeOptions::untangle)
       .def_readwrite("corrections", &EncodeOptions::corrections)
       .def_property(
           "progress", [](const EncodeOptions& o) { return static_cast<bool>(o.progress); },
@@ -356,6 +371,7 @@ void bind_results(py::module_& m) {
       .def_readonly("measures", &StageTimings::measures)
       .def_readonly("validity", &StageTimings::validity)
       .def_readonly("enclose", &StageTimings::enclose)
+      .def_readonly("untangle", &StageTimings::untangle)
       .def_readonly("corrections", &StageTimings::corrections)
       .def_readonly("total", &StageTimings::total);
   py::class_<EncloseResult>(m, "EncloseResult", "Per frame: points outside the fitted and the moved cage.")
@@ -363,6 +379,15 @@ void bind_results(py::module_& m) {
       .def_readonly("outside_after", &EncloseResult::outside_after)
       .def_readonly("rounds", &EncloseResult::rounds)
       .def_readonly("reverted", &EncloseResult::reverted, "1 where the fitted cage was kept");
+  py::class_<UntangleResult>(m, "UntangleResult",
+                             "Per frame: crossing face pairs and points outside, of the fitted and the moved cage.")
+      .def_readonly("outside_before", &UntangleResult::outside_before)
+      .def_readonly("outside_after", &UntangleResult::outside_after)
+      .def_readonly("crossings_before", &UntangleResult::crossings_before)
+      .def_readonly("crossings_after", &UntangleResult::crossings_after)
+      .def_readonly("rounds", &UntangleResult::rounds)
+      .def_readonly("kept", &UntangleResult::kept, "fraction of the move kept (0: the fit)")
+      .def_readonly("change", &UntangleResult::change, "the move's largest change of a point, of the diagonal");
   py::class_<EncodeResult>(m, "EncodeResult")
       .def_readonly("cages", &EncodeResult::cages, "m by 3T unknowns of every frame (cage vertices first)")
       .def_readonly("reference_unknowns", &EncodeResult::reference_unknowns)
@@ -376,6 +401,7 @@ void bind_results(py::module_& m) {
       .def_readonly("green_vertex_only", &EncodeResult::green_vertex_only)
       .def_readonly("validity", &EncodeResult::validity, "the cage animation against the input frames")
       .def_readonly("enclose", &EncodeResult::enclose, "with options.enclose.enabled (else empty)")
+      .def_readonly("untangle", &EncodeResult::untangle, "with options.untangle.enabled (else empty)")
       .def_readonly("corrections", &EncodeResult::corrections, "with options.corrections.linf > 0 (else empty)")
       .def_readonly("uncorrected_linf_max", &EncodeResult::uncorrected_linf_max,
                     "with corrections: the worst error of the cages with their own coordinates W");
@@ -508,6 +534,20 @@ void bind_pipeline(py::module_& m) {
       py::arg("options") = EncloseOptions{}, Release(),
       "(moved cages, EncloseResult): the cages (#V by 3T) moved until they enclose the points Q (#P by 3T); "
       "W the #P by #V vertex coordinates, diagonal the reference's bounding-box diagonal.");
+  m.def(
+      "untangle_frames",
+      [](MatrixCRef W, double diagonal, IndexMatrixCRef CF, const Eigen::MatrixXd& cages, MatrixCRef Q,
+         const UntangleOptions& options) {
+        Eigen::MatrixXd moved = cages;
+        const UntanglePrecomputation pre = precompute_untangle(W, CF, diagonal, options);
+        UntangleResult r = untangle_frames(pre, W, CF, moved, Q);
+        return std::pair<Eigen::MatrixXd, UntangleResult>(std::move(moved), std::move(r));  // cast with the GIL held
+      },
+      py::arg("W"), py::arg("diagonal"), py::arg("CF"), py::arg("cages"), py::arg("Q"),
+      py::arg("options") = UntangleOptions{}, Release(),
+      "(moved cages, UntangleResult): the cages (#V by 3T) moved until they neither cross themselves nor leave the "
+      "points Q (#P by 3T) outside; W the #P by #V vertex coordinates, diagonal the reference's bounding-box "
+      "diagonal.");
   m.def("find_contacts", &find_contacts, py::arg("V"), py::arg("F"), py::arg("X"),
         py::arg("options") = ContactOptions{}, Release(),
         "Pairs of points close at the reference (V, F) with air between, that the frames X pull apart.");

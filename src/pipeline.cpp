@@ -17,6 +17,8 @@
 #include <iterator>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <utility>
 #include <string>
 
 namespace cager {
@@ -235,23 +237,38 @@ void read_checked(FrameSource& frames, Index first, Index count, Eigen::MatrixXd
   if (!frames.values_checked()) require_finite(X, "encode: sequence");
 }
 
+/// The per-frame moves of the fitted cages that an encode may make after the
+/// fit, each with its factor-once part: the enclosure, then the untangling.
+struct FrameMoves {
+  std::optional<EnclosePrecomputation> enclose;
+  std::optional<UntanglePrecomputation> untangle;
+  /// The untangled vertex rows of each chunk (by its first frame) and their
+  /// outcome, from the first pass over the frames: the corrections' passes
+  /// and the last one map the same fits, so they reuse them (#V by 3T in
+  /// all) instead of untangling every frame again. Cleared when the cages
+  /// are fitted again.
+  mutable std::map<Index, std::pair<Eigen::MatrixXd, UntangleResult>> untangled;
+  bool any() const { return enclose.has_value() || untangle.has_value(); }
+};
+
 /// Stage 4 over every chunk, in frame order: each chunk is read and mapped
 /// (a temporal map chains from the previous chunk's last fit), its cages
-/// moved when enclose is on (recorded in r.enclose when `record` is set),
-/// and handed to visit(t0, U, X): X is every point of the chunk, or, when the
-/// visit does not read it (`visit_reads_points` false), may be the solver's
-/// rows only. Deterministic: a second pass over the frames gives the same
-/// unknowns bit for bit.
+/// moved when enclose or untangle is on (recorded in r.enclose and
+/// r.untangle when `record` is set), and handed to visit(t0, U, X): X is
+/// every point of the chunk, or, when the visit does not read it
+/// (`visit_reads_points` false), may be the solver's rows only.
+/// Deterministic: a second pass over the frames gives the same unknowns bit
+/// for bit.
 template <typename Visit>
 void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF,
-                    const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options,
+                    const FrameMoves& moves, const EncodeOptions& options,
                     bool record, bool visit_reads_points, Visit&& visit) {
   const Index T = frames.frames();
   const Index chunk = options.chunk_frames > 0 ? std::min(options.chunk_frames, T) : T;
   const bool all_rows = uses_all_rows(options.solver);
   // When only the solver's rows of the frames are used (MaxVol's handles and
   // no measure, enclosure or correction), only they are read.
-  const bool rows_only = !all_rows && !enclose && !visit_reads_points;
+  const bool rows_only = !all_rows && !moves.any() && !visit_reads_points;
   Eigen::MatrixXd X, previous = r.reference_unknowns;
   for (Index t0 = 0; t0 < T; t0 += chunk) {
     const Index c = std::min(chunk, T - t0);
@@ -262,12 +279,25 @@ void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMat
                                               : apply_inverse(r.inverse, internal::gather_rows(X, r.rows), previous, t0);
     previous = U.rightCols(3);  // the fit, not the moved cage: a temporal map chains the fits
     r.timings.inversion += ms_since(t1);
-    if (enclose) {
+    if (moves.enclose) {
       const auto t2 = Clock::now();
-      EncloseResult e = enclose_frames(*enclose, CF, U.topRows(C.rows()), X);
+      EncloseResult e = enclose_frames(*moves.enclose, CF, U.topRows(C.rows()), X);
       if (record && t0 == 0) r.enclose = std::move(e);
       else if (record) append_enclose(r.enclose, e);
       r.timings.enclose += ms_since(t2);
+    }
+    if (moves.untangle) {
+      const auto t2 = Clock::now();
+      auto cached = moves.untangled.find(t0);
+      if (cached == moves.untangled.end()) {
+        UntangleResult e = untangle_frames(*moves.untangle, r.W.leftCols(C.rows()), CF, U.topRows(C.rows()), X);
+        cached = moves.untangled.emplace(t0, std::pair(Eigen::MatrixXd(U.topRows(C.rows())), std::move(e))).first;
+      } else {
+        U.topRows(C.rows()) = cached->second.first;
+      }
+      if (record && t0 == 0) r.untangle = cached->second.second;
+      else if (record) append_untangle(r.untangle, cached->second.second);
+      r.timings.untangle += ms_since(t2);
     }
     visit(t0, U, X);
   }
@@ -281,15 +311,16 @@ void for_each_chunk(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMat
 /// among this round's that are not among them (the same bits either way).
 /// Returns this round's points.
 Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF,
-                                    MatrixCRef P_R, const std::optional<EnclosePrecomputation>& enclose,
+                                    MatrixCRef P_R, const FrameMoves& moves,
                                     const Eigen::VectorXi& candidates, const EncodeOptions& options) {
   const auto start = Clock::now();
-  const double inversion_ms = r.timings.inversion, enclose_ms = r.timings.enclose;
+  const double inversion_ms = r.timings.inversion, enclose_ms = r.timings.enclose,
+               untangle_ms = r.timings.untangle;
   internal::report_progress(options.progress, "corrections", 0.0);
   const Index m = r.W.cols();
   Eigen::VectorXd worst = Eigen::VectorXd::Zero(r.W.rows());
   CorrectionSums first = start_correction_sums(candidates, m);
-  for_each_chunk(r, frames, C, CF, enclose, options, false, true, [&](Index, MatrixCRef U, MatrixCRef X) {
+  for_each_chunk(r, frames, C, CF, moves, options, false, true, [&](Index, MatrixCRef U, MatrixCRef X) {
     if (candidates.size() > 0) add_worst_errors_and_sums(worst, first, r.W, U, X);
     else add_worst_errors(worst, r.W, U, X);
   });
@@ -306,7 +337,7 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
     CorrectionSums second =
         start_correction_sums(Eigen::Map<const Eigen::VectorXi>(missing.data(), static_cast<Index>(missing.size())), m);
     if (!missing.empty())
-      for_each_chunk(r, frames, C, CF, enclose, options, false, true,
+      for_each_chunk(r, frames, C, CF, moves, options, false, true,
                      [&](Index, MatrixCRef U, MatrixCRef X) { add_correction_sums(second, r.W, U, X); });
     const CorrectionSums sums = candidates.size() > 0 ? merge_correction_sums(first, second, points) : std::move(second);
     const CorrectionSites sites = o.radius > 0 ? correction_sites(P_R, C, CF, m) : CorrectionSites{};
@@ -315,7 +346,8 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
   // Their passes' mapping is the corrections' time, not the inversion's.
   r.timings.inversion = inversion_ms;
   r.timings.enclose = enclose_ms;
-  r.timings.corrections += ms_since(start);
+  // The untangling is done once, in the first pass, and kept: its time stays its own.
+  r.timings.corrections += ms_since(start) - (r.timings.untangle - untangle_ms);
   internal::report_progress(options.progress, "corrections", 1.0);
   return points;
 }
@@ -324,7 +356,7 @@ Eigen::VectorXi correct_coordinates(EncodeResult& r, FrameSource& frames, Matrix
 /// cages again to W + S, which no longer bend toward the points S follows,
 /// and S again to them, from scratch.
 void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixCRef CF, MatrixCRef P_R,
-                       const std::optional<EnclosePrecomputation>& enclose, const EncodeOptions& options) {
+                       const FrameMoves& moves, const EncodeOptions& options) {
   Eigen::VectorXi points;
   for (int round = 0; round < options.corrections.rounds; ++round) {
     if (round > 0) {
@@ -333,10 +365,11 @@ void correct_in_rounds(EncodeResult& r, FrameSource& frames, MatrixCRef C, Index
       Eigen::MatrixXd F = r.W;
       add_corrections(r.corrections, F);
       factorise(r, F, frames, C, CF, P_R, options);
+      moves.untangled.clear();  // other fits: untangled again in the next pass
       r.timings.corrections += ms_since(start);
       r.refit = true;
     }
-    points = correct_coordinates(r, frames, C, CF, P_R, enclose, points, options);
+    points = correct_coordinates(r, frames, C, CF, P_R, moves, points, options);
   }
 }
 
@@ -347,16 +380,19 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
                 CoordinateSystem system, std::future<Eigen::VectorXd>& spectrum, const EncodeOptions& options,
                 const EncodeSink& sink) {
   const Index T = frames.frames(), m = r.W.cols();
-  std::optional<EnclosePrecomputation> enclose;
+  FrameMoves moves;
   if (options.enclose.enabled) {
     const auto t1 = Clock::now();
-    enclose.emplace(precompute_enclose(r.W.leftCols(C.rows()), bounding_box_diagonal(P_R), options.enclose));
+    moves.enclose.emplace(precompute_enclose(r.W.leftCols(C.rows()), bounding_box_diagonal(P_R), options.enclose));
     r.timings.enclose += ms_since(t1);
   }
+  if (options.untangle.enabled)
+    moves.untangle.emplace(
+        precompute_untangle(r.W.leftCols(C.rows()), CF, bounding_box_diagonal(P_R), options.untangle));
   Eigen::MatrixXd corrected;  // W + S, what the decoders rebuild (outlives the measures)
   const Eigen::VectorXd sv_WH = r.inverse.singular_values;  // of W_H, before any refit
   if (options.corrections.enabled()) {
-    correct_in_rounds(r, frames, C, CF, P_R, enclose, options);
+    correct_in_rounds(r, frames, C, CF, P_R, moves, options);
     if (!r.corrections.empty()) {
       corrected = r.W;
       add_corrections(r.corrections, corrected);
@@ -370,7 +406,7 @@ void map_frames(EncodeResult& r, FrameSource& frames, MatrixCRef C, IndexMatrixC
     if (system == CoordinateSystem::green && m == C.rows() + CF.rows()) acc->green.emplace(F, C, CF, P_R, T);
   }
   if (!sink) r.cages.resize(m, 3 * T);
-  for_each_chunk(r, frames, C, CF, enclose, options, true, acc.has_value(), [&](Index t0, MatrixCRef U, MatrixCRef X) {
+  for_each_chunk(r, frames, C, CF, moves, options, true, acc.has_value(), [&](Index t0, MatrixCRef U, MatrixCRef X) {
     if (acc) add_chunk_measures(*acc, U, X, C, CF, options.compute_validity);
     if (sink) sink(t0, U);
     else r.cages.middleCols(t0 * 3, U.cols()) = U;

@@ -239,6 +239,24 @@ TEST(StreamEncode, EnclosedCagesAreTheSameBitsWhateverTheChunkAndTheTemporalTerm
   }
 }
 
+TEST(StreamEncode, UntangledCagesAreTheSameBitsWhateverTheChunkAndAreTheOnesMeasured) {
+  const Noisy g(16);
+  cager::EncodeOptions o = temporal_options();
+  o.untangle.enabled = true;
+  const cager::EncodeResult whole = cager::encode(g.seq, g.cage.V, g.cage.F, o);
+  ASSERT_EQ(whole.untangle.outside_before.size(), 16);
+  ASSERT_GT(whole.untangle.outside_before.sum() + whole.untangle.crossings_before.sum(), 0)
+      << "nothing to untangle: the test would not test";
+  EXPECT_LT(whole.untangle.outside_after.sum(), whole.untangle.outside_before.sum());
+  EXPECT_EQ(whole.validity.outside, whole.untangle.outside_after);  // the measures are the moved cages'
+  EXPECT_EQ(whole.validity.self_intersections, whole.untangle.crossings_after);
+  for (Index chunk : {Index{1}, Index{7}, Index{16}}) {
+    SCOPED_TRACE("chunk " + std::to_string(chunk));
+    o.chunk_frames = chunk;
+    expect_same_encoding(whole, cager::encode(g.seq, g.cage.V, g.cage.F, o));
+  }
+}
+
 TEST(StreamEncode, CorrectedCoordinatesAreTheSameBitsWhateverTheChunkAndDecodeAsMeasured) {
   // Two passes over the frames fit the corrections before the one that maps
   // and measures: every chunk size gives the same corrections, cages and

@@ -6,6 +6,7 @@
 #include <cager/coordinates/coordinates.hpp>
 #include <cager/inversion/corrections.hpp>
 #include <cager/inversion/enclose.hpp>
+#include <cager/inversion/untangle.hpp>
 #include <cager/inversion/inversion.hpp>
 #include <cager/inversion/lawson.hpp>
 #include <cager/inversion/terms.hpp>
@@ -71,6 +72,12 @@ struct EncodeOptions {
   /// mean L2 and rounds of winding numbers per frame (docs/benchmarks.md,
   /// "Points outside the cage animation").
   EncloseOptions enclose = {};
+  /// After the fit (and the enclosure), each frame's cage moved outward and
+  /// along itself until it neither crosses itself nor leaves any of that
+  /// frame's points outside (untangle.hpp). Off by default: it costs rounds
+  /// of self-intersections and winding numbers per invalid frame
+  /// (docs/benchmarks.md, "Untangled cages").
+  UntangleOptions untangle = {};
   /// After the fit (and the enclosure), sparse corrections of the
   /// coordinates of the points whose worst error exceeds `corrections.linf`
   /// (corrections.hpp): two more passes over the frames; the measures are
@@ -92,7 +99,7 @@ using EncodeSink = std::function<void(Index first, MatrixCRef unknowns)>;
 /// Wall-clock time per stage, milliseconds.
 struct StageTimings {
   double coordinates = 0, selection = 0, factorisation = 0, inversion = 0, measures = 0,
-         validity = 0, conditioning = 0, enclose = 0, corrections = 0, total = 0;
+         validity = 0, conditioning = 0, enclose = 0, untangle = 0, corrections = 0, total = 0;
 };
 
 struct EncodeResult {
@@ -127,6 +134,10 @@ struct EncodeResult {
   /// and after the move (empty otherwise). `validity` and `measures` are
   /// those of the moved cages, which are the ones returned.
   EncloseResult enclose;
+  /// When options.untangle.enabled: crossing pairs and points outside each
+  /// frame's cage before and after the move (empty otherwise); `validity`,
+  /// `measures` and `cages` are those of the moved cages.
+  UntangleResult untangle;
   /// When options.corrections is on: the sparse changes S of the
   /// coordinates; every decoder rebuilds (W + S) C_t, and `measures` are of
   /// that. Empty otherwise.

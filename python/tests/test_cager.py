@@ -402,6 +402,41 @@ def test_enclose_frames_brings_points_back_inside_a_cube():
         cager.enclose_frames(W, 0.0, faces, cages, Q)
 
 
+def test_untangle_frames_unfolds_a_cube_and_encloses_its_points():
+    """A unit cube cage around points inside it; in frame 1 the points spread
+    past the faces, in frame 2 a top corner is pushed down through the bottom
+    (a fold). Untangled, neither frame crosses itself or leaves a point out,
+    the valid frame 0 is left as it was, and encode with options.untangle
+    measures the moved cages."""
+    corners = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], dtype=float)
+    faces = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                      [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]], dtype=np.int32)
+    P = np.random.default_rng(5).uniform(0.05, 0.95, size=(300, 3))
+    W = cager.compute_coordinates(corners, faces, P)
+    folded = corners.copy()
+    folded[7] = [0.6, 0.3, -0.5]
+    Q = np.hstack([P, 0.5 + 1.12 * (P - 0.5), P])
+    cages = np.hstack([corners, corners, folded])
+    diag = float(np.linalg.norm(P.max(0) - P.min(0)))
+    before = cager.cage_validity(cages, faces, Q)
+    assert list(before.outside)[:2] == [0, before.outside[1]] and before.outside[1] > 0
+    assert before.self_intersections[2] > 0
+    moved, r = cager.untangle_frames(W, diag, faces, cages, Q)
+    assert list(r.crossings_before) == list(before.self_intersections)
+    assert list(r.outside_after) == [0, 0, 0] and list(r.crossings_after) == [0, 0, 0]
+    np.testing.assert_array_equal(moved[:, :3], corners)
+    after = cager.cage_validity(moved, faces, Q)
+    assert after.frames_invalid == 0
+    o = cager.EncodeOptions()
+    o.solver = cager.Solver.lsq
+    o.untangle.enabled = True
+    e = cager.encode(cager.Sequence(Q), corners, faces, o)
+    assert list(e.untangle.outside_after) == list(e.validity.outside)
+    assert list(e.untangle.crossings_after) == list(e.validity.self_intersections)
+    with pytest.raises(cager.InvalidInputError):
+        cager.untangle_frames(W, 0.0, faces, cages, Q)
+
+
 def test_corrected_coordinates_follow_points_the_cage_cannot_and_decode_as_encoded():
     """A cube cage twisting over 8 frames; ten points move with the far corners
     instead of following their coordinates. encode with options.corrections

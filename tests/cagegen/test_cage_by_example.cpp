@@ -2,12 +2,14 @@
 // refined where the encode's error concentrates must lower max Linf at least
 // twofold against the plain automatic cage of the same vertex count, stay a
 // valid enclosing cage, and leave its frames' cages no worse than the plain
-// cage's (folds, self-intersections, points outside).
+// cage's (folds, self-intersections, points outside). Encoded with the
+// untangling, its cage animation is valid in every frame.
 
 #include <cager/cagegen/cage_by_example.hpp>
 #include <cager/cagegen/cagegen.hpp>
 #include <cager/errors.hpp>
 #include <cager/mesh.hpp>
+#include <cager/pipeline.hpp>
 
 #include "support/shapes.hpp"
 
@@ -128,6 +130,22 @@ void expect_twofold(const char* name, const Mesh& m, const Sequence& seq, Index 
   const CageValidity v = check_generated_cage(r.cage.C, r.cage.CF, m.V);
   EXPECT_TRUE(v.ok()) << v.problem;
   EXPECT_EQ(r.cage.C.rows(), best.vertices);
+  // The encode with --untangle: no frame's cage crosses itself, folds or
+  // leaves a point outside, and the corrected error stays below the plain
+  // cage's own.
+  EncodeOptions eo;
+  eo.untangle.enabled = true;
+  const EncodeResult e = encode(seq, r.cage.C, r.cage.CF, eo);
+  EXPECT_EQ(e.validity.frames_invalid, 0)
+      << "points outside max " << e.validity.outside_max << ", crossing pairs max "
+      << e.validity.self_intersections_max << ", folded points max " << e.validity.folded_max;
+  std::printf("[%s] untangled: frames invalid %ld -> %ld, Linf max %.4g\n", name,
+              static_cast<long>((e.untangle.crossings_before.array() > 0 || e.untangle.outside_before.array() > 0)
+                                    .count()),
+              static_cast<long>(e.validity.frames_invalid), e.measures.linf_max);
+  EXPECT_GT(e.untangle.crossings_before.sum() + e.untangle.outside_before.sum(), 0)
+      << "the fitted cages were valid: the untangling was not tested";
+  EXPECT_LT(e.measures.linf_max, plain.linf_max);
 }
 
 TEST(CageByExample, HingeOfTwoBoxes) {

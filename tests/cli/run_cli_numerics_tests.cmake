@@ -85,6 +85,25 @@ endif()
 run_fail(enclose_margin "enclose-margin" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj
   --enclose --enclose-margin -1 -o ${WORK}/enclose_bad -q)
 
+# --untangle on the same box: the frames it makes valid (no crossing pair, no
+# point outside) are the ones the validity measures count, and it makes some.
+run_ok(untangle encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2 --cage ${WORK}/box8.obj --solver lsq --untangle
+  -o ${WORK}/untangle -q)
+json_number(u_before ${WORK}/untangle/report.json untangle frames_invalid_before)
+json_number(u_after ${WORK}/untangle/report.json untangle frames_invalid_after)
+json_number(u_measured ${WORK}/untangle/report.json validity frames_invalid)
+json_number(u_time ${WORK}/untangle/report.json timings_ms untangle)
+if(u_before EQUAL 0)
+  message(SEND_ERROR "[untangle] every fitted cage is valid: the test would not test")
+endif()
+expect_less(untangle ${u_after} ${u_before})
+if(NOT u_measured EQUAL u_after)
+  message(SEND_ERROR "[untangle] validity counts ${u_measured} frames invalid, untangle ${u_after}")
+endif()
+expect_less(untangle_time 0 ${u_time})
+run_fail(untangle_stiffness "untangle-stiffness" encode --mesh ${IN}/bar.obj --frames ${IN}/bar.pc2
+  --cage ${WORK}/box8.obj --untangle --untangle-stiffness -1 -o ${WORK}/untangle_bad -q)
+
 # --correct-linf on the same box: the points the 8-vertex cage cannot follow
 # get corrected coordinates; max Linf falls, the corrections travel in
 # corrections.json (listed in the manifest) and in a version 2 .cager, and
