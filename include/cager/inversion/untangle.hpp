@@ -63,24 +63,25 @@ struct UntangleOptions {
   bool enabled = false;
   /// How far past a point outside its closest face is pushed, fraction of
   /// the reference frame's bounding-box diagonal.
-  double margin = 1e-3;
+  double margin = 1e-4;
   /// Rounds of (find the crossings and the points outside, unfold, enclose), at most.
   int rounds = 40;
   /// Umbrella steps of a round's unfolding.
   int smoothing_steps = 3;
   /// Fraction of the way to the neighbours' centroid per step, in (0, 1].
   double step = 0.5;
-  /// Rings of vertices around the crossing faces that are smoothed too.
-  int rings = 1;
+  /// Rings of vertices around the crossing faces that are smoothed too (one
+  /// more every 4 rounds).
+  int rings = 0;
   /// Fraction of a vertex's push given to its neighbours, in [0, 1].
-  double spread = 0.5;
+  double spread = 0.0;
   /// Halvings of the bisection that moves a frame made valid back toward its fit (0: none).
   int relax_steps = 6;
   /// The filter's mu = stiffness x trace(W^T W) / #V (0: moves unfiltered).
   /// Measured on the 500-vertex cages by example of four sequences
-  /// (docs/benchmarks.md, "Untangled cages"): 1 leaves 8 to 25 more frames
-  /// invalid than 0, and lowers max Linf after corrections on two of them
-  /// (horse-gallop 1.71% to 0.78%) but raises it on the other two.
+  /// (docs/benchmarks.md, "Untangled cages"): 1 lowers max Linf after
+  /// corrections on all four (elastic-cow 7.33% to 5.37%) and leaves 4 to 45
+  /// more frames invalid than 0.
   double stiffness = 0.0;
   /// A frame made valid whose move changes some point's reconstruction
   /// (W Delta) by more than this fraction of the diagonal keeps its fit
